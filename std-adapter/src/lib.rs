@@ -1,0 +1,7 @@
+//! # lense
+//!
+//! lense on a host: the `no_std` core ([`lense_core`], re-exported as [`core`]) plus
+//! Vec-backed conveniences, point-cloud and dataset I/O, CNN embeddings and the paper's
+//! evaluations. The `lense` binary is a thin command line over this library.
+
+pub use lense_core as core;

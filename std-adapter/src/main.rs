@@ -1,0 +1,5 @@
+//! The `lense` command line.
+
+fn main() -> anyhow::Result<()> {
+    Ok(())
+}
