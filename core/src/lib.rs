@@ -12,6 +12,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod cloud;
+pub mod descriptor;
 pub mod error;
 pub mod frame;
 

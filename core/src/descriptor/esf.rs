@@ -1,0 +1,1 @@
+//! ESF descriptor (in progress).

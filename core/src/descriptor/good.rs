@@ -1,0 +1,1 @@
+//! GOOD descriptor (in progress).

@@ -1,0 +1,1 @@
+//! GRSD descriptor (in progress).

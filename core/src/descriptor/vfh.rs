@@ -1,0 +1,1 @@
+//! VFH descriptor (in progress).
