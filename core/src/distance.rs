@@ -1,0 +1,281 @@
+//! Distance functions between feature vectors (paper §3.2, Fig. "different distance
+//! functions"; formulas of Cha 2007 as listed in spec `protocol.md` §2).
+//!
+//! `p` is the query (target) vector and `q` a stored instance. Every function is total:
+//! zero bins and zero vectors have a defined value (documented per variant), the result is
+//! never NaN, and nothing panics. Vectors of different lengths are compared over the
+//! shorter prefix; the instance memory guarantees equal dimensions before calling.
+
+use serde::{Deserialize, Serialize};
+
+/// The distance functions lense offers. The first ten are those the paper compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Distance {
+    /// 1 − Σ pᵢqᵢ / (‖p‖‖q‖), in [0, 2]. Two zero vectors: 0; one zero vector: 1.
+    Cosine,
+    /// (1/d) Σ |pᵢ − qᵢ|. Empty vectors: 0.
+    Gower,
+    /// Σ max(pᵢ, qᵢ) / Σ (pᵢ + qᵢ) = 1 − Σ min / Σ (p + q); identical vectors give 0.5.
+    /// When Σ (p + q) ≤ 0 (e.g. two zero vectors): 0.5, the value of identical vectors.
+    Motyka,
+    /// √Σ (pᵢ − qᵢ)².
+    Euclidean,
+    /// Σ (pᵢ − qᵢ)² / (Σ pᵢ² + Σ qᵢ²). Two zero vectors: 0.
+    Dice,
+    /// Bray–Curtis: Σ |pᵢ − qᵢ| / Σ (pᵢ + qᵢ). When Σ (p + q) ≤ 0: 0 if p = q, else 1.
+    Sorensen,
+    /// Pearson χ²: Σ (pᵢ − qᵢ)² / qᵢ over bins with qᵢ ≠ 0 (zero bins skipped, as the
+    /// authors' code does, so the value stays finite).
+    PearsonChi2,
+    /// Neyman χ²: Σ (pᵢ − qᵢ)² / pᵢ over bins with pᵢ ≠ 0 (zero bins skipped).
+    NeymanChi2,
+    /// −ln Σ √(pᵢ qᵢ) (negative products count as 0). No overlap at all: `f32::MAX`.
+    Bhattacharyya,
+    /// Kullback–Leibler Σ pᵢ ln(pᵢ / qᵢ), natural log, over bins where both pᵢ > 0 and
+    /// qᵢ > 0 (the textbook value is infinite elsewhere; skipping, as the authors' code does,
+    /// keeps it finite). Can be negative for vectors that are not distributions.
+    KlDivergence,
+    /// Σ |pᵢ − qᵢ| (L1).
+    Manhattan,
+    /// Cha's squared χ²: Σ (pᵢ − qᵢ)² / (pᵢ + qᵢ) over bins with pᵢ + qᵢ > 0.
+    ChiSquared,
+    /// Σ |pᵢ − qᵢ| / (|pᵢ| + |qᵢ|) over bins where the denominator is non-zero.
+    Canberra,
+    /// Symmetric KL (Jeffreys / 2): ½ Σ (pᵢ − qᵢ) ln(pᵢ / qᵢ) over bins where both are > 0.
+    SymmetricKl,
+}
+
+impl Distance {
+    /// Every distance, the paper's ten first, in the order of the paper's figure.
+    pub const ALL: [Distance; 14] = [
+        Distance::Cosine,
+        Distance::Gower,
+        Distance::Motyka,
+        Distance::Euclidean,
+        Distance::Dice,
+        Distance::Sorensen,
+        Distance::PearsonChi2,
+        Distance::NeymanChi2,
+        Distance::Bhattacharyya,
+        Distance::KlDivergence,
+        Distance::Manhattan,
+        Distance::ChiSquared,
+        Distance::Canberra,
+        Distance::SymmetricKl,
+    ];
+
+    /// The ten the paper compares.
+    pub const PAPER: [Distance; 10] = [
+        Distance::Cosine,
+        Distance::Gower,
+        Distance::Motyka,
+        Distance::Euclidean,
+        Distance::Dice,
+        Distance::Sorensen,
+        Distance::PearsonChi2,
+        Distance::NeymanChi2,
+        Distance::Bhattacharyya,
+        Distance::KlDivergence,
+    ];
+
+    /// The lower-case name used on the command line and in saved states.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Distance::Cosine => "cosine",
+            Distance::Gower => "gower",
+            Distance::Motyka => "motyka",
+            Distance::Euclidean => "euclidean",
+            Distance::Dice => "dice",
+            Distance::Sorensen => "sorensen",
+            Distance::PearsonChi2 => "pearson",
+            Distance::NeymanChi2 => "neyman",
+            Distance::Bhattacharyya => "bhattacharyya",
+            Distance::KlDivergence => "kl",
+            Distance::Manhattan => "manhattan",
+            Distance::ChiSquared => "chi2",
+            Distance::Canberra => "canberra",
+            Distance::SymmetricKl => "symmetric-kl",
+        }
+    }
+
+    /// The distance called `name` (see [`Distance::name`]).
+    pub fn from_name(name: &str) -> Option<Distance> {
+        Distance::ALL.into_iter().find(|d| d.name() == name)
+    }
+
+    /// The distance between query `p` and stored instance `q`; never NaN.
+    pub fn eval(self, p: &[f32], q: &[f32]) -> f32 {
+        let value = match self {
+            Distance::Cosine => cosine(p, q),
+            Distance::Gower => {
+                let d = p.len().min(q.len());
+                if d == 0 { 0.0 } else { manhattan(p, q) / d as f32 }
+            }
+            Distance::Motyka => {
+                let (num, den) = sums(p, q, |a, b| (a.max(b), a + b));
+                if den > 0.0 { num / den } else { 0.5 }
+            }
+            Distance::Euclidean => libm::sqrtf(sum(p, q, |a, b| (a - b) * (a - b))),
+            Distance::Dice => {
+                let (num, den) = sums(p, q, |a, b| ((a - b) * (a - b), a * a + b * b));
+                if den > 0.0 { num / den } else { 0.0 }
+            }
+            Distance::Sorensen => {
+                let (num, den) = sums(p, q, |a, b| ((a - b).abs(), a + b));
+                if den > 0.0 {
+                    num / den
+                } else if num == 0.0 {
+                    0.0
+                } else {
+                    1.0
+                }
+            }
+            Distance::PearsonChi2 => {
+                sum(p, q, |a, b| if b != 0.0 { (a - b) * (a - b) / b } else { 0.0 })
+            }
+            Distance::NeymanChi2 => {
+                sum(p, q, |a, b| if a != 0.0 { (a - b) * (a - b) / a } else { 0.0 })
+            }
+            Distance::Bhattacharyya => {
+                let bc = sum(p, q, |a, b| libm::sqrtf((a * b).max(0.0)));
+                if bc > 0.0 { -libm::logf(bc) } else { f32::MAX }
+            }
+            Distance::KlDivergence => {
+                sum(p, q, |a, b| if a > 0.0 && b > 0.0 { a * libm::logf(a / b) } else { 0.0 })
+            }
+            Distance::Manhattan => manhattan(p, q),
+            Distance::ChiSquared => {
+                sum(p, q, |a, b| if a + b > 0.0 { (a - b) * (a - b) / (a + b) } else { 0.0 })
+            }
+            Distance::Canberra => sum(p, q, |a, b| {
+                let den = a.abs() + b.abs();
+                if den > 0.0 { (a - b).abs() / den } else { 0.0 }
+            }),
+            Distance::SymmetricKl => sum(p, q, |a, b| {
+                if a > 0.0 && b > 0.0 { 0.5 * (a - b) * libm::logf(a / b) } else { 0.0 }
+            }),
+        };
+        if value.is_nan() { f32::MAX } else { value.min(f32::MAX).max(-f32::MAX) }
+    }
+}
+
+fn sum(p: &[f32], q: &[f32], term: impl Fn(f32, f32) -> f32) -> f32 {
+    p.iter().zip(q).map(|(&a, &b)| term(a, b)).sum()
+}
+
+fn sums(p: &[f32], q: &[f32], terms: impl Fn(f32, f32) -> (f32, f32)) -> (f32, f32) {
+    p.iter().zip(q).fold((0.0, 0.0), |(x, y), (&a, &b)| {
+        let (dx, dy) = terms(a, b);
+        (x + dx, y + dy)
+    })
+}
+
+fn manhattan(p: &[f32], q: &[f32]) -> f32 {
+    sum(p, q, |a, b| (a - b).abs())
+}
+
+fn cosine(p: &[f32], q: &[f32]) -> f32 {
+    let dot = sum(p, q, |a, b| a * b);
+    let np = libm::sqrtf(p.iter().map(|a| a * a).sum());
+    let nq = libm::sqrtf(q.iter().map(|b| b * b).sum());
+    match (np > 0.0, nq > 0.0) {
+        (true, true) => (1.0 - dot / (np * nq)).clamp(0.0, 2.0),
+        (false, false) => 0.0,
+        _ => 1.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Distance::{self, *};
+
+    const P: [f32; 3] = [0.5, 0.25, 0.25];
+    const Q: [f32; 3] = [0.25, 0.25, 0.5];
+    const Z: [f32; 3] = [0.0; 3];
+
+    fn close(d: Distance, p: &[f32], q: &[f32], expected: f32) {
+        let got = d.eval(p, q);
+        assert!((got - expected).abs() < 1e-6, "{d:?}: got {got}, expected {expected}");
+    }
+
+    // Hand values for P = (½, ¼, ¼), Q = (¼, ¼, ½): differences (¼, 0, −¼).
+    #[test]
+    fn hand_computed_values() {
+        // dot = 1/8 + 1/16 + 1/8 = 5/16; |P|² = |Q|² = 1/4 + 1/16 + 1/16 = 3/8.
+        close(Cosine, &P, &Q, 1.0 - (5.0 / 16.0) / (3.0 / 8.0));
+        close(Gower, &P, &Q, 0.5 / 3.0);
+        // Σmax = ½ + ¼ + ½ = 5/4, Σ(P+Q) = 2.
+        close(Motyka, &P, &Q, 0.625);
+        close(Euclidean, &P, &Q, (0.125f32).sqrt());
+        // Σ(P−Q)² = 1/8; ΣP² + ΣQ² = 3/4.
+        close(Dice, &P, &Q, 1.0 / 6.0);
+        close(Sorensen, &P, &Q, 0.25);
+        // (1/16)/(1/4) + 0 + (1/16)/(1/2) = 1/4 + 1/8.
+        close(PearsonChi2, &P, &Q, 0.375);
+        close(NeymanChi2, &P, &Q, 0.375);
+        // Σ√(PQ) = √(1/8) + 1/4 + √(1/8).
+        close(Bhattacharyya, &P, &Q, -(2.0 * (0.125f32).sqrt() + 0.25).ln());
+        // ½ ln 2 + 0 + ¼ ln ½ = ¼ ln 2.
+        close(KlDivergence, &P, &Q, 0.25 * 2f32.ln());
+        close(Manhattan, &P, &Q, 0.5);
+        // (1/16)/(3/4) · 2.
+        close(ChiSquared, &P, &Q, 1.0 / 6.0);
+        close(Canberra, &P, &Q, 2.0 / 3.0);
+        // ½[¼ ln 2 + (−¼) ln ½] = ¼ ln 2.
+        close(SymmetricKl, &P, &Q, 0.25 * 2f32.ln());
+    }
+
+    #[test]
+    fn identical_vectors() {
+        for d in Distance::ALL {
+            let expected = match d {
+                Motyka => 0.5,
+                // −ln Σ P = −ln 1.
+                _ => 0.0,
+            };
+            close(d, &P, &P, expected);
+        }
+    }
+
+    #[test]
+    fn zero_bins_and_zero_vectors_are_defined() {
+        let a = [1.0, 0.0, 0.0];
+        let b = [0.0, 1.0, 0.0];
+        for d in Distance::ALL {
+            for (p, q) in [(&Z, &Z), (&Z, &a), (&a, &Z), (&a, &b), (&b, &a)] {
+                let v = d.eval(p, q);
+                assert!(!v.is_nan(), "{d:?} gave NaN on {p:?} {q:?}");
+            }
+        }
+        // Documented values on the degenerate pairs.
+        close(Cosine, &Z, &Z, 0.0);
+        close(Cosine, &Z, &a, 1.0);
+        close(Motyka, &Z, &Z, 0.5);
+        close(Dice, &Z, &Z, 0.0);
+        close(Sorensen, &Z, &Z, 0.0);
+        close(Sorensen, &a, &b, 1.0);
+        assert_eq!(Bhattacharyya.eval(&a, &b), f32::MAX);
+        close(KlDivergence, &a, &b, 0.0);
+        close(PearsonChi2, &a, &Z, 0.0);
+        close(NeymanChi2, &a, &Z, 1.0);
+        close(ChiSquared, &a, &b, 2.0);
+        close(Canberra, &a, &b, 2.0);
+    }
+
+    #[test]
+    fn nan_input_maps_to_max_not_nan() {
+        let n = [f32::NAN, 0.0, 0.0];
+        for d in Distance::ALL {
+            assert!(!d.eval(&n, &P).is_nan(), "{d:?}");
+        }
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for d in Distance::ALL {
+            assert_eq!(Distance::from_name(d.name()), Some(d));
+        }
+        assert_eq!(Distance::from_name("nope"), None);
+        assert_eq!(Distance::PAPER.len(), 10);
+    }
+}
