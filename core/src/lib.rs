@@ -13,8 +13,12 @@
 
 pub mod cloud;
 pub mod descriptor;
+pub mod distance;
+pub mod eigen;
 pub mod error;
 pub mod frame;
+pub mod glibc_rand;
+pub mod spatial;
 
 pub use cloud::{Cloud, Point};
 pub use error::Error;

@@ -1,0 +1,567 @@
+//! A heap-free uniform grid over a point cloud for radius queries (spec `descriptors.md`
+//! §4.1 step 2 and §5).
+//!
+//! Points are bucketed into cubic cells of side `cell_m` with PCL `VoxelGrid`'s indexing:
+//! per axis the cell is ⌊coord · (1/cell)⌋, the reciprocal computed in f32 and applied by a
+//! multiplication; cells are numbered `i + dx·(j + dy·k)` relative to the smallest occupied
+//! cell, exactly as PCL numbers voxels. The caller provides two scratch slices: one
+//! [`Slot`] per point (the points sorted by cell, then by original index) and one [`Cell`]
+//! per occupied cell (its point range, bounding box and moments), both at most
+//! [`slots_len`]`(n)` / [`cells_len`]`(n)` long. A radius query visits only the cells that
+//! meet the query ball's bounding box, one binary search per row of cells along x.
+//!
+//! Squared distances are computed as FLANN's `L2_Simple<float>` does, (q−p)ₓ² + (q−p)ᵧ² +
+//! (q−p)₂² in f32 from left to right, and a point is inside when that value is strictly
+//! less than the squared radius, so neighbour sets equal PCL's kd-tree radius search.
+
+use crate::{Error, Point};
+
+/// One point in grid order: its cell key, position and index in the original cloud.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Slot {
+    key: u64,
+    pos: [f32; 3],
+    index: u32,
+}
+
+impl Slot {
+    /// Index of this point in the cloud the grid was built from.
+    pub fn index(&self) -> u32 {
+        self.index
+    }
+
+    /// Position, metres.
+    pub fn pos(&self) -> [f32; 3] {
+        self.pos
+    }
+}
+
+/// One occupied cell: the range of its points in the slot order, their bounding box and
+/// their first and second moments about the cell's first point (f64).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Cell {
+    key: u64,
+    start: u32,
+    len: u32,
+    lo: [f32; 3],
+    hi: [f32; 3],
+    origin: [f32; 3],
+    sum: [f64; 3],
+    sq: [f64; 6],
+    label: u8,
+}
+
+impl Cell {
+    /// Number of points in the cell (at least 1).
+    pub fn len(&self) -> usize {
+        self.len as usize
+    }
+
+    /// Always false: only occupied cells are stored.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The reference point the moments are taken about (the cell's first point).
+    pub fn origin(&self) -> [f32; 3] {
+        self.origin
+    }
+
+    /// Σ (p − origin) over the cell's points.
+    pub fn sum(&self) -> [f64; 3] {
+        self.sum
+    }
+
+    /// Σ (p − origin)(p − origin)ᵀ as xx, xy, xz, yy, yz, zz.
+    pub fn second_moments(&self) -> [f64; 6] {
+        self.sq
+    }
+
+    /// A caller-defined label (0 until set with [`Grid::set_label`]).
+    pub fn label(&self) -> u8 {
+        self.label
+    }
+}
+
+/// Slots needed for a cloud of `n_points` points.
+pub const fn slots_len(n_points: usize) -> usize {
+    n_points
+}
+
+/// Cells needed in the worst case (every point in its own cell) for `n_points` points.
+pub const fn cells_len(n_points: usize) -> usize {
+    n_points
+}
+
+/// Cell coordinates beyond this magnitude are refused: the cell size is too small for the
+/// coordinates (PCL stores voxel coordinates in `int`).
+const MAX_CELL_COORD: f32 = 1.0e9;
+
+/// The grid: read access to the sorted points and the occupied cells.
+#[derive(Debug)]
+pub struct Grid<'s> {
+    slots: &'s [Slot],
+    cells: &'s mut [Cell],
+    inv: f32,
+    min: [i64; 3],
+    max: [i64; 3],
+    dims: [u64; 3],
+}
+
+/// What a radius query hands its visitor.
+#[derive(Debug, Clone, Copy)]
+pub enum Hit<'g> {
+    /// One point strictly inside the radius.
+    Point {
+        /// Index in the original cloud.
+        index: u32,
+        /// Position, metres.
+        pos: [f32; 3],
+        /// Squared distance to the query in f32 (FLANN's rounding), m².
+        sq_dist: f32,
+    },
+    /// A whole cell whose every point is inside the radius (only with `whole_cells`).
+    Cell(&'g Cell),
+}
+
+impl<'s> Grid<'s> {
+    /// Buckets `points` into cells of side `cell_m` metres, using `slots` (at least
+    /// `points.len()`) and `cells` (at least the number of occupied cells; [`cells_len`] is
+    /// always enough). Fails on an empty input, a non-finite or non-positive cell size, a
+    /// cell size so small that cell coordinates or keys overflow, more than `u32::MAX`
+    /// points, or too small buffers.
+    pub fn build(
+        points: &[Point],
+        cell_m: f32,
+        slots: &'s mut [Slot],
+        cells: &'s mut [Cell],
+    ) -> Result<Self, Error> {
+        if points.is_empty() {
+            return Err(Error::EmptyCloud);
+        }
+        if !(cell_m.is_finite() && cell_m > 0.0) {
+            return Err(Error::InvalidParameter(
+                "cell size must be finite and positive",
+            ));
+        }
+        if u32::try_from(points.len()).is_err() {
+            return Err(Error::CapacityExceeded {
+                capacity: u32::MAX as usize,
+            });
+        }
+        if slots.len() < points.len() {
+            return Err(Error::BufferTooSmall {
+                needed: points.len(),
+                got: slots.len(),
+            });
+        }
+        let inv = 1.0f32 / cell_m;
+        let mut min = [i64::MAX; 3];
+        let mut max = [i64::MIN; 3];
+        for p in points {
+            let c = cell_coords(inv, p.position())?;
+            for a in 0..3 {
+                min[a] = min[a].min(c[a]);
+                max[a] = max[a].max(c[a]);
+            }
+        }
+        let mut dims = [0u64; 3];
+        for a in 0..3 {
+            dims[a] = u64::try_from(max[a] - min[a] + 1)
+                .map_err(|_| Error::InvalidParameter("cell size too small for the cloud"))?;
+        }
+        dims[0]
+            .checked_mul(dims[1])
+            .and_then(|v| v.checked_mul(dims[2]))
+            .ok_or(Error::InvalidParameter(
+                "cell size too small for the cloud extent",
+            ))?;
+        let grid_keys = GridKeys { min, dims };
+        let slots = &mut slots[..points.len()];
+        for ((slot, p), index) in slots.iter_mut().zip(points).zip(0u32..) {
+            let c = cell_coords(inv, p.position())?;
+            let key = grid_keys
+                .key(c)
+                .ok_or(Error::InvalidParameter("cell outside the grid"))?;
+            *slot = Slot {
+                key,
+                pos: p.position(),
+                index,
+            };
+        }
+        slots.sort_unstable_by_key(|s| (s.key, s.index));
+        let n_cells = count_runs(slots);
+        if cells.len() < n_cells {
+            return Err(Error::BufferTooSmall {
+                needed: n_cells,
+                got: cells.len(),
+            });
+        }
+        let cells = &mut cells[..n_cells];
+        fill_cells(slots, cells);
+        Ok(Grid {
+            slots,
+            cells,
+            inv,
+            min,
+            max,
+            dims,
+        })
+    }
+
+    /// The points in grid order.
+    pub fn slots(&self) -> &[Slot] {
+        self.slots
+    }
+
+    /// The occupied cells in key order.
+    pub fn cells(&self) -> &[Cell] {
+        self.cells
+    }
+
+    /// The points of one cell, in original-index order.
+    pub fn points_of(&self, cell: &Cell) -> &[Slot] {
+        let start = cell.start as usize;
+        self.slots
+            .get(start..start + cell.len as usize)
+            .unwrap_or(&[])
+    }
+
+    /// Sets the label of cell number `cell` (index into [`Grid::cells`]); out-of-range
+    /// indices are ignored and reported as `false`.
+    pub fn set_label(&mut self, cell: usize, label: u8) -> bool {
+        match self.cells.get_mut(cell) {
+            Some(c) => {
+                c.label = label;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Absolute cell coordinates ⌊p · (1/cell)⌋ of a position (PCL voxel indexing), or
+    /// `None` if they overflow.
+    pub fn cell_of(&self, p: [f32; 3]) -> Option<[i64; 3]> {
+        cell_coords(self.inv, p).ok()
+    }
+
+    /// Index into [`Grid::cells`] of the occupied cell at absolute coordinates `c`, or
+    /// `None` if it is empty or outside the grid's bounds.
+    pub fn find_cell(&self, c: [i64; 3]) -> Option<usize> {
+        let key = self.keys().key(c)?;
+        let at = self.cells.partition_point(|cell| cell.key < key);
+        match self.cells.get(at) {
+            Some(cell) if cell.key == key => Some(at),
+            _ => None,
+        }
+    }
+
+    /// Calls `visit` for every point whose f32 squared distance to `q` is strictly below
+    /// `radius_sq`. With `whole_cells`, a cell whose bounding box lies safely inside the
+    /// ball is reported once as [`Hit::Cell`] instead of point by point.
+    pub fn for_each_within(
+        &self,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
+        mut visit: impl FnMut(Hit<'_>),
+    ) {
+        if !(radius_sq.is_finite() && radius_sq > 0.0) || !q.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        // Widen the searched box slightly so f32 rounding can never hide a neighbour.
+        let reach = libm::sqrtf(radius_sq) * 1.0001 + f32::MIN_POSITIVE;
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        for a in 0..3 {
+            let (Ok(l), Ok(h)) = (
+                axis_coord(self.inv, q[a] - reach),
+                axis_coord(self.inv, q[a] + reach),
+            ) else {
+                return;
+            };
+            lo[a] = l.max(self.min[a]);
+            hi[a] = h.min(self.max[a]);
+            if lo[a] > hi[a] {
+                return;
+            }
+        }
+        let keys = self.keys();
+        for k in lo[2]..=hi[2] {
+            for j in lo[1]..=hi[1] {
+                let (Some(key_lo), Some(key_hi)) =
+                    (keys.key([lo[0], j, k]), keys.key([hi[0], j, k]))
+                else {
+                    continue;
+                };
+                let first = self.cells.partition_point(|c| c.key < key_lo);
+                let row = self.cells.get(first..).unwrap_or(&[]);
+                for cell in row.iter().take_while(|c| c.key <= key_hi) {
+                    self.visit_cell(cell, q, radius_sq, whole_cells, &mut visit);
+                }
+            }
+        }
+    }
+
+    fn visit_cell(
+        &self,
+        cell: &Cell,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
+        visit: &mut impl FnMut(Hit<'_>),
+    ) {
+        let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
+        if near > f64::from(radius_sq) * 1.0001 {
+            return;
+        }
+        if whole_cells && far < f64::from(radius_sq) * 0.9999 {
+            visit(Hit::Cell(cell));
+            return;
+        }
+        for s in self.points_of(cell) {
+            let sq_dist = sq_dist_f32(q, s.pos);
+            if sq_dist < radius_sq {
+                visit(Hit::Point {
+                    index: s.index,
+                    pos: s.pos,
+                    sq_dist,
+                });
+            }
+        }
+    }
+
+    fn keys(&self) -> GridKeys {
+        GridKeys {
+            min: self.min,
+            dims: self.dims,
+        }
+    }
+}
+
+/// FLANN `L2_Simple<float>` squared distance: differences query − point, squares summed
+/// x, y, z in f32.
+pub fn sq_dist_f32(q: [f32; 3], p: [f32; 3]) -> f32 {
+    let dx = q[0] - p[0];
+    let dy = q[1] - p[1];
+    let dz = q[2] - p[2];
+    dx * dx + dy * dy + dz * dz
+}
+
+/// Linear cell numbering relative to the grid's minimum cell, PCL's `divb_mul` order.
+#[derive(Debug, Clone, Copy)]
+struct GridKeys {
+    min: [i64; 3],
+    dims: [u64; 3],
+}
+
+impl GridKeys {
+    fn key(&self, c: [i64; 3]) -> Option<u64> {
+        let rel = |a: usize| -> Option<u64> {
+            let r = u64::try_from(c[a].checked_sub(self.min[a])?).ok()?;
+            (r < self.dims[a]).then_some(r)
+        };
+        let (i, j, k) = (rel(0)?, rel(1)?, rel(2)?);
+        i.checked_add(self.dims[0].checked_mul(j.checked_add(self.dims[1].checked_mul(k)?)?)?)
+    }
+}
+
+fn axis_coord(inv: f32, v: f32) -> Result<i64, Error> {
+    let c = libm::floorf(v * inv);
+    if c.is_finite() && c.abs() <= MAX_CELL_COORD {
+        Ok(c as i64)
+    } else {
+        Err(Error::InvalidParameter(
+            "cell size too small for the coordinates",
+        ))
+    }
+}
+
+fn cell_coords(inv: f32, p: [f32; 3]) -> Result<[i64; 3], Error> {
+    Ok([
+        axis_coord(inv, p[0])?,
+        axis_coord(inv, p[1])?,
+        axis_coord(inv, p[2])?,
+    ])
+}
+
+fn count_runs(slots: &[Slot]) -> usize {
+    let mut runs = 0;
+    let mut last = None;
+    for s in slots {
+        if last != Some(s.key) {
+            runs += 1;
+            last = Some(s.key);
+        }
+    }
+    runs
+}
+
+fn fill_cells(slots: &[Slot], cells: &mut [Cell]) {
+    let mut cell_iter = cells.iter_mut();
+    let mut current: Option<&mut Cell> = None;
+    for (s, at) in slots.iter().zip(0u32..) {
+        let same = current.as_ref().is_some_and(|c| c.key == s.key);
+        if !same {
+            current = cell_iter.next();
+            if let Some(c) = current.as_deref_mut() {
+                *c = Cell {
+                    key: s.key,
+                    start: at,
+                    len: 0,
+                    lo: s.pos,
+                    hi: s.pos,
+                    origin: s.pos,
+                    ..Cell::default()
+                };
+            }
+        }
+        if let Some(c) = current.as_deref_mut() {
+            c.len += 1;
+            let d: [f64; 3] =
+                core::array::from_fn(|a| f64::from(s.pos[a]) - f64::from(c.origin[a]));
+            for a in 0..3 {
+                c.lo[a] = c.lo[a].min(s.pos[a]);
+                c.hi[a] = c.hi[a].max(s.pos[a]);
+                c.sum[a] += d[a];
+            }
+            let outer = [
+                d[0] * d[0],
+                d[0] * d[1],
+                d[0] * d[2],
+                d[1] * d[1],
+                d[1] * d[2],
+                d[2] * d[2],
+            ];
+            for (acc, v) in c.sq.iter_mut().zip(outer) {
+                *acc += v;
+            }
+        }
+    }
+}
+
+/// Smallest and largest squared distance (f64) from `q` to the box [lo, hi].
+fn box_sq_dists(q: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> (f64, f64) {
+    let mut near = 0.0;
+    let mut far = 0.0;
+    for a in 0..3 {
+        let (q, lo, hi) = (f64::from(q[a]), f64::from(lo[a]), f64::from(hi[a]));
+        let n = if q < lo {
+            lo - q
+        } else if q > hi {
+            q - hi
+        } else {
+            0.0
+        };
+        let f = (q - lo).abs().max((hi - q).abs());
+        near += n * n;
+        far += f * f;
+    }
+    (near, far)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg_points(n: usize, seed: u64, extent: f32) -> [Point; 300] {
+        let mut s = seed;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 40) as f32 / (1u64 << 24) as f32) * extent
+        };
+        let mut pts = [Point::default(); 300];
+        for p in pts.iter_mut().take(n) {
+            *p = Point::xyz(next() - 0.5 * extent, next(), next() + 0.7);
+        }
+        pts
+    }
+
+    #[test]
+    fn radius_query_equals_brute_force() {
+        let pts = lcg_points(300, 7, 0.2);
+        let mut slots = [Slot::default(); 300];
+        let mut cells = [Cell::default(); 300];
+        let grid = Grid::build(&pts, 0.03, &mut slots, &mut cells).unwrap();
+        for (qi, q) in pts.iter().enumerate().step_by(7) {
+            for whole in [false, true] {
+                let mut found = [false; 300];
+                let mut count = 0usize;
+                grid.for_each_within(q.position(), 0.03 * 0.03, whole, |hit| match hit {
+                    Hit::Point { index, sq_dist, .. } => {
+                        assert!(sq_dist < 0.0009);
+                        found[index as usize] = true;
+                        count += 1;
+                    }
+                    Hit::Cell(c) => {
+                        for s in grid.points_of(c) {
+                            found[s.index as usize] = true;
+                            count += 1;
+                        }
+                    }
+                });
+                let expected: usize = pts
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, p)| {
+                        let inside = sq_dist_f32(q.position(), p.position()) < 0.0009;
+                        assert_eq!(inside, found[*i], "query {qi} point {i}");
+                        inside
+                    })
+                    .count();
+                assert_eq!(count, expected);
+            }
+        }
+    }
+
+    #[test]
+    fn cells_follow_pcl_voxel_indexing() {
+        let pts = [
+            Point::xyz(0.0, 0.0, 0.0),
+            Point::xyz(0.049, 0.0, 0.0),
+            Point::xyz(0.051, 0.0, 0.0),
+            Point::xyz(-0.001, 0.1, 0.0),
+        ];
+        let mut slots = [Slot::default(); 4];
+        let mut cells = [Cell::default(); 4];
+        let grid = Grid::build(&pts, 0.05, &mut slots, &mut cells).unwrap();
+        assert_eq!(grid.cells().len(), 3);
+        assert_eq!(grid.cell_of([-0.001, 0.1, 0.0]), Some([-1, 2, 0]));
+        let first = grid.find_cell([0, 0, 0]).unwrap();
+        let idx: [u32; 2] = core::array::from_fn(|i| grid.points_of(&grid.cells()[first])[i].index);
+        assert_eq!(idx, [0, 1]);
+        assert_eq!(grid.cells()[first].len(), 2);
+        assert!(grid.find_cell([0, 1, 0]).is_none());
+        assert!(grid.find_cell([5, 0, 0]).is_none());
+        // Moments about the first point: x offsets 0 and 0.049.
+        let m = grid.cells()[first].second_moments();
+        assert!((m[0] - 0.049f64 * 0.049).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_parameters_and_buffers_are_errors() {
+        let pts = [Point::xyz(0.0, 0.0, 0.0), Point::xyz(1.0e30, 0.0, 0.0)];
+        let mut slots = [Slot::default(); 2];
+        let mut cells = [Cell::default(); 2];
+        assert!(Grid::build(&pts, 0.01, &mut slots, &mut cells).is_err());
+        assert!(Grid::build(&pts[..1], 0.0, &mut slots, &mut cells).is_err());
+        assert!(Grid::build(&pts[..1], f32::NAN, &mut slots, &mut cells).is_err());
+        assert_eq!(
+            Grid::build(&[], 0.1, &mut slots, &mut cells).err(),
+            Some(Error::EmptyCloud)
+        );
+        let mut one = [Slot::default(); 1];
+        let two = [Point::xyz(0.0, 0.0, 0.0), Point::xyz(1.0, 0.0, 0.0)];
+        assert_eq!(
+            Grid::build(&two, 0.1, &mut one, &mut cells).err(),
+            Some(Error::BufferTooSmall { needed: 2, got: 1 })
+        );
+        let mut no_cells = [Cell::default(); 1];
+        assert_eq!(
+            Grid::build(&two, 0.1, &mut slots, &mut no_cells).err(),
+            Some(Error::BufferTooSmall { needed: 2, got: 1 })
+        );
+    }
+}
