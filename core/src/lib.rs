@@ -11,12 +11,22 @@
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+#[cfg(test)]
+extern crate std;
+
+pub mod agent;
 pub mod cloud;
 pub mod descriptor;
 pub mod distance;
+pub mod ensemble;
 pub mod eigen;
 pub mod error;
 pub mod frame;
+pub mod knn;
+pub mod labels;
+pub mod learner;
+pub mod memory;
+pub mod persist;
 pub mod glibc_rand;
 pub mod spatial;
 

@@ -1,0 +1,343 @@
+//! The lifelong learning agent (paper §3.2 and §4.5): an ensemble of learners with a
+//! category name table, taught, asked and corrected by a user, never retrained.
+//!
+//! `teach(label, views)` stores every view in every member; `ask(view)` lets each member
+//! answer by k-NN and the ensemble vote; `correct(view, true_label)` stores the view under
+//! its true label. In self-supervised mode an object that every member judges *unknown*
+//! becomes a new category "category m+1", which the user can rename later.
+
+use crate::{
+    Error,
+    ensemble::{self, Verdict},
+    knn::Answer,
+    labels::{CategoryId, Labels},
+    learner::Member,
+};
+use core::fmt::Write;
+use serde::{Deserialize, Serialize};
+
+/// Most members an ensemble may have.
+pub const MAX_MEMBERS: usize = 8;
+
+/// Agent-wide settings, saved with its state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct AgentConfig {
+    /// When true, an object judged unknown by every member becomes a new category
+    /// "category m+1" (paper §3.2).
+    pub self_supervised: bool,
+}
+
+/// A collection of ensemble members. Implemented for slices and arrays of
+/// `&mut dyn Member<V>`; a host can implement it for its own owning collection.
+pub trait Members<V> {
+    /// The member type (usually `dyn Member<V>`).
+    type Member: Member<V> + ?Sized;
+    /// Number of members.
+    fn count(&self) -> usize;
+    /// Member `i`.
+    fn get(&self, i: usize) -> Option<&Self::Member>;
+    /// Member `i`, mutable.
+    fn get_mut(&mut self, i: usize) -> Option<&mut Self::Member>;
+}
+
+impl<'a, V> Members<V> for [&'a mut dyn Member<V>] {
+    type Member = dyn Member<V> + 'a;
+    fn count(&self) -> usize {
+        self.len()
+    }
+    fn get(&self, i: usize) -> Option<&Self::Member> {
+        <[_]>::get(self, i).map(|m| &**m)
+    }
+    fn get_mut(&mut self, i: usize) -> Option<&mut Self::Member> {
+        <[_]>::get_mut(self, i).map(|m| &mut **m)
+    }
+}
+
+impl<'a, V, const L: usize> Members<V> for [&'a mut dyn Member<V>; L] {
+    type Member = dyn Member<V> + 'a;
+    fn count(&self) -> usize {
+        L
+    }
+    fn get(&self, i: usize) -> Option<&Self::Member> {
+        self.as_slice().get(i).map(|m| &**m)
+    }
+    fn get_mut(&mut self, i: usize) -> Option<&mut Self::Member> {
+        self.as_mut_slice().get_mut(i).map(|m| &mut **m)
+    }
+}
+
+/// The result of [`Agent::ask`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recognition {
+    /// The ensemble's vote.
+    pub verdict: Verdict,
+    /// Each member's own answer, in member order.
+    pub answers: heapless::Vec<Answer, MAX_MEMBERS>,
+    /// In self-supervised mode: the category created for this unknown object.
+    pub new_category: Option<CategoryId>,
+}
+
+/// The agent: members `M` over views `V`, up to `C` categories with names of up to `NAME`
+/// bytes.
+pub struct Agent<V, M, const C: usize, const NAME: usize> {
+    members: M,
+    labels: Labels<C, NAME>,
+    config: AgentConfig,
+    _view: core::marker::PhantomData<fn(&V)>,
+}
+
+impl<V, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
+    /// An agent that knows nothing yet. Fails with more than [`MAX_MEMBERS`] or no members.
+    pub fn new(members: M, config: AgentConfig) -> Result<Self, Error> {
+        if members.count() == 0 || members.count() > MAX_MEMBERS {
+            return Err(Error::InvalidParameter("an agent needs 1 to 8 members"));
+        }
+        Ok(Agent { members, labels: Labels::new(), config, _view: core::marker::PhantomData })
+    }
+
+    /// The category names.
+    pub fn labels(&self) -> &Labels<C, NAME> {
+        &self.labels
+    }
+
+    /// The settings.
+    pub fn config(&self) -> AgentConfig {
+        self.config
+    }
+
+    /// The members.
+    pub fn members(&self) -> &M {
+        &self.members
+    }
+
+    /// The members, mutable (e.g. to change a member's k or threshold).
+    pub fn members_mut(&mut self) -> &mut M {
+        &mut self.members
+    }
+
+    /// Teaches `views` as instances of the category `name` (created when new). All or
+    /// nothing: when any view cannot be described or stored, every member is rolled back and
+    /// a category created by this call is removed again.
+    pub fn teach(&mut self, name: &str, views: &[V]) -> Result<CategoryId, Error> {
+        let existed = self.labels.find(name);
+        let id = self.labels.get_or_insert(name)?;
+        let mut before: heapless::Vec<usize, MAX_MEMBERS> = heapless::Vec::new();
+        for i in 0..self.members.count() {
+            let len = self.members.get(i).map_or(0, |m| m.storage().len());
+            before.push(len).map_err(|_| Error::CapacityExceeded { capacity: MAX_MEMBERS })?;
+        }
+        let result = self.store_all(id, views);
+        if result.is_err() {
+            for (i, &len) in before.iter().enumerate() {
+                if let Some(m) = self.members.get_mut(i) {
+                    m.storage_mut().truncate(len);
+                }
+            }
+            if existed.is_none() {
+                self.labels.undo_insert(id);
+            }
+        }
+        result.map(|()| id)
+    }
+
+    fn store_all(&mut self, id: CategoryId, views: &[V]) -> Result<(), Error> {
+        for i in 0..self.members.count() {
+            let remaining = self.members.get(i).and_then(|m| m.storage().remaining());
+            if let Some(free) = remaining.filter(|&free| free < views.len()) {
+                let capacity = self.members.get(i).map_or(0, |m| m.storage().len()) + free;
+                return Err(Error::CapacityExceeded { capacity });
+            }
+        }
+        for view in views {
+            for i in 0..self.members.count() {
+                let m = self.members.get_mut(i).ok_or(Error::InvalidParameter("member"))?;
+                m.describe(view)?;
+                m.store_described(id)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Recognises `view`: every member answers by k-NN, the ensemble votes. In self-supervised
+    /// mode an object no member recognises is stored as a new category "category m+1".
+    pub fn ask(&mut self, view: &V) -> Result<Recognition, Error> {
+        let mut answers: heapless::Vec<Answer, MAX_MEMBERS> = heapless::Vec::new();
+        for i in 0..self.members.count() {
+            let m = self.members.get_mut(i).ok_or(Error::InvalidParameter("member"))?;
+            m.describe(view)?;
+            let answer = m.answer_described()?;
+            answers.push(answer).map_err(|_| Error::CapacityExceeded { capacity: MAX_MEMBERS })?;
+        }
+        let verdict = ensemble::vote(&answers);
+        let mut new_category = None;
+        if verdict.label.is_none() && self.config.self_supervised {
+            let mut name: heapless::String<NAME> = heapless::String::new();
+            write!(name, "category {}", self.labels.len() + 1).map_err(|_| Error::InvalidName)?;
+            new_category = Some(self.teach(&name, core::slice::from_ref(view))?);
+        }
+        Ok(Recognition { verdict, answers, new_category })
+    }
+
+    /// Stores `view` under its true category `name` (created when new): the user's correction
+    /// after a wrong answer.
+    pub fn correct(&mut self, view: &V, name: &str) -> Result<CategoryId, Error> {
+        self.teach(name, core::slice::from_ref(view))
+    }
+
+    /// Renames a category, e.g. "category 3" to "mug".
+    pub fn rename(&mut self, id: CategoryId, name: &str) -> Result<(), Error> {
+        self.labels.rename(id, name)
+    }
+
+    /// Forgets a category and every stored instance of it; returns how many instances went.
+    pub fn forget_category(&mut self, id: CategoryId) -> Result<usize, Error> {
+        self.labels.remove(id)?;
+        let mut removed = 0;
+        for i in 0..self.members.count() {
+            if let Some(m) = self.members.get_mut(i) {
+                removed += m.storage_mut().forget_category(id);
+            }
+        }
+        Ok(removed)
+    }
+
+    /// Forgets every category and instance.
+    pub fn clear(&mut self) {
+        self.labels.clear();
+        for i in 0..self.members.count() {
+            if let Some(m) = self.members.get_mut(i) {
+                m.storage_mut().truncate(0);
+            }
+        }
+    }
+
+    /// Saves the whole state into `buf` (see [`crate::persist`]); returns the bytes written.
+    pub fn save(&self, buf: &mut [u8]) -> Result<usize, Error> {
+        crate::persist::save(self, buf)
+    }
+
+    /// Bytes [`Agent::save`] needs.
+    pub fn saved_len(&self) -> Result<usize, Error> {
+        crate::persist::saved_len(self)
+    }
+
+    /// Replaces the state by a saved one; on any error the agent is unchanged.
+    pub fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        crate::persist::load(self, bytes)
+    }
+
+    pub(crate) fn parts_mut(&mut self) -> (&mut M, &mut Labels<C, NAME>, &mut AgentConfig) {
+        (&mut self.members, &mut self.labels, &mut self.config)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::{
+        distance::Distance,
+        knn::KnnParams,
+        learner::{Learner, Representation},
+        memory::FixedMemory,
+    };
+
+    /// A representation for tests: the view is its own 2-d feature vector, or fails on NaN.
+    pub(crate) struct Identity;
+
+    impl Representation<[f32; 2]> for Identity {
+        fn name(&self) -> &str {
+            "identity"
+        }
+        fn dim(&self) -> usize {
+            2
+        }
+        fn describe(&mut self, view: &[f32; 2], out: &mut [f32]) -> Result<(), Error> {
+            if view.iter().any(|v| v.is_nan()) {
+                return Err(Error::NonFinitePoint { index: 0 });
+            }
+            out.copy_from_slice(view);
+            Ok(())
+        }
+    }
+
+    pub(crate) type TestLearner = Learner<Identity, FixedMemory<8, 2>, [f32; 2]>;
+
+    pub(crate) fn learner(threshold: Option<f32>) -> TestLearner {
+        let params = KnnParams { k: 3, distance: Distance::Euclidean, unknown_threshold: threshold };
+        Learner::new(Identity, FixedMemory::new(), params, [0.0; 2]).unwrap()
+    }
+
+    const CUPS: [[f32; 2]; 3] = [[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]];
+    const BOWLS: [[f32; 2]; 3] = [[5.0, 5.0], [5.1, 5.0], [5.0, 5.1]];
+
+    #[test]
+    fn teach_ask_correct() {
+        let (mut a, mut b) = (learner(None), learner(None));
+        let members: [&mut dyn Member<[f32; 2]>; 2] = [&mut a, &mut b];
+        let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
+        let cup = agent.teach("cup", &CUPS).unwrap();
+        let bowl = agent.teach("bowl", &BOWLS).unwrap();
+        let r = agent.ask(&[0.05, 0.05]).unwrap();
+        assert_eq!(r.verdict.label, Some(cup));
+        assert_eq!(r.verdict.votes, 2);
+        assert_eq!(r.answers.len(), 2);
+        assert_eq!(r.answers[0].votes, 3);
+        assert_eq!(agent.ask(&[4.9, 5.0]).unwrap().verdict.label, Some(bowl));
+        // A view between both, nearer the bowls, that the user says is a cup.
+        assert_eq!(agent.correct(&[3.0, 3.0], "cup").unwrap(), cup);
+        assert_eq!(agent.members().get(0).unwrap().storage().count(cup), 4);
+        assert_eq!(agent.labels().name(bowl), Some("bowl"));
+    }
+
+    #[test]
+    fn failed_teach_changes_nothing() {
+        let mut a = learner(None);
+        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
+        agent.teach("cup", &CUPS).unwrap();
+        // Second view fails to describe: the first must not stay stored, "mug" not created.
+        assert!(agent.teach("mug", &[[1.0, 1.0], [f32::NAN, 0.0]]).is_err());
+        assert_eq!(agent.members().get(0).unwrap().storage().len(), 3);
+        assert_eq!(agent.labels().find("mug"), None);
+        assert_eq!(agent.labels().len(), 1);
+        // Too many views for the memory (8): refused up front.
+        let nine = [[1.0, 1.0]; 9];
+        assert_eq!(agent.teach("cup", &nine), Err(Error::CapacityExceeded { capacity: 8 }));
+        assert_eq!(agent.members().get(0).unwrap().storage().len(), 3);
+        // The next new category gets the next id.
+        assert_eq!(agent.teach("mug", &[[2.0, 2.0]]).unwrap(), CategoryId(1));
+    }
+
+    #[test]
+    fn self_supervised_creates_and_renames_categories() {
+        let mut a = learner(Some(1.0));
+        a.params.k = 1; // a new category starts with a single view
+        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let config = AgentConfig { self_supervised: true };
+        let mut agent: Agent<_, _, 4, 16> = Agent::new(members, config).unwrap();
+        agent.teach("cup", &CUPS).unwrap();
+        let r = agent.ask(&[9.0, 9.0]).unwrap();
+        assert_eq!(r.verdict.label, None);
+        let new = r.new_category.unwrap();
+        assert_eq!(agent.labels().name(new), Some("category 2"));
+        // Known now: the next similar object is recognised as it.
+        assert_eq!(agent.ask(&[9.0, 9.1]).unwrap().verdict.label, Some(new));
+        agent.rename(new, "plate").unwrap();
+        assert_eq!(agent.labels().find("plate"), Some(new));
+        // A cup is still a cup and creates nothing.
+        let r = agent.ask(&[0.0, 0.05]).unwrap();
+        assert_eq!((r.verdict.label.is_some(), r.new_category), (true, None));
+    }
+
+    #[test]
+    fn forget_category() {
+        let mut a = learner(None);
+        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
+        let cup = agent.teach("cup", &CUPS).unwrap();
+        let bowl = agent.teach("bowl", &BOWLS).unwrap();
+        assert_eq!(agent.forget_category(cup), Ok(3));
+        assert_eq!(agent.ask(&[0.0, 0.0]).unwrap().verdict.label, Some(bowl));
+        assert_eq!(agent.forget_category(cup), Err(Error::UnknownCategory));
+    }
+}

@@ -1,0 +1,109 @@
+//! An instance-based learner (paper §3.2): one representation, its instance memory, a
+//! distance function and k. The agent drives learners through the object-safe [`Member`]
+//! trait, so one ensemble can mix fixed-capacity and host memories and any representation.
+
+use crate::{
+    Error,
+    knn::{self, Answer, KnnParams},
+    labels::CategoryId,
+    memory::{EvictionPolicy, Storage},
+};
+
+/// Turns an object view of type `V` into a feature vector of fixed dimension.
+pub trait Representation<V> {
+    /// Short lower-case name (`good`, `esf`, `vfh`, `grsd`, `deep`, ...), stored in saved
+    /// states so a memory is never loaded into the wrong representation.
+    fn name(&self) -> &str;
+    /// Length of the feature vector.
+    fn dim(&self) -> usize;
+    /// Writes the features of `view` into `out` (length [`Representation::dim`]).
+    fn describe(&mut self, view: &V, out: &mut [f32]) -> Result<(), Error>;
+}
+
+/// What the agent needs of an ensemble member; implemented by [`Learner`].
+pub trait Member<V> {
+    /// The representation's name.
+    fn name(&self) -> &str;
+    /// Computes the features of `view` into the learner's query buffer.
+    fn describe(&mut self, view: &V) -> Result<(), Error>;
+    /// Stores the features last computed by [`Member::describe`] under `label`.
+    fn store_described(&mut self, label: CategoryId) -> Result<(), Error>;
+    /// Recognises the features last computed by [`Member::describe`].
+    fn answer_described(&self) -> Result<Answer, Error>;
+    /// The instance memory.
+    fn storage(&self) -> &dyn Storage;
+    /// The instance memory, mutable (forgetting, loading, rolling back).
+    fn storage_mut(&mut self) -> &mut dyn Storage;
+    /// The k-NN settings.
+    fn knn(&self) -> &KnnParams;
+    /// The k-NN settings, mutable (e.g. when loading a saved state).
+    fn knn_mut(&mut self) -> &mut KnnParams;
+    /// What happens when the memory is full.
+    fn eviction(&self) -> EvictionPolicy;
+    /// Changes what happens when the memory is full.
+    fn set_eviction(&mut self, policy: EvictionPolicy);
+}
+
+/// A learner over representation `R`, memory `S` and a query buffer `B`
+/// (`[f32; D]` on firmware, `Vec<f32>` on a host), of length `R::dim()`.
+#[derive(Debug, Clone)]
+pub struct Learner<R, S, B> {
+    /// The representation.
+    pub representation: R,
+    /// The instance memory.
+    pub memory: S,
+    /// k, distance function and unknown threshold.
+    pub params: KnnParams,
+    /// What happens when the memory is full.
+    pub eviction: EvictionPolicy,
+    query: B,
+}
+
+impl<R, S: Storage, B: AsRef<[f32]> + AsMut<[f32]>> Learner<R, S, B> {
+    /// A learner; `query` must have the memory's dimension.
+    pub fn new(representation: R, memory: S, params: KnnParams, query: B) -> Result<Self, Error> {
+        let got = query.as_ref().len();
+        if got != memory.dim() {
+            return Err(Error::DimensionMismatch { expected: memory.dim(), got });
+        }
+        Ok(Learner { representation, memory, params, eviction: EvictionPolicy::Never, query })
+    }
+}
+
+impl<V, R, S, B> Member<V> for Learner<R, S, B>
+where
+    R: Representation<V>,
+    S: Storage,
+    B: AsRef<[f32]> + AsMut<[f32]>,
+{
+    fn name(&self) -> &str {
+        self.representation.name()
+    }
+    fn describe(&mut self, view: &V) -> Result<(), Error> {
+        self.representation.describe(view, self.query.as_mut())
+    }
+    fn store_described(&mut self, label: CategoryId) -> Result<(), Error> {
+        self.eviction.push(&mut self.memory, label, self.query.as_ref())
+    }
+    fn answer_described(&self) -> Result<Answer, Error> {
+        knn::classify(&self.memory, self.query.as_ref(), &self.params)
+    }
+    fn storage(&self) -> &dyn Storage {
+        &self.memory
+    }
+    fn storage_mut(&mut self) -> &mut dyn Storage {
+        &mut self.memory
+    }
+    fn knn(&self) -> &KnnParams {
+        &self.params
+    }
+    fn knn_mut(&mut self) -> &mut KnnParams {
+        &mut self.params
+    }
+    fn eviction(&self) -> EvictionPolicy {
+        self.eviction
+    }
+    fn set_eviction(&mut self, policy: EvictionPolicy) {
+        self.eviction = policy;
+    }
+}

@@ -1,0 +1,229 @@
+//! Instance memories: the stored views of every category for one representation
+//! (paper §3.2, spec `protocol.md` §3.1).
+//!
+//! The learning logic (k-NN, voting, the agent) is written once over the [`Storage`] trait.
+//! [`FixedMemory`] is the heap-free implementation with const-generic capacity `N` and
+//! dimension `D`, for firmware; the std adapter adds a Vec-backed one for hosts.
+
+use crate::{Error, labels::CategoryId};
+
+/// A store of (category, feature vector) instances, all of dimension [`Storage::dim`], in
+/// insertion order.
+pub trait Storage {
+    /// Dimension of every stored vector.
+    fn dim(&self) -> usize;
+    /// Number of stored instances.
+    fn len(&self) -> usize;
+    /// True when nothing is stored.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Maximum number of instances, `None` when only the host's memory limits it.
+    fn capacity(&self) -> Option<usize>;
+    /// The instance at `index` (insertion order).
+    fn instance(&self, index: usize) -> Option<(CategoryId, &[f32])>;
+    /// Appends an instance. Fails, changing nothing, with [`Error::DimensionMismatch`] on a
+    /// wrong length or [`Error::CapacityExceeded`] when full.
+    fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error>;
+    /// Appends an instance whose features are `dim` little-endian f32 values (a saved
+    /// state's record). Fails like [`Storage::push`], and on a wrong byte length.
+    fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error>;
+    /// Removes the instance at `index`, keeping the order of the others.
+    fn remove(&mut self, index: usize) -> Result<(), Error>;
+    /// Keeps only the first `len` instances (used to roll back a failed multi-view teach).
+    fn truncate(&mut self, len: usize);
+    /// Removes every instance of `label` and returns how many there were.
+    fn forget_category(&mut self, label: CategoryId) -> usize {
+        let mut removed = 0;
+        let mut i = 0;
+        while let Some((l, _)) = self.instance(i) {
+            if l == label && self.remove(i).is_ok() {
+                removed += 1;
+            } else {
+                i += 1;
+            }
+        }
+        removed
+    }
+    /// Number of stored instances of `label`.
+    fn count(&self, label: CategoryId) -> usize {
+        (0..self.len()).filter(|&i| matches!(self.instance(i), Some((l, _)) if l == label)).count()
+    }
+    /// Free slots left, `None` when unbounded.
+    fn remaining(&self) -> Option<usize> {
+        self.capacity().map(|c| c.saturating_sub(self.len()))
+    }
+}
+
+/// What to do when a bounded memory is full and a new instance arrives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum EvictionPolicy {
+    /// Refuse the new instance with [`Error::CapacityExceeded`]; nothing is lost.
+    #[default]
+    Never,
+    /// Drop the oldest instance of the category that has the most instances, then store.
+    OldestOfLargestCategory,
+}
+
+impl EvictionPolicy {
+    /// Stores `features` under `label` in `storage`, evicting first if the policy says so.
+    pub fn push<S: Storage + ?Sized>(
+        self,
+        storage: &mut S,
+        label: CategoryId,
+        features: &[f32],
+    ) -> Result<(), Error> {
+        if features.len() != storage.dim() {
+            return Err(Error::DimensionMismatch { expected: storage.dim(), got: features.len() });
+        }
+        if self == EvictionPolicy::OldestOfLargestCategory && storage.remaining() == Some(0) {
+            if let Some(victim) = oldest_of_largest(storage) {
+                storage.remove(victim)?;
+            }
+        }
+        storage.push(label, features)
+    }
+}
+
+/// Index of the oldest instance of the most populous category (lowest id on ties).
+fn oldest_of_largest<S: Storage + ?Sized>(storage: &S) -> Option<usize> {
+    let mut best: Option<(usize, CategoryId, usize)> = None; // (count, label, first index)
+    for i in 0..storage.len() {
+        let Some((label, _)) = storage.instance(i) else { continue };
+        let is_first = (0..i).all(|j| !matches!(storage.instance(j), Some((l, _)) if l == label));
+        if !is_first {
+            continue;
+        }
+        let count = storage.count(label);
+        if best.is_none_or(|(c, l, _)| count > c || (count == c && label < l)) {
+            best = Some((count, label, i));
+        }
+    }
+    best.map(|(_, _, index)| index)
+}
+
+/// A heap-free memory of at most `N` instances of dimension `D`:
+/// `N · (4·D + 2)` bytes plus two lengths, all inline.
+#[derive(Debug, Clone)]
+pub struct FixedMemory<const N: usize, const D: usize> {
+    labels: heapless::Vec<CategoryId, N>,
+    features: heapless::Vec<[f32; D], N>,
+}
+
+impl<const N: usize, const D: usize> FixedMemory<N, D> {
+    /// An empty memory.
+    pub const fn new() -> Self {
+        FixedMemory { labels: heapless::Vec::new(), features: heapless::Vec::new() }
+    }
+}
+
+impl<const N: usize, const D: usize> Default for FixedMemory<N, D> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize, const D: usize> Storage for FixedMemory<N, D> {
+    fn dim(&self) -> usize {
+        D
+    }
+    fn len(&self) -> usize {
+        self.labels.len()
+    }
+    fn capacity(&self) -> Option<usize> {
+        Some(N)
+    }
+    fn instance(&self, index: usize) -> Option<(CategoryId, &[f32])> {
+        Some((*self.labels.get(index)?, self.features.get(index)?.as_slice()))
+    }
+    fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
+        let row: [f32; D] = features
+            .try_into()
+            .map_err(|_| Error::DimensionMismatch { expected: D, got: features.len() })?;
+        if self.labels.is_full() {
+            return Err(Error::CapacityExceeded { capacity: N });
+        }
+        self.features.push(row).map_err(|_| Error::CapacityExceeded { capacity: N })?;
+        self.labels.push(label).map_err(|_| Error::CapacityExceeded { capacity: N })
+    }
+    fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
+        let mut row = [0.0f32; D];
+        let chunks = bytes.chunks_exact(4);
+        if bytes.len() != 4 * D {
+            return Err(Error::DimensionMismatch { expected: D, got: bytes.len() / 4 });
+        }
+        for (slot, chunk) in row.iter_mut().zip(chunks) {
+            let word: [u8; 4] = chunk.try_into().map_err(|_| Error::Malformed("f32 record"))?;
+            *slot = f32::from_le_bytes(word);
+        }
+        self.push(label, &row)
+    }
+    fn remove(&mut self, index: usize) -> Result<(), Error> {
+        if index >= self.labels.len() {
+            return Err(Error::InvalidParameter("instance index out of range"));
+        }
+        self.labels.remove(index);
+        self.features.remove(index);
+        Ok(())
+    }
+    fn truncate(&mut self, len: usize) {
+        self.labels.truncate(len);
+        self.features.truncate(len);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const A: CategoryId = CategoryId(0);
+    const B: CategoryId = CategoryId(1);
+
+    #[test]
+    fn full_memory_refuses_and_changes_nothing() {
+        let mut m: FixedMemory<2, 2> = FixedMemory::new();
+        m.push(A, &[1.0, 0.0]).unwrap();
+        m.push(B, &[0.0, 1.0]).unwrap();
+        assert_eq!(m.push(A, &[0.5, 0.5]), Err(Error::CapacityExceeded { capacity: 2 }));
+        assert_eq!(m.len(), 2);
+        assert_eq!(m.instance(0), Some((A, &[1.0f32, 0.0][..])));
+        assert_eq!(m.instance(1), Some((B, &[0.0f32, 1.0][..])));
+        let never = EvictionPolicy::Never;
+        assert_eq!(never.push(&mut m, A, &[0.5, 0.5]), Err(Error::CapacityExceeded { capacity: 2 }));
+        assert_eq!(m.len(), 2);
+    }
+
+    #[test]
+    fn wrong_dimension_is_refused() {
+        let mut m: FixedMemory<2, 3> = FixedMemory::new();
+        assert_eq!(m.push(A, &[1.0]), Err(Error::DimensionMismatch { expected: 3, got: 1 }));
+        assert!(m.is_empty());
+    }
+
+    #[test]
+    fn forget_instance_and_category() {
+        let mut m: FixedMemory<4, 1> = FixedMemory::new();
+        for (l, v) in [(A, 1.0), (B, 2.0), (A, 3.0), (B, 4.0)] {
+            m.push(l, &[v]).unwrap();
+        }
+        m.remove(0).unwrap();
+        assert_eq!(m.instance(0), Some((B, &[2.0f32][..])));
+        assert!(m.remove(9).is_err());
+        assert_eq!(m.forget_category(B), 2);
+        assert_eq!(m.len(), 1);
+        assert_eq!(m.instance(0), Some((A, &[3.0f32][..])));
+        assert_eq!(m.count(A), 1);
+    }
+
+    #[test]
+    fn eviction_policy_drops_oldest_of_largest_category() {
+        let mut m: FixedMemory<3, 1> = FixedMemory::new();
+        for (l, v) in [(B, 1.0), (A, 2.0), (A, 3.0)] {
+            m.push(l, &[v]).unwrap();
+        }
+        EvictionPolicy::OldestOfLargestCategory.push(&mut m, B, &[4.0]).unwrap();
+        // A had two instances: its oldest (2.0) went.
+        let values: heapless::Vec<f32, 3> = (0..3).filter_map(|i| m.instance(i)).map(|(_, f)| f[0]).collect();
+        assert_eq!(values.as_slice(), &[1.0, 3.0, 4.0]);
+    }
+}
