@@ -6,8 +6,8 @@
 //! multiplication; cells are numbered `i + dx·(j + dy·k)` relative to the smallest occupied
 //! cell, exactly as PCL numbers voxels. The caller provides two scratch slices: one
 //! [`Slot`] per point (the points sorted by cell, then by original index) and one [`Cell`]
-//! per occupied cell (its point range, bounding box and moments), both at most
-//! [`slots_len`]`(n)` / [`cells_len`]`(n)` long. A radius query visits only the cells that
+//! per occupied cell (its point range, bounding box and moments), both
+//! [`scratch_len`]`(n)` long. A radius query visits only the cells that
 //! meet the query ball's bounding box, one binary search per row of cells along x.
 //!
 //! Squared distances are computed as FLANN's `L2_Simple<float>` does, (q−p)ₓ² + (q−p)ᵧ² +
@@ -83,13 +83,10 @@ impl Cell {
     }
 }
 
-/// Slots needed for a cloud of `n_points` points.
-pub const fn slots_len(n_points: usize) -> usize {
-    n_points
-}
-
-/// Cells needed in the worst case (every point in its own cell) for `n_points` points.
-pub const fn cells_len(n_points: usize) -> usize {
+/// Length of each of the two scratch slices (slots and cells) that a grid over
+/// `n_points` points needs: one slot per point, and in the worst case (every point in its
+/// own cell) one cell per point.
+pub const fn scratch_len(n_points: usize) -> usize {
     n_points
 }
 
@@ -126,7 +123,7 @@ pub enum Hit<'g> {
 
 impl<'s> Grid<'s> {
     /// Buckets `points` into cells of side `cell_m` metres, using `slots` (at least
-    /// `points.len()`) and `cells` (at least the number of occupied cells; [`cells_len`] is
+    /// `points.len()`) and `cells` (at least the number of occupied cells; [`scratch_len`] is
     /// always enough). Fails on an empty input, a non-finite or non-positive cell size, a
     /// cell size so small that cell coordinates or keys overflow, more than `u32::MAX`
     /// points, or too small buffers.
