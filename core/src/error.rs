@@ -70,6 +70,11 @@ pub enum Error {
     /// A saved state passed its checksum but its body does not decode, or does not fit the
     /// agent it is loaded into (different representations, dimensions or capacities).
     Malformed(&'static str),
+    /// An intermediate value became NaN or infinite (for example a covariance of coordinates so
+    /// large that their squares overflow f32); the string names the quantity.
+    NonFiniteValue(&'static str),
+    /// An iterative numerical method did not converge; the string names it.
+    NoConvergence(&'static str),
 }
 
 impl fmt::Display for Error {
@@ -107,6 +112,8 @@ impl fmt::Display for Error {
             }
             Error::ChecksumMismatch => write!(f, "agent state corrupted (checksum mismatch)"),
             Error::Malformed(what) => write!(f, "agent state malformed: {what}"),
+            Error::NonFiniteValue(what) => write!(f, "{what} is not finite"),
+            Error::NoConvergence(what) => write!(f, "{what} did not converge"),
         }
     }
 }

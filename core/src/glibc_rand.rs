@@ -1,0 +1,169 @@
+//! A bit-exact re-implementation of glibc's `srand`/`rand` (the default `TYPE_3` additive
+//! feedback generator), so that ESF can draw exactly the triangles PCL 1.13 draws for a given
+//! seed (spec `descriptors.md` §2.2, §2.5).
+//!
+//! The generator, restated from the spec: r₀ = seed (1 if the seed is 0);
+//! rᵢ = 16807·rᵢ₋₁ mod (2³¹ − 1) for i = 1..30, computed with Schrage's method on signed
+//! 32-bit words; r₃₁..r₃₃ = r₀..r₂; afterwards rᵢ = rᵢ₋₃₁ + rᵢ₋₃ (mod 2³²). The first 310
+//! values of the recurrence are discarded and every output is rᵢ >> 1, a number in
+//! 0..=`RAND_MAX`.
+
+/// The largest value [`GlibcRand::next`] returns (glibc's `RAND_MAX`, 2³¹ − 1).
+pub const RAND_MAX: u32 = 0x7fff_ffff;
+
+/// Degree of the feedback polynomial: the number of state words.
+const DEGREE: usize = 31;
+/// Separation of the two taps: rᵢ = rᵢ₋₃₁ + rᵢ₋₃.
+const SEPARATION: usize = 3;
+/// Outputs glibc throws away after seeding (10 × degree).
+const DISCARD: usize = 310;
+
+/// glibc's `rand()` state after `srand(seed)`. Deterministic, `Copy`, 128 bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GlibcRand {
+    /// The last 31 values of the recurrence, as a ring indexed by `i mod 31`.
+    ring: [u32; DEGREE],
+    /// `i mod 31` for the next value rᵢ to produce.
+    next_slot: usize,
+}
+
+impl GlibcRand {
+    /// The generator after `srand(seed)`; its first [`next`](Self::next) equals glibc's first
+    /// `rand()`.
+    pub fn new(seed: u32) -> Self {
+        let mut ring = [0u32; DEGREE];
+        // glibc stores the seed in a signed 32-bit word and runs Schrage's method on it.
+        let mut word: i64 = if seed == 0 { 1 } else { i64::from(seed as i32) };
+        let mut slots = ring.iter_mut();
+        if let Some(first) = slots.next() {
+            *first = word as u32;
+        }
+        for slot in slots {
+            let hi = word / 127_773;
+            let lo = word % 127_773;
+            word = 16_807 * lo - 2_836 * hi;
+            if word < 0 {
+                word += 2_147_483_647;
+            }
+            *slot = word as u32;
+        }
+        // r₃₁..r₃₃ = r₀..r₂ occupy the ring slots 0..2 unchanged, so the recurrence resumes at
+        // i = 34, slot 3.
+        let mut rng = GlibcRand {
+            ring,
+            next_slot: SEPARATION,
+        };
+        for _ in 0..DISCARD {
+            rng.step();
+        }
+        rng
+    }
+
+    /// Produces rᵢ = rᵢ₋₃₁ + rᵢ₋₃ and advances.
+    fn step(&mut self) -> u32 {
+        // Both indices are reduced mod 31, so they are always inside the 31-word ring.
+        let slot = self.next_slot % DEGREE;
+        let tap = (slot + DEGREE - SEPARATION) % DEGREE;
+        let value = self.ring[slot].wrapping_add(self.ring[tap]);
+        self.ring[slot] = value;
+        self.next_slot = (slot + 1) % DEGREE;
+        value
+    }
+
+    /// The next `rand()` value, in 0..=[`RAND_MAX`].
+    pub fn next(&mut self) -> u32 {
+        self.step() >> 1
+    }
+
+    /// `rand() % n` as C computes it for an unsigned `n` (PCL's index draw); `None` if `n` is 0.
+    pub fn below(&mut self, n: usize) -> Option<usize> {
+        let r = self.next() as usize;
+        r.checked_rem(n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// First five outputs and the 1001st, printed by glibc 2.36 (`srand(s); rand()…`).
+    #[test]
+    fn matches_glibc_sequences() {
+        let cases: [(u32, [u32; 5], u32); 5] = [
+            (
+                1_704_067_200,
+                [
+                    210_605_187,
+                    807_048_324,
+                    1_478_550_092,
+                    1_558_158_420,
+                    1_595_864_916,
+                ],
+                1_718_510_291,
+            ),
+            (
+                0,
+                [
+                    1_804_289_383,
+                    846_930_886,
+                    1_681_692_777,
+                    1_714_636_915,
+                    1_957_747_793,
+                ],
+                981_914_693,
+            ),
+            (
+                1,
+                [
+                    1_804_289_383,
+                    846_930_886,
+                    1_681_692_777,
+                    1_714_636_915,
+                    1_957_747_793,
+                ],
+                981_914_693,
+            ),
+            (
+                42,
+                [
+                    71_876_166,
+                    708_592_740,
+                    1_483_128_881,
+                    907_283_241,
+                    442_951_012,
+                ],
+                1_963_050_744,
+            ),
+            (
+                u32::MAX,
+                [
+                    254_925_627,
+                    1_205_188_300,
+                    366_127_624,
+                    1_401_405_153,
+                    76_053_476,
+                ],
+                1_216_673_817,
+            ),
+        ];
+        for (seed, first, thousand_and_first) in cases {
+            let mut rng = GlibcRand::new(seed);
+            let got: [u32; 5] = core::array::from_fn(|_| rng.next());
+            assert_eq!(got, first, "seed {seed}");
+            for _ in 5..1000 {
+                assert!(rng.next() <= RAND_MAX);
+            }
+            assert_eq!(rng.next(), thousand_and_first, "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn below_is_rand_mod_n() {
+        let mut a = GlibcRand::new(7);
+        let mut b = GlibcRand::new(7);
+        for n in 1..200usize {
+            assert_eq!(a.below(n), Some(b.next() as usize % n));
+        }
+        assert_eq!(a.below(0), None);
+    }
+}
