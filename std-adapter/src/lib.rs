@@ -5,3 +5,4 @@
 //! evaluations. The `lense` binary is a thin command line over this library.
 
 pub use lense_core as core;
+pub mod io;
