@@ -30,6 +30,7 @@ pub mod persist;
 pub mod glibc_rand;
 pub mod normals;
 pub mod spatial;
+pub mod views;
 
 pub use cloud::{Cloud, Point};
 pub use error::Error;
