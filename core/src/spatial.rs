@@ -206,6 +206,13 @@ impl<'s> Grid<'s> {
         })
     }
 
+    /// Number of cells in the grid's bounding box, occupied or not (PCL's voxel count).
+    pub fn voxel_count(&self) -> u64 {
+        self.dims[0]
+            .saturating_mul(self.dims[1])
+            .saturating_mul(self.dims[2])
+    }
+
     /// The points in grid order.
     pub fn slots(&self) -> &[Slot] {
         self.slots

@@ -1,1 +1,342 @@
-//! GRSD descriptor (in progress).
+//! GRSD — Global Radius-based Surface Descriptor (Marton et al.; paper §3.1), as PCL 1.13
+//! `GRSDEstimation` computes it, with the nearest-first RSD neighbour rule of the
+//! reference harness's `GRSD_SORTED` (spec `descriptors.md` §4).
+//!
+//! 1. Voxel grid of leaf r (PCL `VoxelGrid` indexing, see [`crate::spatial`]); one cell
+//!    centroid per occupied voxel (f32 sums in point order, divided by the count).
+//! 2. RSD of every centroid q against the full cloud within r: the reference normal is that
+//!    of the surface point **nearest to q** (ties: lowest index) — stock PCL takes whatever
+//!    point its unsorted FLANN search returns first, which only a port of FLANN's kd-tree
+//!    could reproduce (§4.3); every other neighbour contributes the angle between its
+//!    normal and the reference normal (folded to [0, π/2]) at its distance to q, in 5
+//!    distance bins keeping min and max angle; the fits dist = radius·angle through the
+//!    origin of the per-bin minima and maxima, clamped to the plane radius 0.2 m and
+//!    corrected ×1.1 / ×0.9, give r_min ≤ r_max (both 0 with fewer than 2 neighbours).
+//! 3. Class per cell: 1 plane if r_min > 0.100; 2 cylinder if r_max > 0.175; 0 noise if
+//!    r_min < 0.015; 3 sphere if r_max − r_min < 0.050; else 4 edge; 5 = empty cell.
+//! 4. For every cell and each of its 26 neighbours T[class][neighbour class] += 1; output
+//!    T[i][j] + T[j][i] for i ≤ j in row order (21 values, raw counts; normalise with
+//!    [`normalize_l1`] for k-NN).
+//!
+//! Points with an invalid normal are left out of every neighbourhood (PCL's result would be
+//! NaN-poisoned); they still count in the voxel grid.
+
+pub use super::vfh::normalize_l1;
+use crate::normals::{Normal, radius_sq_f32};
+use crate::spatial::{Cell, Grid, Hit, Slot};
+use crate::{Cloud, Error};
+
+/// Length of a GRSD signature.
+pub const LEN: usize = 21;
+/// Surface classes 0..=4 plus "empty".
+const EMPTY: usize = 5;
+/// RSD distance subdivisions (PCL default).
+const SUBDIV: usize = 5;
+/// RSD plane radius, metres (PCL `RSDEstimation` default).
+const PLANE_RADIUS: f64 = 0.2;
+
+/// GRSD parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GrsdParams {
+    /// Voxel leaf size and RSD radius, metres (PCL ties them; a double like PCL's
+    /// `setRadiusSearch`).
+    pub radius_m: f64,
+}
+
+impl Default for GrsdParams {
+    /// 0.05 m, the authors' experiments (spec §1.11, §4.1).
+    fn default() -> Self {
+        GrsdParams { radius_m: 0.05 }
+    }
+}
+
+/// Length of each of the two scratch slices ([`Slot`]s and [`Cell`]s) [`describe`] needs
+/// for a cloud of `n_points` points.
+pub const fn scratch_len(n_points: usize) -> usize {
+    crate::spatial::scratch_len(n_points)
+}
+
+/// Computes the GRSD of `cloud` with per-point `normals` (same length) into `out`, using
+/// `slots` and `cells` (each [`scratch_len`]`(n)` long). Fails on mismatched lengths, a
+/// non-positive radius, a radius so small that the voxel count exceeds PCL's `i32` limit,
+/// or too small buffers.
+pub fn describe(
+    cloud: &Cloud<'_>,
+    normals: &[Normal],
+    params: &GrsdParams,
+    slots: &mut [Slot],
+    cells: &mut [Cell],
+    out: &mut [f32; LEN],
+) -> Result<(), Error> {
+    if normals.len() != cloud.len() {
+        return Err(Error::DimensionMismatch {
+            expected: cloud.len(),
+            got: normals.len(),
+        });
+    }
+    let radius_sq = radius_sq_f32(params.radius_m)?;
+    let mut grid = Grid::build(cloud.points(), params.radius_m as f32, slots, cells)?;
+    check_voxel_count(&grid)?;
+    for i in 0..grid.cells().len() {
+        let Some(cell) = grid.cells().get(i) else {
+            break;
+        };
+        let q = centroid(&grid, cell);
+        let (r_min, r_max) = rsd(&grid, normals, q, radius_sq, params.radius_m);
+        grid.set_label(i, simple_type(r_min, r_max));
+    }
+    let mut t = [[0u32; EMPTY + 1]; EMPTY + 1];
+    for cell in grid.cells() {
+        let q = centroid(&grid, cell);
+        let from = usize::from(cell.label());
+        let ijk = grid.cell_of(q);
+        for off in NEIGHBOURS {
+            let to = ijk
+                .map(|c| [c[0] + off[0], c[1] + off[1], c[2] + off[2]])
+                .and_then(|c| grid.find_cell(c))
+                .and_then(|at| grid.cells().get(at))
+                .map_or(EMPTY, |n| usize::from(n.label()));
+            if let Some(v) = t.get_mut(from).and_then(|row| row.get_mut(to)) {
+                *v += 1;
+            }
+        }
+    }
+    let mut slots_out = out.iter_mut();
+    for i in 0..=EMPTY {
+        for j in i..=EMPTY {
+            let v = t[i][j] + t[j][i];
+            if let Some(o) = slots_out.next() {
+                *o = v as f32;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The 26 neighbour offsets of a cell (PCL `getAllNeighborCellIndices`; order irrelevant).
+const NEIGHBOURS: [[i64; 3]; 26] = {
+    let mut n = [[0i64; 3]; 26];
+    let mut at = 0;
+    let mut code = 0;
+    while code < 27 {
+        let d = [code % 3 - 1, (code / 3) % 3 - 1, code / 9 - 1];
+        if !(d[0] == 0 && d[1] == 0 && d[2] == 0) {
+            n[at] = d;
+            at += 1;
+        }
+        code += 1;
+    }
+    n
+};
+
+/// PCL `VoxelGrid` refuses grids of more than `i32::MAX` voxels.
+fn check_voxel_count(grid: &Grid<'_>) -> Result<(), Error> {
+    if grid.voxel_count() > i32::MAX as u64 {
+        return Err(Error::InvalidParameter(
+            "grsd radius too small for the cloud extent",
+        ));
+    }
+    Ok(())
+}
+
+/// PCL `CentroidPoint`: f32 sums of the cell's points in order, divided by the count.
+fn centroid(grid: &Grid<'_>, cell: &Cell) -> [f32; 3] {
+    let mut s = [0.0f32; 3];
+    for slot in grid.points_of(cell) {
+        let p = slot.pos();
+        for a in 0..3 {
+            s[a] += p[a];
+        }
+    }
+    let n = cell.len() as f32;
+    s.map(|v| v / n)
+}
+
+/// PCL `computeRSD` (squared-distance overload) at `q` with the nearest-first reference.
+fn rsd(
+    grid: &Grid<'_>,
+    normals: &[Normal],
+    q: [f32; 3],
+    radius_sq: f32,
+    max_dist: f64,
+) -> (f32, f32) {
+    let valid = |index: u32| normals.get(index as usize).filter(|n| n.is_valid());
+    let mut reference: Option<(f32, u32)> = None;
+    let mut count = 0usize;
+    grid.for_each_within(q, radius_sq, false, |hit| {
+        if let Hit::Point { index, sq_dist, .. } = hit {
+            if valid(index).is_some() {
+                count += 1;
+                if reference.is_none_or(|best| (sq_dist, index) < best) {
+                    reference = Some((sq_dist, index));
+                }
+            }
+        }
+    });
+    let Some(n_ref) = reference.and_then(|(_, i)| valid(i)).map(|n| n.n) else {
+        return (0.0, 0.0);
+    };
+    if count < 2 {
+        return (0.0, 0.0);
+    }
+    let ref_index = reference.map_or(u32::MAX, |(_, i)| i);
+    let mut min_max = [(f64::MAX, -f64::MAX); SUBDIV];
+    min_max[0] = (0.0, 0.0);
+    grid.for_each_within(q, radius_sq, false, |hit| {
+        let Hit::Point { index, sq_dist, .. } = hit else {
+            return;
+        };
+        let Some(nb) = valid(index).filter(|_| index != ref_index) else {
+            return;
+        };
+        let cosine = f64::from(nb.n[0] * n_ref[0] + nb.n[1] * n_ref[1] + nb.n[2] * n_ref[2]);
+        let mut angle = libm::acos(cosine.clamp(-1.0, 1.0));
+        if angle > core::f64::consts::FRAC_PI_2 {
+            angle = core::f64::consts::PI - angle;
+        }
+        let dist = libm::sqrt(f64::from(sq_dist));
+        if dist > max_dist {
+            return;
+        }
+        let bin = libm::floor(SUBDIV as f64 * dist / max_dist) as usize;
+        if let Some(mm) = min_max.get_mut(bin) {
+            mm.0 = angle.min(mm.0);
+            mm.1 = angle.max(mm.1);
+        }
+    });
+    let (mut amin_sq, mut amin_d, mut amax_sq, mut amax_d) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (di, (p_min, p_max)) in min_max.iter().enumerate() {
+        if *p_max >= 0.0 {
+            let f = (di as f64 + 0.5) * max_dist / SUBDIV as f64;
+            amin_sq += p_min * p_min;
+            amin_d += p_min * f;
+            amax_sq += p_max * p_max;
+            amax_d += p_max * f;
+        }
+    }
+    let fit = |num: f64, den: f64| {
+        if den == 0.0 {
+            PLANE_RADIUS as f32
+        } else {
+            (num / den).min(PLANE_RADIUS) as f32
+        }
+    };
+    let min_radius = fit(amin_d, amin_sq) * 1.1;
+    let max_radius = fit(amax_d, amax_sq) * 0.9;
+    if min_radius < max_radius {
+        (min_radius, max_radius)
+    } else {
+        (max_radius, min_radius)
+    }
+}
+
+/// PCL `GRSDEstimation::getSimpleType` with its default thresholds (f32 radii promoted to
+/// f64 for the comparisons, the difference taken in f32).
+fn simple_type(r_min: f32, r_max: f32) -> u8 {
+    if f64::from(r_min) > 0.100 {
+        1
+    } else if f64::from(r_max) > 0.175 {
+        2
+    } else if f64::from(r_min) < 0.015 {
+        0
+    } else if f64::from(r_max - r_min) < 0.050 {
+        3
+    } else {
+        4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Point;
+
+    fn run(pts: &[Point], nrm: &[Normal], r: f64) -> Result<[f32; LEN], Error> {
+        let cloud = Cloud::new(pts)?;
+        let mut slots = [Slot::default(); 400];
+        let mut cells = [Cell::default(); 400];
+        let mut out = [0.0; LEN];
+        describe(
+            &cloud,
+            nrm,
+            &GrsdParams { radius_m: r },
+            &mut slots,
+            &mut cells,
+            &mut out,
+        )?;
+        Ok(out)
+    }
+
+    #[test]
+    fn one_point_is_one_noise_cell_surrounded_by_empty_cells() {
+        let out = run(
+            &[Point::xyz(0.0, 0.0, 1.0)],
+            &[Normal {
+                n: [0.0, 0.0, -1.0],
+                curvature: 0.0,
+            }],
+            0.05,
+        )
+        .unwrap();
+        let mut expected = [0.0; LEN];
+        expected[5] = 26.0; // (noise, empty)
+        assert_eq!(out, expected);
+    }
+
+    #[test]
+    fn a_flat_sheet_is_plane_cells() {
+        // 20 × 20 points, 1 cm apart, in z = 1 with normals along −z: every RSD angle is 0,
+        // so both fits hit the plane radius and every cell is class 1 (plane).
+        let pts: [Point; 400] = core::array::from_fn(|i| {
+            Point::xyz(
+                0.005 + (i % 20) as f32 * 0.01,
+                0.005 + (i / 20) as f32 * 0.01,
+                1.0,
+            )
+        });
+        let nrm = [Normal {
+            n: [0.0, 0.0, -1.0],
+            curvature: 0.0,
+        }; 400];
+        let out = run(&pts, &nrm, 0.05).unwrap();
+        // 4 × 4 cells in one layer: 12 + 12 horizontal/vertical and 18 diagonal neighbour
+        // pairs, 84 ordered plane→plane transitions (bin (1,1) doubles them); the other
+        // 16·26 − 84 = 332 go to empty cells (bin (1,5)).
+        let mut expected = [0.0; LEN];
+        expected[6] = 168.0;
+        expected[10] = 332.0;
+        assert_eq!(out, expected);
+    }
+
+    #[test]
+    fn simple_type_thresholds_in_order() {
+        assert_eq!(simple_type(0.11, 0.2), 1);
+        assert_eq!(simple_type(0.05, 0.18), 2);
+        assert_eq!(simple_type(0.01, 0.1), 0);
+        assert_eq!(simple_type(0.05, 0.09), 3);
+        assert_eq!(simple_type(0.05, 0.11), 4);
+    }
+
+    #[test]
+    fn errors_on_bad_input() {
+        let pts = [Point::xyz(0.0, 0.0, 0.0), Point::xyz(1.0, 0.0, 0.0)];
+        let nrm = [Normal::INVALID; 2];
+        assert_eq!(
+            run(&pts, &nrm[..1], 0.05).err(),
+            Some(Error::DimensionMismatch {
+                expected: 2,
+                got: 1
+            })
+        );
+        assert!(run(&pts, &nrm, 0.0).is_err());
+        // 1 km across with 1 µm voxels: more voxels than PCL's i32 limit.
+        let far = [
+            Point::xyz(0.0, 0.0, 0.0),
+            Point::xyz(1000.0, 1000.0, 1000.0),
+        ];
+        assert!(matches!(
+            run(&far, &nrm, 1e-3),
+            Err(Error::InvalidParameter(_))
+        ));
+    }
+}
