@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use lense::io::{PointCloud, pcd, read_cloud};
+use lense::io::{PointCloud, pcd, ply, read_cloud};
 use lense_tests::shared_dir;
 use proptest::prelude::*;
 
@@ -231,6 +231,59 @@ fn every_fixture_round_trips_through_the_writer_in_all_encodings() {
                     .map(|n| n.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>())
             };
             assert_eq!(bits(&back), bits(&cloud), "{name} {encoding:?}");
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn every_ply_fixture_parses_as_mesh_and_cloud() {
+    // (file, vertices, triangles, mean vertex colour, has normals)
+    for (name, vertices, faces, rgb, has_normals) in [
+        (
+            "camera.ply",
+            45383,
+            89754,
+            [68.3261, 76.1235, 114.8267],
+            true,
+        ),
+        (
+            "coffee_cup.ply",
+            31521,
+            61766,
+            [141.5730, 139.9333, 142.5994],
+            true,
+        ),
+        (
+            "juice.ply",
+            18056,
+            35935,
+            [77.3818, 76.4177, 154.6037],
+            false,
+        ),
+        (
+            "milk.ply",
+            35960,
+            71396,
+            [174.4693, 181.3670, 209.1951],
+            true,
+        ),
+    ] {
+        let mesh = ply::read_mesh(&fixture(name)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(mesh.vertices.len(), vertices, "{name}");
+        assert_eq!(mesh.faces.len(), faces, "{name}");
+        assert_eq!(mesh.colors.as_ref().map(Vec::len), Some(vertices), "{name}");
+        let max_index = mesh.faces.iter().flatten().max().copied();
+        assert_eq!(max_index, Some(vertices as u32 - 1), "{name}");
+        let cloud = read(&fixture(name));
+        assert_eq!(cloud.points.len(), vertices, "{name}");
+        assert_eq!(cloud.normals.is_some(), has_normals, "{name}");
+        let got = mean_rgb(&cloud);
+        for (g, e) in got.iter().zip(rgb) {
+            assert!(
+                (g - e).abs() < 1e-3,
+                "{name}: mean colour {got:?}, expected {rgb:?}"
+            );
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Point clouds in and out: PCD ([`pcd`]) files (PLY to follow), read into one
+//! Point clouds in and out: PCD ([`pcd`]) and PLY ([`ply`]) files, read into one
 //! [`PointCloud`] whatever the file's field layout.
 //!
 //! Every error names the file and what is wrong with it ([`IoError`]); no reader panics or
@@ -6,6 +6,7 @@
 
 pub mod lzf;
 pub mod pcd;
+pub mod ply;
 
 use std::path::{Path, PathBuf};
 
@@ -66,6 +67,14 @@ pub enum IoError {
         /// What is wrong with it.
         source: pcd::PcdError,
     },
+    /// The file is not a valid PLY file.
+    #[error("{}: {source}", path.display())]
+    Ply {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: ply::PlyError,
+    },
     /// The file name ends in neither `.pcd` nor `.ply`.
     #[error("{}: unknown point-cloud format (expected a .pcd or .ply file)", path.display())]
     UnknownFormat {
@@ -95,6 +104,10 @@ pub fn parse_cloud(name: &Path, bytes: &[u8]) -> Result<PointCloud, IoError> {
             path: name.into(),
             source,
         }),
+        Some("ply") => ply::parse_cloud(bytes).map_err(|source| IoError::Ply {
+            path: name.into(),
+            source,
+        }),
         _ => Err(IoError::UnknownFormat { path: name.into() }),
     }
 }
@@ -116,6 +129,11 @@ mod tests {
         assert!(
             err.to_string()
                 .starts_with("a/b.xyz: unknown point-cloud format"),
+            "{err}"
+        );
+        let err = parse_cloud(Path::new("a/c.ply"), &bytes).unwrap_err();
+        assert!(
+            err.to_string().starts_with("a/c.ply: PLY header line 1"),
             "{err}"
         );
         let err = read_cloud(Path::new("/nonexistent/x.pcd")).unwrap_err();
