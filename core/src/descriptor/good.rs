@@ -140,7 +140,7 @@ pub fn describe_in_frame(
     let width = side / n as f64;
     let bin = |u: f32| -> Option<usize> {
         let shifted = (f64::from(u) + half) as f32;
-        let k = (f64::from(shifted) / width).trunc();
+        let k = libm::trunc(f64::from(shifted) / width);
         // trunc, not floor: (−1, 0) lands in bin 0, as in the reference.
         if k >= 0.0 && k < n as f64 {
             Some(k as usize)
