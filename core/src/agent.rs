@@ -29,7 +29,7 @@ pub struct AgentConfig {
 
 /// A collection of ensemble members. Implemented for slices and arrays of
 /// `&mut dyn Member<V>`; a host can implement it for its own owning collection.
-pub trait Members<V> {
+pub trait Members<V: ?Sized> {
     /// The member type (usually `dyn Member<V>`).
     type Member: Member<V> + ?Sized;
     /// Number of members.
@@ -40,7 +40,7 @@ pub trait Members<V> {
     fn get_mut(&mut self, i: usize) -> Option<&mut Self::Member>;
 }
 
-impl<'a, V> Members<V> for [&'a mut dyn Member<V>] {
+impl<'a, V: ?Sized> Members<V> for [&'a mut dyn Member<V>] {
     type Member = dyn Member<V> + 'a;
     fn count(&self) -> usize {
         self.len()
@@ -53,7 +53,7 @@ impl<'a, V> Members<V> for [&'a mut dyn Member<V>] {
     }
 }
 
-impl<'a, V, const L: usize> Members<V> for [&'a mut dyn Member<V>; L] {
+impl<'a, V: ?Sized, const L: usize> Members<V> for [&'a mut dyn Member<V>; L] {
     type Member = dyn Member<V> + 'a;
     fn count(&self) -> usize {
         L
@@ -79,14 +79,14 @@ pub struct Recognition {
 
 /// The agent: members `M` over views `V`, up to `C` categories with names of up to `NAME`
 /// bytes.
-pub struct Agent<V, M, const C: usize, const NAME: usize> {
+pub struct Agent<V: ?Sized, M, const C: usize, const NAME: usize> {
     members: M,
     labels: Labels<C, NAME>,
     config: AgentConfig,
     _view: core::marker::PhantomData<fn(&V)>,
 }
 
-impl<V, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
+impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
     /// An agent that knows nothing yet. Fails with more than [`MAX_MEMBERS`] or no members.
     pub fn new(members: M, config: AgentConfig) -> Result<Self, Error> {
         if members.count() == 0 || members.count() > MAX_MEMBERS {
@@ -118,7 +118,7 @@ impl<V, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
     /// Teaches `views` as instances of the category `name` (created when new). All or
     /// nothing: when any view cannot be described or stored, every member is rolled back and
     /// a category created by this call is removed again.
-    pub fn teach(&mut self, name: &str, views: &[V]) -> Result<CategoryId, Error> {
+    pub fn teach(&mut self, name: &str, views: &[&V]) -> Result<CategoryId, Error> {
         let existed = self.labels.find(name);
         let id = self.labels.get_or_insert(name)?;
         let mut before: heapless::Vec<usize, MAX_MEMBERS> = heapless::Vec::new();
@@ -140,7 +140,7 @@ impl<V, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
         result.map(|()| id)
     }
 
-    fn store_all(&mut self, id: CategoryId, views: &[V]) -> Result<(), Error> {
+    fn store_all(&mut self, id: CategoryId, views: &[&V]) -> Result<(), Error> {
         for i in 0..self.members.count() {
             let remaining = self.members.get(i).and_then(|m| m.storage().remaining());
             if let Some(free) = remaining.filter(|&free| free < views.len()) {
@@ -173,7 +173,7 @@ impl<V, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
         if verdict.label.is_none() && self.config.self_supervised {
             let mut name: heapless::String<NAME> = heapless::String::new();
             write!(name, "category {}", self.labels.len() + 1).map_err(|_| Error::InvalidName)?;
-            new_category = Some(self.teach(&name, core::slice::from_ref(view))?);
+            new_category = Some(self.teach(&name, &[view])?);
         }
         Ok(Recognition { verdict, answers, new_category })
     }
@@ -181,7 +181,7 @@ impl<V, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
     /// Stores `view` under its true category `name` (created when new): the user's correction
     /// after a wrong answer.
     pub fn correct(&mut self, view: &V, name: &str) -> Result<CategoryId, Error> {
-        self.teach(name, core::slice::from_ref(view))
+        self.teach(name, &[view])
     }
 
     /// Renames a category, e.g. "category 3" to "mug".
@@ -275,8 +275,8 @@ pub(crate) mod tests {
         let (mut a, mut b) = (learner(None), learner(None));
         let members: [&mut dyn Member<[f32; 2]>; 2] = [&mut a, &mut b];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
-        let cup = agent.teach("cup", &CUPS).unwrap();
-        let bowl = agent.teach("bowl", &BOWLS).unwrap();
+        let cup = agent.teach("cup", &CUPS.each_ref()).unwrap();
+        let bowl = agent.teach("bowl", &BOWLS.each_ref()).unwrap();
         let r = agent.ask(&[0.05, 0.05]).unwrap();
         assert_eq!(r.verdict.label, Some(cup));
         assert_eq!(r.verdict.votes, 2);
@@ -294,18 +294,18 @@ pub(crate) mod tests {
         let mut a = learner(None);
         let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
-        agent.teach("cup", &CUPS).unwrap();
+        agent.teach("cup", &CUPS.each_ref()).unwrap();
         // Second view fails to describe: the first must not stay stored, "mug" not created.
-        assert!(agent.teach("mug", &[[1.0, 1.0], [f32::NAN, 0.0]]).is_err());
+        assert!(agent.teach("mug", &[&[1.0, 1.0], &[f32::NAN, 0.0]]).is_err());
         assert_eq!(agent.members().get(0).unwrap().storage().len(), 3);
         assert_eq!(agent.labels().find("mug"), None);
         assert_eq!(agent.labels().len(), 1);
         // Too many views for the memory (8): refused up front.
         let nine = [[1.0, 1.0]; 9];
-        assert_eq!(agent.teach("cup", &nine), Err(Error::CapacityExceeded { capacity: 8 }));
+        assert_eq!(agent.teach("cup", &nine.each_ref()), Err(Error::CapacityExceeded { capacity: 8 }));
         assert_eq!(agent.members().get(0).unwrap().storage().len(), 3);
         // The next new category gets the next id.
-        assert_eq!(agent.teach("mug", &[[2.0, 2.0]]).unwrap(), CategoryId(1));
+        assert_eq!(agent.teach("mug", &[&[2.0, 2.0]]).unwrap(), CategoryId(1));
     }
 
     #[test]
@@ -315,7 +315,7 @@ pub(crate) mod tests {
         let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
         let config = AgentConfig { self_supervised: true };
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, config).unwrap();
-        agent.teach("cup", &CUPS).unwrap();
+        agent.teach("cup", &CUPS.each_ref()).unwrap();
         let r = agent.ask(&[9.0, 9.0]).unwrap();
         assert_eq!(r.verdict.label, None);
         let new = r.new_category.unwrap();
@@ -334,8 +334,8 @@ pub(crate) mod tests {
         let mut a = learner(None);
         let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
-        let cup = agent.teach("cup", &CUPS).unwrap();
-        let bowl = agent.teach("bowl", &BOWLS).unwrap();
+        let cup = agent.teach("cup", &CUPS.each_ref()).unwrap();
+        let bowl = agent.teach("bowl", &BOWLS.each_ref()).unwrap();
         assert_eq!(agent.forget_category(cup), Ok(3));
         assert_eq!(agent.ask(&[0.0, 0.0]).unwrap().verdict.label, Some(bowl));
         assert_eq!(agent.forget_category(cup), Err(Error::UnknownCategory));

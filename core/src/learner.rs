@@ -10,7 +10,7 @@ use crate::{
 };
 
 /// Turns an object view of type `V` into a feature vector of fixed dimension.
-pub trait Representation<V> {
+pub trait Representation<V: ?Sized> {
     /// Short lower-case name (`good`, `esf`, `vfh`, `grsd`, `deep`, ...), stored in saved
     /// states so a memory is never loaded into the wrong representation.
     fn name(&self) -> &str;
@@ -21,7 +21,7 @@ pub trait Representation<V> {
 }
 
 /// What the agent needs of an ensemble member; implemented by [`Learner`].
-pub trait Member<V> {
+pub trait Member<V: ?Sized> {
     /// The representation's name.
     fn name(&self) -> &str;
     /// Computes the features of `view` into the learner's query buffer.
@@ -70,7 +70,7 @@ impl<R, S: Storage, B: AsRef<[f32]> + AsMut<[f32]>> Learner<R, S, B> {
     }
 }
 
-impl<V, R, S, B> Member<V> for Learner<R, S, B>
+impl<V: ?Sized, R, S, B> Member<V> for Learner<R, S, B>
 where
     R: Representation<V>,
     S: Storage,

@@ -27,6 +27,7 @@ pub mod labels;
 pub mod learner;
 pub mod memory;
 pub mod persist;
+pub mod representation;
 pub mod glibc_rand;
 pub mod normals;
 pub mod spatial;

@@ -43,7 +43,7 @@ pub struct MemberHeader<'a> {
 }
 
 /// Bytes needed to save `agent` (header included).
-pub fn saved_len<V, M: Members<V>, const C: usize, const NAME: usize>(
+pub fn saved_len<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     agent: &Agent<V, M, C, NAME>,
 ) -> Result<usize, Error> {
     let mut counter = Writer { buf: None, at: 0 };
@@ -52,7 +52,7 @@ pub fn saved_len<V, M: Members<V>, const C: usize, const NAME: usize>(
 }
 
 /// Saves `agent` into `buf` and returns the number of bytes written.
-pub fn save<V, M: Members<V>, const C: usize, const NAME: usize>(
+pub fn save<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     agent: &Agent<V, M, C, NAME>,
     buf: &mut [u8],
 ) -> Result<usize, Error> {
@@ -84,7 +84,7 @@ fn header_bytes(body_len: u32, crc: u32) -> [u8; HEADER_LEN] {
     h
 }
 
-fn write_body<V, M: Members<V>, const C: usize, const NAME: usize>(
+fn write_body<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     agent: &Agent<V, M, C, NAME>,
     w: &mut Writer<'_>,
 ) -> Result<(), Error> {
@@ -296,7 +296,7 @@ impl<'a> Reader<'a> {
 /// Loads `bytes` into `agent`, replacing its labels, configuration and every member's
 /// memory and settings. The saved members must match the agent's in number, representation
 /// name and dimension, and fit its capacities; otherwise nothing changes.
-pub fn load<V, M: Members<V>, const C: usize, const NAME: usize>(
+pub fn load<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     agent: &mut Agent<V, M, C, NAME>,
     bytes: &[u8],
 ) -> Result<(), Error> {
@@ -321,7 +321,7 @@ pub fn load<V, M: Members<V>, const C: usize, const NAME: usize>(
     Ok(())
 }
 
-fn check_fits<V, M: Members<V>, const C: usize, const NAME: usize>(
+fn check_fits<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     agent: &Agent<V, M, C, NAME>,
     state: &SavedState<'_>,
 ) -> Result<(), Error> {
@@ -385,9 +385,9 @@ mod tests {
 
     fn taught<'a>(a: &'a mut TestLearner, b: &'a mut TestLearner) -> TestAgent<'a> {
         let mut agent = Agent::new([a as _, b as _], AgentConfig { self_supervised: true }).unwrap();
-        agent.teach("cup", &[[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]).unwrap();
-        agent.teach("bowl", &[[5.0, 5.0], [5.1, 5.0], [5.0, 5.1]]).unwrap();
-        let mug = agent.teach("mug", &[[9.0, 0.0]]).unwrap();
+        agent.teach("cup", &[&[0.0, 0.0], &[0.1, 0.0], &[0.0, 0.1]]).unwrap();
+        agent.teach("bowl", &[&[5.0, 5.0], &[5.1, 5.0], &[5.0, 5.1]]).unwrap();
+        let mug = agent.teach("mug", &[&[9.0, 0.0]]).unwrap();
         agent.forget_category(mug).unwrap(); // leaves an empty slot to round-trip
         agent
     }
@@ -438,7 +438,7 @@ mod tests {
     fn load_error(bytes: &[u8]) -> Error {
         let (mut c, mut d) = (learner(None), learner(None));
         let mut fresh: TestAgent<'_> = Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
-        fresh.teach("keep", &[[1.0, 1.0]]).unwrap();
+        fresh.teach("keep", &[&[1.0, 1.0]]).unwrap();
         let err = fresh.load(bytes).unwrap_err();
         // A failed load changes nothing.
         assert_eq!(fresh.labels().find("keep"), Some(CategoryId(0)));
