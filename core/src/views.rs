@@ -166,8 +166,29 @@ pub struct ViewSummary {
     pub sign: i8,
     /// Side L of the square each image covers, metres.
     pub side_m: f32,
+    /// Corner of the pixel grid in signed LRF coordinates (s·x, s·y, z), metres: pixel 0
+    /// along an axis starts there.
+    pub grid_min: [f32; 3],
+    /// Pixels per image side.
+    pub resolution: usize,
     /// Splat radius used per view, pixels.
     pub splat_radius: [u8; 3],
+}
+
+impl ViewSummary {
+    /// Where the sensor-frame point `p` lands in the image of `plane`: (row, column,
+    /// distance from the camera in metres). Rows and columns are clamped into the image.
+    pub fn locate(&self, plane: Plane, p: [f32; 3]) -> (usize, usize, f32) {
+        let local = self.frame.to_local(p);
+        let s = f32::from(self.sign);
+        let q = [s * local[0], s * local[1], local[2]];
+        let (au, av, aw) = plane.axes();
+        let cell = self.side_m / self.resolution as f32;
+        let max = self.resolution.saturating_sub(1) as f32;
+        // `as` saturates and maps NaN to 0; the clamp keeps the box's far edge inside.
+        let index = |a: usize| ((q[a] - self.grid_min[a]) / cell).clamp(0.0, max) as usize;
+        (index(au), index(av), plane.distance(q[aw]))
+    }
 }
 
 /// Renders the three views of `cloud` into `buffers`.
@@ -211,43 +232,31 @@ pub fn render(
     let centre = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
     let n = params.resolution;
     let pixels = params.pixels();
-    let grid = Grid {
-        n,
-        cell: side / n as f32,
-        lo: centre.map(|c| c - 0.5 * side),
-    };
-    let (depth, count) = buffers.scratch.split_at_mut(pixels);
-    let mut radii = [0u8; 3];
-    let planes = PLANES.iter().zip(buffers.grey.chunks_exact_mut(pixels));
-    let planes = planes
-        .zip(buffers.rgb.chunks_exact_mut(3 * pixels))
-        .zip(radii.iter_mut());
-    for (((&plane, grey), rgb), radius) in planes {
-        let (au, av, aw) = plane.axes();
-        let extent = |a: usize| hi[a] - lo[a];
-        let (a, b) = (plane.distance(lo[aw]), plane.distance(hi[aw]));
-        let (near, far) = (a.min(b), a.max(b));
-        *radius = splat_radius(
-            params,
-            cloud.len(),
-            extent(au) / grid.cell,
-            extent(av) / grid.cell,
-        );
-        let view = View {
-            plane,
-            sign,
-            grid: &grid,
-            radius: *radius,
-        };
-        view.draw(cloud, &frame, depth, count, rgb);
-        shade(params.shading, near, far, depth, count, grey);
-    }
-    Ok(ViewSummary {
+    let mut summary = ViewSummary {
         frame,
         sign: if sign < 0.0 { -1 } else { 1 },
         side_m: side,
-        splat_radius: radii,
-    })
+        grid_min: centre.map(|c| c - 0.5 * side),
+        resolution: n,
+        splat_radius: [0; 3],
+    };
+    let cell = side / n as f32;
+    let (depth, count) = buffers.scratch.split_at_mut(pixels);
+    let planes = PLANES.iter().zip(buffers.grey.chunks_exact_mut(pixels));
+    let planes = planes.zip(buffers.rgb.chunks_exact_mut(3 * pixels));
+    for (i, ((&plane, grey), rgb)) in planes.enumerate() {
+        let (au, av, aw) = plane.axes();
+        let extent = |a: usize| (hi[a] - lo[a]) / cell;
+        let (a, b) = (plane.distance(lo[aw]), plane.distance(hi[aw]));
+        let (near, far) = (a.min(b), a.max(b));
+        let radius = splat_radius(params, cloud.len(), extent(au), extent(av));
+        if let Some(r) = summary.splat_radius.get_mut(i) {
+            *r = radius;
+        }
+        draw(cloud, &summary, plane, radius, depth, count, rgb);
+        shade(params.shading, near, far, depth, count, grey);
+    }
+    Ok(summary)
 }
 
 /// GOOD's sign vote and the LRF box `(sign, lo, hi)` of the unsigned local coordinates.
@@ -293,69 +302,39 @@ fn splat_radius(params: &ViewParams, points: usize, eu: f32, ev: f32) -> u8 {
     }
 }
 
-/// The square pixel grid shared by the three views (in signed LRF coordinates).
-struct Grid {
-    n: usize,
-    cell: f32,
-    lo: [f32; 3],
-}
-
-impl Grid {
-    /// Pixel index along one axis of coordinate `u` (clamped into the grid).
-    fn index(&self, u: f32, axis: usize) -> usize {
-        let k = (u - self.lo[axis]) / self.cell;
-        let max = (self.n - 1) as f32;
-        // `as` saturates and maps NaN to 0; the clamp keeps the box's far edge inside.
-        k.clamp(0.0, max) as usize
-    }
-}
-
-/// One view being drawn.
-struct View<'g> {
+/// Draws one view: depth test with splats of `radius` into `depth`, splat counts into
+/// `count`, winner colours into `rgb`. Order-independent: nearest wins, equal depths go to
+/// the smaller packed colour.
+fn draw(
+    cloud: &Cloud<'_>,
+    summary: &ViewSummary,
     plane: Plane,
-    sign: f32,
-    grid: &'g Grid,
     radius: u8,
-}
-
-impl View<'_> {
-    /// Depth test with splats into `depth`, splat counts into `count`, winner colours into
-    /// `rgb`. Order-independent: nearest wins, equal depths go to the smaller packed colour.
-    fn draw(
-        &self,
-        cloud: &Cloud<'_>,
-        frame: &LocalFrame,
-        depth: &mut [f32],
-        count: &mut [f32],
-        rgb: &mut [u8],
-    ) {
-        depth.fill(f32::INFINITY);
-        count.fill(0.0);
-        rgb.fill(0);
-        let n = self.grid.n;
-        let r = usize::from(self.radius);
-        let (au, av, aw) = self.plane.axes();
-        for p in cloud.points() {
-            let local = frame.to_local(p.position());
-            let q = [self.sign * local[0], self.sign * local[1], local[2]];
-            let row = self.grid.index(q[au], au);
-            let col = self.grid.index(q[av], av);
-            let d = self.plane.distance(q[aw]);
-            let key = [p.r, p.g, p.b];
-            for i in row.saturating_sub(r)..(row + r + 1).min(n) {
-                for j in col.saturating_sub(r)..(col + r + 1).min(n) {
-                    let px = i * n + j;
-                    let (Some(dz), Some(c)) = (depth.get_mut(px), count.get_mut(px)) else {
-                        continue;
-                    };
-                    *c += 1.0;
-                    let Some(colour) = rgb.get_mut(3 * px..3 * px + 3) else {
-                        continue;
-                    };
-                    if d < *dz || (d == *dz && key < [colour[0], colour[1], colour[2]]) {
-                        *dz = d;
-                        colour.copy_from_slice(&key);
-                    }
+    depth: &mut [f32],
+    count: &mut [f32],
+    rgb: &mut [u8],
+) {
+    depth.fill(f32::INFINITY);
+    count.fill(0.0);
+    rgb.fill(0);
+    let n = summary.resolution;
+    let r = usize::from(radius);
+    for p in cloud.points() {
+        let (row, col, d) = summary.locate(plane, p.position());
+        let key = [p.r, p.g, p.b];
+        for i in row.saturating_sub(r)..(row + r + 1).min(n) {
+            for j in col.saturating_sub(r)..(col + r + 1).min(n) {
+                let px = i * n + j;
+                let (Some(dz), Some(c)) = (depth.get_mut(px), count.get_mut(px)) else {
+                    continue;
+                };
+                *c += 1.0;
+                let Some(colour) = rgb.get_mut(3 * px..3 * px + 3) else {
+                    continue;
+                };
+                if d < *dz || (d == *dz && key < [colour[0], colour[1], colour[2]]) {
+                    *dz = d;
+                    colour.copy_from_slice(&key);
                 }
             }
         }
@@ -518,16 +497,13 @@ mod tests {
         } else {
             [0, 0, 255]
         };
-        let q = frame.to_local(pts[400].position());
-        let sgn = f32::from(s.sign);
-        let cell = s.side_m / 50.0;
-        let lo = |a: usize| {
-            let vals = pts.iter().map(|p| sgn * frame.to_local(p.position())[a]);
-            let (mn, mx) = vals.fold((f32::MAX, f32::MIN), |(a, b), v| (a.min(v), b.max(v)));
-            0.5 * (mn + mx) - 0.5 * s.side_m
-        };
-        let row = ((sgn * q[0] - lo(0)) / cell) as usize;
-        let col = ((sgn * q[1] - lo(1)) / cell) as usize;
+        let (row, col, _) = s.locate(Plane::XoY, pts[400].position());
+        let (row2, col2, _) = s.locate(Plane::XoY, pts[401].position());
+        assert_eq!(
+            (row, col),
+            (row2, col2),
+            "both extra points share one pixel"
+        );
         let px = 2 * 2500 + row * 50 + col;
         assert_eq!(o.rgb[3 * px..3 * px + 3], winner);
         // Both extra points are the extremes in local z: the winner is the nearest, 255.
