@@ -6,3 +6,4 @@
 
 pub use lense_core as core;
 pub mod io;
+pub mod surface;
