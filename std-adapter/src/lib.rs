@@ -5,5 +5,9 @@
 //! evaluations. The `lense` binary is a thin command line over this library.
 
 pub use lense_core as core;
+pub mod agent_file;
+pub mod memory;
+pub mod memory_file;
+pub mod representation;
 pub mod io;
 pub mod surface;

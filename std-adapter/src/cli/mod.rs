@@ -3,6 +3,9 @@
 
 use clap::{Parser, Subcommand};
 
+mod agent;
+mod memory;
+
 /// lense — lifelong ensemble learning for few-shot 3D object recognition.
 #[derive(Debug, Parser)]
 #[command(name = "lense", version, about, long_about = None)]
@@ -13,12 +16,25 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Teach a category: store views (PCD/PLY) in the agent's memory file.
+    Teach(agent::TeachArgs),
+    /// Recognise views with the agent of a memory file (label or `unknown`).
+    Recognize(agent::RecognizeArgs),
+    /// Correct a wrong answer: store the view under its true category.
+    Correct(agent::CorrectArgs),
+    /// Inspect saved agent memories.
+    #[command(subcommand_value_name = "ACTION")]
+    Memory(memory::Args),
 }
 
 impl Cli {
     /// Runs the chosen subcommand.
     pub fn run(self) -> anyhow::Result<()> {
         match self.command {
+            Command::Teach(args) => agent::teach(args),
+            Command::Recognize(args) => agent::recognize(args),
+            Command::Correct(args) => agent::correct(args),
+            Command::Memory(args) => memory::run(args),
         }
     }
 }

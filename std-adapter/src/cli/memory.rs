@@ -1,0 +1,34 @@
+//! `lense memory show FILE`: what a saved agent knows.
+
+use clap::Subcommand;
+use lense::memory_file;
+use std::path::PathBuf;
+
+/// Inspect saved agent memories.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    action: Action,
+}
+
+#[derive(Debug, Subcommand)]
+enum Action {
+    /// Print the categories of a saved agent with instance counts per representation.
+    Show {
+        /// The memory file (written by `lense teach` or any lense agent).
+        file: PathBuf,
+    },
+}
+
+/// Runs `lense memory ...`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.action {
+        Action::Show { file } => {
+            let bytes = memory_file::read_verified(&file)?;
+            let state = lense::core::persist::SavedState::parse(&bytes)?;
+            println!("{}: {} bytes", file.display(), bytes.len());
+            print!("{}", memory_file::summary_table(&state));
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! Agent state files on disk: the core's checksummed format ([`lense_core::persist`]),
+//! written atomically (temporary file in the same folder, fsync, rename, fsync of the
+//! folder) so that a crash or a full disk never leaves a half-written memory behind, and
+//! read back with errors that name the file.
+
+use lense_core::persist::SavedState;
+use std::{
+    fs,
+    io::Write,
+    path::{Path, PathBuf},
+};
+
+/// Why a memory file could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum MemoryFileError {
+    /// The file system refused.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The bytes are not a valid agent state (bad magic, version, truncation, checksum...).
+    #[error("{path}: not a valid lense memory: {source}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: lense_core::Error,
+    },
+}
+
+/// Reads `path` whole.
+pub fn read(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
+    fs::read(path).map_err(|source| MemoryFileError::Io { path: path.to_owned(), source })
+}
+
+/// Reads `path` and verifies it is a complete, uncorrupted agent state.
+pub fn read_verified(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
+    let bytes = read(path)?;
+    SavedState::parse(&bytes)
+        .map_err(|source| MemoryFileError::Invalid { path: path.to_owned(), source })?;
+    Ok(bytes)
+}
+
+/// Replaces `path` by `bytes` atomically: readers see the old file or the new one, never a
+/// mixture, and on any error the old file is untouched.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryFileError> {
+    let io = |source| MemoryFileError::Io { path: path.to_owned(), source };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| {
+        let mut file = fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)?;
+        // Persist the rename itself; not every platform can open a folder, so best effort.
+        if let Ok(d) = fs::File::open(&dir) {
+            d.sync_all().ok();
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        fs::remove_file(&tmp).ok();
+    }
+    result.map_err(io)
+}
+
+/// A readable table of a saved state: settings, then one row per category with its
+/// instance count in every member (representation).
+pub fn summary_table(state: &SavedState<'_>) -> String {
+    use std::fmt::Write as _;
+    let members: Vec<_> = state.members().collect();
+    let slots = state.label_slots();
+    let counts: Vec<Vec<usize>> = members
+        .iter()
+        .map(|m| {
+            let mut c = vec![0; slots];
+            m.count_per_category(&mut c);
+            c
+        })
+        .collect();
+    let mut out = String::new();
+    let names: Vec<(usize, &str)> =
+        state.labels().enumerate().filter_map(|(i, n)| Some((i, n?))).collect();
+    writeln!(out, "{} categories, {} members, self-supervised: {}", names.len(), members.len(),
+        if state.config.self_supervised { "yes" } else { "no" }).ok();
+    for m in &members {
+        let h = m.header;
+        let threshold = h.knn.unknown_threshold.map_or("none".to_owned(), |t| t.to_string());
+        writeln!(out, "member {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
+            h.name, h.dim, h.knn.k, h.knn.distance.name(), threshold, h.instances).ok();
+    }
+    let width = names.iter().map(|(_, n)| n.len()).max().unwrap_or(8).max(8);
+    write!(out, "{:width$}", "category").ok();
+    for m in &members {
+        write!(out, "  {:>8}", m.header.name).ok();
+    }
+    out.push('\n');
+    for (id, name) in names {
+        write!(out, "{name:width$}").ok();
+        for c in &counts {
+            write!(out, "  {:>8}", c.get(id).copied().unwrap_or(0)).ok();
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("agent.lense");
+        write_atomic(&path, b"first").unwrap();
+        write_atomic(&path, b"second").unwrap();
+        assert_eq!(read(&path).unwrap(), b"second");
+        let names: Vec<_> = fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names.len(), 1, "{names:?}");
+    }
+
+    #[test]
+    fn failed_write_keeps_the_old_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("agent.lense");
+        write_atomic(&path, b"old").unwrap();
+        // The target is now a folder: rename fails, the temporary file must go.
+        let blocked = dir.path().join("blocked");
+        fs::create_dir_all(blocked.join("inner")).unwrap();
+        assert!(write_atomic(&blocked, b"new").is_err());
+        assert_eq!(read(&path).unwrap(), b"old");
+        assert!(!dir.path().join(".blocked.tmp-".to_owned() + &std::process::id().to_string()).exists());
+    }
+
+    #[test]
+    fn errors_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("garbage.lense");
+        fs::write(&path, b"not an agent at all").unwrap();
+        let err = read_verified(&path).unwrap_err().to_string();
+        assert!(err.contains("garbage.lense") && err.contains("magic"), "{err}");
+        let missing = read_verified(&dir.path().join("missing.lense")).unwrap_err().to_string();
+        assert!(missing.contains("missing.lense"), "{missing}");
+    }
+}
