@@ -1,0 +1,236 @@
+//! Offline evaluation (paper §4.3, spec `protocol.md` §5): stratified k-fold
+//! cross-validation; in each fold the agent is taught every training view and asked every
+//! test view, giving a confusion matrix, average class accuracy and instance accuracy. Also
+//! the paper's distance-function comparison and its scalability experiment (§4.3.3).
+
+use super::{EvalError, FeatureSet, build_agent, method::Method, metrics::Confusion};
+use indicatif::ProgressBar;
+use lense_core::distance::Distance;
+use rand::seq::SliceRandom;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Cross-validation settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct OfflineConfig {
+    /// Number of folds (paper: 10).
+    pub folds: usize,
+    /// Seed of the fold assignment.
+    pub seed: u64,
+}
+
+impl Default for OfflineConfig {
+    fn default() -> Self {
+        OfflineConfig { folds: 10, seed: 0 }
+    }
+}
+
+/// The result of one method's cross-validation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OfflineResult {
+    /// The method's canonical name.
+    pub method: String,
+    /// Average class accuracy over the pooled test predictions of all folds.
+    pub aca: f64,
+    /// Instance accuracy over the same predictions.
+    pub instance_accuracy: f64,
+    /// Time to teach and test all folds, summed over folds (seconds of one core).
+    pub seconds: f64,
+    /// Pooled confusion matrix (rows: true category, in the set's order).
+    pub confusion: Confusion,
+}
+
+/// The fold (0..k) of every view of `set`, in [`FeatureSet::items`] order. Stratified: each
+/// category's views are shuffled and dealt to the folds in turn, each category starting
+/// where the previous one stopped, so that every fold holds about 1/k of every category and
+/// the fold sizes differ by at most one.
+pub fn stratified_folds(set: &FeatureSet, k: usize, seed: u64) -> Result<Vec<usize>, EvalError> {
+    if k < 2 || k > set.len() {
+        return Err(EvalError::Data(format!(
+            "{k}-fold cross-validation needs 2 ≤ k ≤ {} (the number of views)",
+            set.len()
+        )));
+    }
+    let mut rng = super::rng(seed);
+    let mut folds = Vec::with_capacity(set.len());
+    let mut next = 0usize;
+    for c in 0..set.categories().len() {
+        let count = set.views(c).len();
+        let mut slots: Vec<usize> = (0..count).map(|j| (next + j) % k).collect();
+        slots.shuffle(&mut rng);
+        next = (next + count) % k;
+        folds.extend(slots);
+    }
+    Ok(folds)
+}
+
+/// Cross-validates `method`: trained on `train`'s views outside each fold, tested on the
+/// fold's views taken from `test` (the same views perturbed, for robustness) or from `train`.
+pub fn evaluate(
+    train: &FeatureSet,
+    test: Option<&FeatureSet>,
+    method: &Method,
+    config: &OfflineConfig,
+    progress: &ProgressBar,
+) -> Result<OfflineResult, EvalError> {
+    let test = test.unwrap_or(train);
+    if !train.same_shape(test) {
+        return Err(EvalError::Data(
+            "test features do not match the training views".into(),
+        ));
+    }
+    let folds = stratified_folds(train, config.folds, config.seed)?;
+    let items = train.items();
+    let per_fold: Vec<(Confusion, f64)> = (0..config.folds)
+        .into_par_iter()
+        .map(|fold| {
+            let result = fold_confusion(train, test, method, &items, &folds, fold);
+            progress.inc(1);
+            result
+        })
+        .collect::<Result<_, _>>()?;
+    let mut confusion = Confusion::new(train.categories().len());
+    let mut seconds = 0.0;
+    for (c, s) in &per_fold {
+        confusion.merge(c);
+        seconds += s;
+    }
+    Ok(OfflineResult {
+        method: method.name(),
+        aca: confusion.average_class_accuracy(),
+        instance_accuracy: confusion.instance_accuracy(),
+        seconds,
+        confusion,
+    })
+}
+
+fn fold_confusion(
+    train: &FeatureSet,
+    test: &FeatureSet,
+    method: &Method,
+    items: &[(usize, usize)],
+    folds: &[usize],
+    fold: usize,
+) -> Result<(Confusion, f64), EvalError> {
+    let start = Instant::now();
+    let core = |source| EvalError::Core {
+        context: format!("{method}, fold {fold}"),
+        source,
+    };
+    let mut agent = build_agent(train, method)?;
+    let mut to_category = Vec::new();
+    for (c, name) in train.categories().iter().enumerate() {
+        let views: Vec<_> = items
+            .iter()
+            .zip(folds)
+            .filter(|&(&(ic, _), &f)| ic == c && f != fold)
+            .filter_map(|(&item, _)| train.view(item))
+            .collect();
+        if !views.is_empty() {
+            let id = agent.teach(name, &views).map_err(core)?;
+            to_category.resize(to_category.len().max(usize::from(id.0) + 1), None);
+            to_category[usize::from(id.0)] = Some(c);
+        }
+    }
+    let mut confusion = Confusion::new(train.categories().len());
+    for (&item, _) in items.iter().zip(folds).filter(|&(_, &f)| f == fold) {
+        let Some(view) = test.view(item) else {
+            continue;
+        };
+        let label = agent.ask(view).map_err(core)?.verdict.label;
+        let predicted = label.and_then(|id| to_category.get(usize::from(id.0)).copied().flatten());
+        confusion.add(item.0, predicted);
+    }
+    Ok((confusion, start.elapsed().as_secs_f64()))
+}
+
+/// Cross-validates every method on `set`.
+pub fn run(
+    set: &FeatureSet,
+    methods: &[Method],
+    config: &OfflineConfig,
+    progress: &ProgressBar,
+) -> Result<Vec<OfflineResult>, EvalError> {
+    methods
+        .iter()
+        .map(|m| evaluate(set, None, m, config, progress))
+        .collect()
+}
+
+/// One cell of the distance sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepResult {
+    /// The method as given (its members' distances replaced).
+    pub method: String,
+    /// The distance every member used.
+    pub distance: &'static str,
+    /// The cross-validation result.
+    pub result: OfflineResult,
+}
+
+/// The paper's distance-function comparison (Fig. "different distance functions"): every
+/// method with every member using each of `distances` in turn.
+pub fn distance_sweep(
+    set: &FeatureSet,
+    methods: &[Method],
+    distances: &[Distance],
+    config: &OfflineConfig,
+    progress: &ProgressBar,
+) -> Result<Vec<SweepResult>, EvalError> {
+    let mut out = Vec::new();
+    for method in methods {
+        for &d in distances {
+            let result = evaluate(set, None, &method.with_distance(d), config, progress)?;
+            out.push(SweepResult {
+                method: method.name(),
+                distance: d.name(),
+                result,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The results on one subset of categories.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SubsetResults {
+    /// Number of categories in the subset.
+    pub categories: usize,
+    /// Their names.
+    pub names: Vec<String>,
+    /// One result per method.
+    pub results: Vec<OfflineResult>,
+}
+
+/// Scalability (paper §4.3.3): cross-validation on random subsets of `sizes` categories.
+/// The categories are shuffled once with the seed and each subset takes the first `size`, so
+/// smaller subsets are nested in larger ones.
+pub fn scalability(
+    set: &FeatureSet,
+    methods: &[Method],
+    sizes: &[usize],
+    config: &OfflineConfig,
+    progress: &ProgressBar,
+) -> Result<Vec<SubsetResults>, EvalError> {
+    let mut order: Vec<usize> = (0..set.categories().len()).collect();
+    order.shuffle(&mut super::rng(config.seed));
+    sizes
+        .iter()
+        .map(|&size| {
+            if size < 2 || size > order.len() {
+                return Err(EvalError::Data(format!(
+                    "a subset of {size} categories is impossible: the set has {}",
+                    order.len()
+                )));
+            }
+            let subset = set.subset(&order[..size]);
+            let results = run(&subset, methods, config, progress)?;
+            Ok(SubsetResults {
+                categories: size,
+                names: subset.categories().to_vec(),
+                results,
+            })
+        })
+        .collect()
+}
