@@ -92,7 +92,12 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         if members.count() == 0 || members.count() > MAX_MEMBERS {
             return Err(Error::InvalidParameter("an agent needs 1 to 8 members"));
         }
-        Ok(Agent { members, labels: Labels::new(), config, _view: core::marker::PhantomData })
+        Ok(Agent {
+            members,
+            labels: Labels::new(),
+            config,
+            _view: core::marker::PhantomData,
+        })
     }
 
     /// The category names.
@@ -124,7 +129,9 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         let mut before: heapless::Vec<usize, MAX_MEMBERS> = heapless::Vec::new();
         for i in 0..self.members.count() {
             let len = self.members.get(i).map_or(0, |m| m.storage().len());
-            before.push(len).map_err(|_| Error::CapacityExceeded { capacity: MAX_MEMBERS })?;
+            before.push(len).map_err(|_| Error::CapacityExceeded {
+                capacity: MAX_MEMBERS,
+            })?;
         }
         let result = self.store_all(id, views);
         if result.is_err() {
@@ -150,7 +157,10 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         }
         for view in views {
             for i in 0..self.members.count() {
-                let m = self.members.get_mut(i).ok_or(Error::InvalidParameter("member"))?;
+                let m = self
+                    .members
+                    .get_mut(i)
+                    .ok_or(Error::InvalidParameter("member"))?;
                 m.describe(view)?;
                 m.store_described(id)?;
             }
@@ -163,10 +173,15 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
     pub fn ask(&mut self, view: &V) -> Result<Recognition, Error> {
         let mut answers: heapless::Vec<Answer, MAX_MEMBERS> = heapless::Vec::new();
         for i in 0..self.members.count() {
-            let m = self.members.get_mut(i).ok_or(Error::InvalidParameter("member"))?;
+            let m = self
+                .members
+                .get_mut(i)
+                .ok_or(Error::InvalidParameter("member"))?;
             m.describe(view)?;
             let answer = m.answer_described()?;
-            answers.push(answer).map_err(|_| Error::CapacityExceeded { capacity: MAX_MEMBERS })?;
+            answers.push(answer).map_err(|_| Error::CapacityExceeded {
+                capacity: MAX_MEMBERS,
+            })?;
         }
         let verdict = ensemble::vote(&answers);
         let mut new_category = None;
@@ -175,7 +190,11 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
             write!(name, "category {}", self.labels.len() + 1).map_err(|_| Error::InvalidName)?;
             new_category = Some(self.teach(&name, &[view])?);
         }
-        Ok(Recognition { verdict, answers, new_category })
+        Ok(Recognition {
+            verdict,
+            answers,
+            new_category,
+        })
     }
 
     /// Stores `view` under its true category `name` (created when new): the user's correction
@@ -263,7 +282,11 @@ pub(crate) mod tests {
     pub(crate) type TestLearner = Learner<Identity, FixedMemory<8, 2>, [f32; 2]>;
 
     pub(crate) fn learner(threshold: Option<f32>) -> TestLearner {
-        let params = KnnParams { k: 3, distance: Distance::Euclidean, unknown_threshold: threshold };
+        let params = KnnParams {
+            k: 3,
+            distance: Distance::Euclidean,
+            unknown_threshold: threshold,
+        };
         Learner::new(Identity, FixedMemory::new(), params, [0.0; 2]).unwrap()
     }
 
@@ -296,13 +319,20 @@ pub(crate) mod tests {
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
         agent.teach("cup", &CUPS.each_ref()).unwrap();
         // Second view fails to describe: the first must not stay stored, "mug" not created.
-        assert!(agent.teach("mug", &[&[1.0, 1.0], &[f32::NAN, 0.0]]).is_err());
+        assert!(
+            agent
+                .teach("mug", &[&[1.0, 1.0], &[f32::NAN, 0.0]])
+                .is_err()
+        );
         assert_eq!(agent.members().get(0).unwrap().storage().len(), 3);
         assert_eq!(agent.labels().find("mug"), None);
         assert_eq!(agent.labels().len(), 1);
         // Too many views for the memory (8): refused up front.
         let nine = [[1.0, 1.0]; 9];
-        assert_eq!(agent.teach("cup", &nine.each_ref()), Err(Error::CapacityExceeded { capacity: 8 }));
+        assert_eq!(
+            agent.teach("cup", &nine.each_ref()),
+            Err(Error::CapacityExceeded { capacity: 8 })
+        );
         assert_eq!(agent.members().get(0).unwrap().storage().len(), 3);
         // The next new category gets the next id.
         assert_eq!(agent.teach("mug", &[&[2.0, 2.0]]).unwrap(), CategoryId(1));
@@ -313,7 +343,9 @@ pub(crate) mod tests {
         let mut a = learner(Some(1.0));
         a.params.k = 1; // a new category starts with a single view
         let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
-        let config = AgentConfig { self_supervised: true };
+        let config = AgentConfig {
+            self_supervised: true,
+        };
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, config).unwrap();
         agent.teach("cup", &CUPS.each_ref()).unwrap();
         let r = agent.ask(&[9.0, 9.0]).unwrap();

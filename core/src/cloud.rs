@@ -24,7 +24,14 @@ pub struct Point {
 impl Point {
     /// A grey point at (x, y, z) metres.
     pub const fn xyz(x: f32, y: f32, z: f32) -> Self {
-        Point { x, y, z, r: 128, g: 128, b: 128 }
+        Point {
+            x,
+            y,
+            z,
+            r: 128,
+            g: 128,
+            b: 128,
+        }
     }
 
     /// A coloured point.
@@ -139,7 +146,10 @@ impl<'a> Cloud<'a> {
 pub fn filter_finite(src: &[Point], dst: &mut [Point]) -> Result<(usize, usize), Error> {
     let kept = src.iter().filter(|p| p.is_finite()).count();
     if kept > dst.len() {
-        return Err(Error::BufferTooSmall { needed: kept, got: dst.len() });
+        return Err(Error::BufferTooSmall {
+            needed: kept,
+            got: dst.len(),
+        });
     }
     for (slot, p) in dst.iter_mut().zip(src.iter().filter(|p| p.is_finite())) {
         *slot = *p;
@@ -155,9 +165,15 @@ mod tests {
     fn rejects_empty_and_non_finite() {
         assert_eq!(Cloud::new(&[]).err(), Some(Error::EmptyCloud));
         let pts = [Point::xyz(0.0, 0.0, 0.0), Point::xyz(f32::NAN, 0.0, 0.0)];
-        assert_eq!(Cloud::new(&pts).err(), Some(Error::NonFinitePoint { index: 1 }));
+        assert_eq!(
+            Cloud::new(&pts).err(),
+            Some(Error::NonFinitePoint { index: 1 })
+        );
         let pts = [Point::xyz(0.0, f32::INFINITY, 0.0)];
-        assert_eq!(Cloud::new(&pts).err(), Some(Error::NonFinitePoint { index: 0 }));
+        assert_eq!(
+            Cloud::new(&pts).err(),
+            Some(Error::NonFinitePoint { index: 0 })
+        );
     }
 
     #[test]

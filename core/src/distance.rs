@@ -109,7 +109,11 @@ impl Distance {
             Distance::Cosine => cosine(p, q),
             Distance::Gower => {
                 let d = p.len().min(q.len());
-                if d == 0 { 0.0 } else { manhattan(p, q) / d as f32 }
+                if d == 0 {
+                    0.0
+                } else {
+                    manhattan(p, q) / d as f32
+                }
             }
             Distance::Motyka => {
                 let (num, den) = sums(p, q, |a, b| (a.max(b), a + b));
@@ -130,32 +134,52 @@ impl Distance {
                     1.0
                 }
             }
-            Distance::PearsonChi2 => {
-                sum(p, q, |a, b| if b != 0.0 { (a - b) * (a - b) / b } else { 0.0 })
-            }
-            Distance::NeymanChi2 => {
-                sum(p, q, |a, b| if a != 0.0 { (a - b) * (a - b) / a } else { 0.0 })
-            }
+            Distance::PearsonChi2 => sum(
+                p,
+                q,
+                |a, b| if b != 0.0 { (a - b) * (a - b) / b } else { 0.0 },
+            ),
+            Distance::NeymanChi2 => sum(
+                p,
+                q,
+                |a, b| if a != 0.0 { (a - b) * (a - b) / a } else { 0.0 },
+            ),
             Distance::Bhattacharyya => {
                 let bc = sum(p, q, |a, b| libm::sqrtf((a * b).max(0.0)));
                 if bc > 0.0 { -libm::logf(bc) } else { f32::MAX }
             }
-            Distance::KlDivergence => {
-                sum(p, q, |a, b| if a > 0.0 && b > 0.0 { a * libm::logf(a / b) } else { 0.0 })
-            }
+            Distance::KlDivergence => sum(p, q, |a, b| {
+                if a > 0.0 && b > 0.0 {
+                    a * libm::logf(a / b)
+                } else {
+                    0.0
+                }
+            }),
             Distance::Manhattan => manhattan(p, q),
-            Distance::ChiSquared => {
-                sum(p, q, |a, b| if a + b > 0.0 { (a - b) * (a - b) / (a + b) } else { 0.0 })
-            }
+            Distance::ChiSquared => sum(p, q, |a, b| {
+                if a + b > 0.0 {
+                    (a - b) * (a - b) / (a + b)
+                } else {
+                    0.0
+                }
+            }),
             Distance::Canberra => sum(p, q, |a, b| {
                 let den = a.abs() + b.abs();
                 if den > 0.0 { (a - b).abs() / den } else { 0.0 }
             }),
             Distance::SymmetricKl => sum(p, q, |a, b| {
-                if a > 0.0 && b > 0.0 { 0.5 * (a - b) * libm::logf(a / b) } else { 0.0 }
+                if a > 0.0 && b > 0.0 {
+                    0.5 * (a - b) * libm::logf(a / b)
+                } else {
+                    0.0
+                }
             }),
         };
-        if value.is_nan() { f32::MAX } else { value.min(f32::MAX).max(-f32::MAX) }
+        if value.is_nan() {
+            f32::MAX
+        } else {
+            value.min(f32::MAX).max(-f32::MAX)
+        }
     }
 }
 
@@ -195,7 +219,10 @@ mod tests {
 
     fn close(d: Distance, p: &[f32], q: &[f32], expected: f32) {
         let got = d.eval(p, q);
-        assert!((got - expected).abs() < 1e-6, "{d:?}: got {got}, expected {expected}");
+        assert!(
+            (got - expected).abs() < 1e-6,
+            "{d:?}: got {got}, expected {expected}"
+        );
     }
 
     // Hand values for P = (½, ¼, ¼), Q = (¼, ¼, ½): differences (¼, 0, −¼).
@@ -214,7 +241,12 @@ mod tests {
         close(PearsonChi2, &P, &Q, 0.375);
         close(NeymanChi2, &P, &Q, 0.375);
         // Σ√(PQ) = √(1/8) + 1/4 + √(1/8).
-        close(Bhattacharyya, &P, &Q, -(2.0 * (0.125f32).sqrt() + 0.25).ln());
+        close(
+            Bhattacharyya,
+            &P,
+            &Q,
+            -(2.0 * (0.125f32).sqrt() + 0.25).ln(),
+        );
         // ½ ln 2 + 0 + ¼ ln ½ = ¼ ln 2.
         close(KlDivergence, &P, &Q, 0.25 * 2f32.ln());
         close(Manhattan, &P, &Q, 0.5);

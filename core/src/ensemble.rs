@@ -19,7 +19,11 @@ pub struct Verdict {
 /// the most votes, the one with the smallest member distance wins; on an exact distance tie,
 /// the label first voted for (in member order) wins.
 pub fn vote(answers: &[Answer]) -> Verdict {
-    let mut best = Verdict { label: None, votes: 0, distance: f32::MAX };
+    let mut best = Verdict {
+        label: None,
+        votes: 0,
+        distance: f32::MAX,
+    };
     for (i, answer) in answers.iter().enumerate() {
         let Some(label) = answer.label else { continue };
         if answers.iter().take(i).any(|a| a.label == Some(label)) {
@@ -29,7 +33,11 @@ pub fn vote(answers: &[Answer]) -> Verdict {
         let votes = voters.clone().count();
         let distance = voters.map(|a| a.distance).fold(f32::MAX, f32::min);
         if votes > best.votes || (votes == best.votes && distance < best.distance) {
-            best = Verdict { label: Some(label), votes, distance };
+            best = Verdict {
+                label: Some(label),
+                votes,
+                distance,
+            };
         }
     }
     best
@@ -40,18 +48,37 @@ mod tests {
     use super::*;
 
     fn answer(label: Option<u16>, distance: f32) -> Answer {
-        Answer { label: label.map(CategoryId), distance, ..Answer::unknown() }
+        Answer {
+            label: label.map(CategoryId),
+            distance,
+            ..Answer::unknown()
+        }
     }
 
     #[test]
     fn majority_wins() {
-        let v = vote(&[answer(Some(1), 0.9), answer(Some(2), 0.1), answer(Some(1), 0.5)]);
-        assert_eq!(v, Verdict { label: Some(CategoryId(1)), votes: 2, distance: 0.5 });
+        let v = vote(&[
+            answer(Some(1), 0.9),
+            answer(Some(2), 0.1),
+            answer(Some(1), 0.5),
+        ]);
+        assert_eq!(
+            v,
+            Verdict {
+                label: Some(CategoryId(1)),
+                votes: 2,
+                distance: 0.5
+            }
+        );
     }
 
     #[test]
     fn tie_goes_to_smallest_distance() {
-        let v = vote(&[answer(Some(1), 0.3), answer(Some(2), 0.2), answer(Some(3), 0.4)]);
+        let v = vote(&[
+            answer(Some(1), 0.3),
+            answer(Some(2), 0.2),
+            answer(Some(3), 0.4),
+        ]);
         assert_eq!(v.label, Some(CategoryId(2)));
         let v = vote(&[
             answer(Some(1), 0.3),
@@ -59,7 +86,10 @@ mod tests {
             answer(Some(1), 0.35),
             answer(Some(2), 0.5),
         ]);
-        assert_eq!((v.label, v.votes, v.distance), (Some(CategoryId(2)), 2, 0.25));
+        assert_eq!(
+            (v.label, v.votes, v.distance),
+            (Some(CategoryId(2)), 2, 0.25)
+        );
     }
 
     #[test]

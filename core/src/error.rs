@@ -82,19 +82,28 @@ impl fmt::Display for Error {
         match self {
             Error::EmptyCloud => write!(f, "the point cloud is empty"),
             Error::TooFewPoints { needed, got } => {
-                write!(f, "the point cloud has {got} points, at least {needed} are needed")
+                write!(
+                    f,
+                    "the point cloud has {got} points, at least {needed} are needed"
+                )
             }
             Error::NonFinitePoint { index } => {
                 write!(f, "point {index} has a NaN or infinite coordinate")
             }
             Error::DegenerateCloud => {
-                write!(f, "the point cloud is degenerate (identical, collinear or flat points)")
+                write!(
+                    f,
+                    "the point cloud is degenerate (identical, collinear or flat points)"
+                )
             }
             Error::BufferTooSmall { needed, got } => {
                 write!(f, "buffer too small: {needed} elements needed, {got} given")
             }
             Error::DimensionMismatch { expected, got } => {
-                write!(f, "vector dimension {got} does not match the expected {expected}")
+                write!(
+                    f,
+                    "vector dimension {got} does not match the expected {expected}"
+                )
             }
             Error::CapacityExceeded { capacity } => {
                 write!(f, "capacity of {capacity} exceeded; nothing was changed")
@@ -108,7 +117,10 @@ impl fmt::Display for Error {
                 write!(f, "unsupported agent state format version {found}")
             }
             Error::Truncated { needed, got } => {
-                write!(f, "agent state truncated: {needed} bytes expected, {got} present")
+                write!(
+                    f,
+                    "agent state truncated: {needed} bytes expected, {got} present"
+                )
             }
             Error::ChecksumMismatch => write!(f, "agent state corrupted (checksum mismatch)"),
             Error::Malformed(what) => write!(f, "agent state malformed: {what}"),

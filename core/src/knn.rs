@@ -22,7 +22,11 @@ pub struct KnnParams {
 
 impl Default for KnnParams {
     fn default() -> Self {
-        KnnParams { k: 3, distance: Distance::Motyka, unknown_threshold: None }
+        KnnParams {
+            k: 3,
+            distance: Distance::Motyka,
+            unknown_threshold: None,
+        }
     }
 }
 
@@ -54,7 +58,12 @@ pub struct Answer {
 impl Answer {
     /// The answer of an empty memory.
     pub fn unknown() -> Self {
-        Answer { label: None, votes: 0, distance: f32::MAX, neighbours: heapless::Vec::new() }
+        Answer {
+            label: None,
+            votes: 0,
+            distance: f32::MAX,
+            neighbours: heapless::Vec::new(),
+        }
     }
 }
 
@@ -73,13 +82,21 @@ pub fn classify<S: Storage + ?Sized>(
         return Err(Error::InvalidParameter("k must be between 1 and 16"));
     }
     if query.len() != memory.dim() {
-        return Err(Error::DimensionMismatch { expected: memory.dim(), got: query.len() });
+        return Err(Error::DimensionMismatch {
+            expected: memory.dim(),
+            got: query.len(),
+        });
     }
     let mut neighbours: heapless::Vec<Neighbour, MAX_K> = heapless::Vec::new();
     for index in 0..memory.len() {
-        let Some((label, features)) = memory.instance(index) else { continue };
+        let Some((label, features)) = memory.instance(index) else {
+            continue;
+        };
         let distance = params.distance.eval(query, features);
-        let at = neighbours.iter().position(|n| n.distance >= distance).unwrap_or(neighbours.len());
+        let at = neighbours
+            .iter()
+            .position(|n| n.distance >= distance)
+            .unwrap_or(neighbours.len());
         if at >= params.k {
             continue;
         }
@@ -87,13 +104,30 @@ pub fn classify<S: Storage + ?Sized>(
             neighbours.pop();
         }
         // Cannot fail: one slot was freed above when the list was full.
-        neighbours.insert(at, Neighbour { label, distance, index }).ok();
+        neighbours
+            .insert(
+                at,
+                Neighbour {
+                    label,
+                    distance,
+                    index,
+                },
+            )
+            .ok();
     }
     let Some(nearest) = neighbours.first().copied() else {
         return Ok(Answer::unknown());
     };
-    if params.unknown_threshold.is_some_and(|t| nearest.distance > t) {
-        return Ok(Answer { label: None, votes: 0, distance: nearest.distance, neighbours });
+    if params
+        .unknown_threshold
+        .is_some_and(|t| nearest.distance > t)
+    {
+        return Ok(Answer {
+            label: None,
+            votes: 0,
+            distance: nearest.distance,
+            neighbours,
+        });
     }
     let mut winner = nearest;
     let mut best_votes = 0;
@@ -104,7 +138,12 @@ pub fn classify<S: Storage + ?Sized>(
             winner = *n;
         }
     }
-    Ok(Answer { label: Some(winner.label), votes: best_votes, distance: winner.distance, neighbours })
+    Ok(Answer {
+        label: Some(winner.label),
+        votes: best_votes,
+        distance: winner.distance,
+        neighbours,
+    })
 }
 
 #[cfg(test)]
@@ -125,7 +164,11 @@ mod tests {
     }
 
     fn params(k: usize) -> KnnParams {
-        KnnParams { k, distance: Distance::Manhattan, unknown_threshold: None }
+        KnnParams {
+            k,
+            distance: Distance::Manhattan,
+            unknown_threshold: None,
+        }
     }
 
     #[test]
@@ -162,13 +205,22 @@ mod tests {
     #[test]
     fn unknown_when_empty_or_too_far() {
         let empty: FixedMemory<8, 1> = FixedMemory::new();
-        assert_eq!(classify(&empty, &[0.0], &params(3)).unwrap(), Answer::unknown());
+        assert_eq!(
+            classify(&empty, &[0.0], &params(3)).unwrap(),
+            Answer::unknown()
+        );
         let m = memory(&[(A, 1.0), (A, 1.5)]);
-        let far = KnnParams { unknown_threshold: Some(0.5), ..params(3) };
+        let far = KnnParams {
+            unknown_threshold: Some(0.5),
+            ..params(3)
+        };
         let a = classify(&m, &[0.0], &far).unwrap();
         assert_eq!(a.label, None);
         assert!((a.distance - 1.0).abs() < 1e-6);
-        let near = KnnParams { unknown_threshold: Some(1.0), ..params(3) };
+        let near = KnnParams {
+            unknown_threshold: Some(1.0),
+            ..params(3)
+        };
         assert_eq!(classify(&m, &[0.0], &near).unwrap().label, Some(A));
     }
 
@@ -179,7 +231,10 @@ mod tests {
         assert!(classify(&m, &[0.0], &params(MAX_K + 1)).is_err());
         assert_eq!(
             classify(&m, &[0.0, 1.0], &params(3)),
-            Err(Error::DimensionMismatch { expected: 1, got: 2 })
+            Err(Error::DimensionMismatch {
+                expected: 1,
+                got: 2
+            })
         );
     }
 

@@ -47,7 +47,9 @@ impl<const C: usize, const NAME: usize> Labels<C, NAME> {
         let name = Self::checked(name)?;
         let index = self.slots.len();
         let id = u16::try_from(index).map_err(|_| Error::CapacityExceeded { capacity: C })?;
-        self.slots.push(Some(name)).map_err(|_| Error::CapacityExceeded { capacity: C })?;
+        self.slots
+            .push(Some(name))
+            .map_err(|_| Error::CapacityExceeded { capacity: C })?;
         Ok(CategoryId(id))
     }
 
@@ -106,7 +108,9 @@ impl<const C: usize, const NAME: usize> Labels<C, NAME> {
     /// Appends a slot as read back from a saved state.
     pub(crate) fn push_slot(&mut self, name: Option<&str>) -> Result<(), Error> {
         let slot = name.map(Self::checked).transpose()?;
-        self.slots.push(slot).map_err(|_| Error::CapacityExceeded { capacity: C })
+        self.slots
+            .push(slot)
+            .map_err(|_| Error::CapacityExceeded { capacity: C })
     }
 
     /// Undoes the [`Labels::get_or_insert`] that created `id`, freeing its slot (only
@@ -140,7 +144,10 @@ mod tests {
         let cup = l.get_or_insert("cup").unwrap();
         assert_eq!(l.get_or_insert("cup"), Ok(cup));
         let mug = l.get_or_insert("mug").unwrap();
-        assert_eq!(l.get_or_insert("bowl"), Err(Error::CapacityExceeded { capacity: 2 }));
+        assert_eq!(
+            l.get_or_insert("bowl"),
+            Err(Error::CapacityExceeded { capacity: 2 })
+        );
         assert_eq!(l.get_or_insert("toolongname"), Err(Error::InvalidName));
         assert_eq!(l.get_or_insert(""), Err(Error::InvalidName));
         assert_eq!(l.rename(mug, "cup"), Err(Error::DuplicateName));

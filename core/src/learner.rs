@@ -64,9 +64,18 @@ impl<R, S: Storage, B: AsRef<[f32]> + AsMut<[f32]>> Learner<R, S, B> {
     pub fn new(representation: R, memory: S, params: KnnParams, query: B) -> Result<Self, Error> {
         let got = query.as_ref().len();
         if got != memory.dim() {
-            return Err(Error::DimensionMismatch { expected: memory.dim(), got });
+            return Err(Error::DimensionMismatch {
+                expected: memory.dim(),
+                got,
+            });
         }
-        Ok(Learner { representation, memory, params, eviction: EvictionPolicy::Never, query })
+        Ok(Learner {
+            representation,
+            memory,
+            params,
+            eviction: EvictionPolicy::Never,
+            query,
+        })
     }
 }
 
@@ -83,7 +92,8 @@ where
         self.representation.describe(view, self.query.as_mut())
     }
     fn store_described(&mut self, label: CategoryId) -> Result<(), Error> {
-        self.eviction.push(&mut self.memory, label, self.query.as_ref())
+        self.eviction
+            .push(&mut self.memory, label, self.query.as_ref())
     }
     fn answer_described(&self) -> Result<Answer, Error> {
         knn::classify(&self.memory, self.query.as_ref(), &self.params)

@@ -47,7 +47,9 @@ pub trait Storage {
     }
     /// Number of stored instances of `label`.
     fn count(&self, label: CategoryId) -> usize {
-        (0..self.len()).filter(|&i| matches!(self.instance(i), Some((l, _)) if l == label)).count()
+        (0..self.len())
+            .filter(|&i| matches!(self.instance(i), Some((l, _)) if l == label))
+            .count()
     }
     /// Free slots left, `None` when unbounded.
     fn remaining(&self) -> Option<usize> {
@@ -74,7 +76,10 @@ impl EvictionPolicy {
         features: &[f32],
     ) -> Result<(), Error> {
         if features.len() != storage.dim() {
-            return Err(Error::DimensionMismatch { expected: storage.dim(), got: features.len() });
+            return Err(Error::DimensionMismatch {
+                expected: storage.dim(),
+                got: features.len(),
+            });
         }
         if self == EvictionPolicy::OldestOfLargestCategory && storage.remaining() == Some(0) {
             if let Some(victim) = oldest_of_largest(storage) {
@@ -89,7 +94,9 @@ impl EvictionPolicy {
 fn oldest_of_largest<S: Storage + ?Sized>(storage: &S) -> Option<usize> {
     let mut best: Option<(usize, CategoryId, usize)> = None; // (count, label, first index)
     for i in 0..storage.len() {
-        let Some((label, _)) = storage.instance(i) else { continue };
+        let Some((label, _)) = storage.instance(i) else {
+            continue;
+        };
         let is_first = (0..i).all(|j| !matches!(storage.instance(j), Some((l, _)) if l == label));
         if !is_first {
             continue;
@@ -113,7 +120,10 @@ pub struct FixedMemory<const N: usize, const D: usize> {
 impl<const N: usize, const D: usize> FixedMemory<N, D> {
     /// An empty memory.
     pub const fn new() -> Self {
-        FixedMemory { labels: heapless::Vec::new(), features: heapless::Vec::new() }
+        FixedMemory {
+            labels: heapless::Vec::new(),
+            features: heapless::Vec::new(),
+        }
     }
 }
 
@@ -134,26 +144,39 @@ impl<const N: usize, const D: usize> Storage for FixedMemory<N, D> {
         Some(N)
     }
     fn instance(&self, index: usize) -> Option<(CategoryId, &[f32])> {
-        Some((*self.labels.get(index)?, self.features.get(index)?.as_slice()))
+        Some((
+            *self.labels.get(index)?,
+            self.features.get(index)?.as_slice(),
+        ))
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
-        let row: [f32; D] = features
-            .try_into()
-            .map_err(|_| Error::DimensionMismatch { expected: D, got: features.len() })?;
+        let row: [f32; D] = features.try_into().map_err(|_| Error::DimensionMismatch {
+            expected: D,
+            got: features.len(),
+        })?;
         if self.labels.is_full() {
             return Err(Error::CapacityExceeded { capacity: N });
         }
-        self.features.push(row).map_err(|_| Error::CapacityExceeded { capacity: N })?;
-        self.labels.push(label).map_err(|_| Error::CapacityExceeded { capacity: N })
+        self.features
+            .push(row)
+            .map_err(|_| Error::CapacityExceeded { capacity: N })?;
+        self.labels
+            .push(label)
+            .map_err(|_| Error::CapacityExceeded { capacity: N })
     }
     fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
         let mut row = [0.0f32; D];
         let chunks = bytes.chunks_exact(4);
         if bytes.len() != 4 * D {
-            return Err(Error::DimensionMismatch { expected: D, got: bytes.len() / 4 });
+            return Err(Error::DimensionMismatch {
+                expected: D,
+                got: bytes.len() / 4,
+            });
         }
         for (slot, chunk) in row.iter_mut().zip(chunks) {
-            let word: [u8; 4] = chunk.try_into().map_err(|_| Error::Malformed("f32 record"))?;
+            let word: [u8; 4] = chunk
+                .try_into()
+                .map_err(|_| Error::Malformed("f32 record"))?;
             *slot = f32::from_le_bytes(word);
         }
         self.push(label, &row)
@@ -184,19 +207,31 @@ mod tests {
         let mut m: FixedMemory<2, 2> = FixedMemory::new();
         m.push(A, &[1.0, 0.0]).unwrap();
         m.push(B, &[0.0, 1.0]).unwrap();
-        assert_eq!(m.push(A, &[0.5, 0.5]), Err(Error::CapacityExceeded { capacity: 2 }));
+        assert_eq!(
+            m.push(A, &[0.5, 0.5]),
+            Err(Error::CapacityExceeded { capacity: 2 })
+        );
         assert_eq!(m.len(), 2);
         assert_eq!(m.instance(0), Some((A, &[1.0f32, 0.0][..])));
         assert_eq!(m.instance(1), Some((B, &[0.0f32, 1.0][..])));
         let never = EvictionPolicy::Never;
-        assert_eq!(never.push(&mut m, A, &[0.5, 0.5]), Err(Error::CapacityExceeded { capacity: 2 }));
+        assert_eq!(
+            never.push(&mut m, A, &[0.5, 0.5]),
+            Err(Error::CapacityExceeded { capacity: 2 })
+        );
         assert_eq!(m.len(), 2);
     }
 
     #[test]
     fn wrong_dimension_is_refused() {
         let mut m: FixedMemory<2, 3> = FixedMemory::new();
-        assert_eq!(m.push(A, &[1.0]), Err(Error::DimensionMismatch { expected: 3, got: 1 }));
+        assert_eq!(
+            m.push(A, &[1.0]),
+            Err(Error::DimensionMismatch {
+                expected: 3,
+                got: 1
+            })
+        );
         assert!(m.is_empty());
     }
 
@@ -221,9 +256,14 @@ mod tests {
         for (l, v) in [(B, 1.0), (A, 2.0), (A, 3.0)] {
             m.push(l, &[v]).unwrap();
         }
-        EvictionPolicy::OldestOfLargestCategory.push(&mut m, B, &[4.0]).unwrap();
+        EvictionPolicy::OldestOfLargestCategory
+            .push(&mut m, B, &[4.0])
+            .unwrap();
         // A had two instances: its oldest (2.0) went.
-        let values: heapless::Vec<f32, 3> = (0..3).filter_map(|i| m.instance(i)).map(|(_, f)| f[0]).collect();
+        let values: heapless::Vec<f32, 3> = (0..3)
+            .filter_map(|i| m.instance(i))
+            .map(|(_, f)| f[0])
+            .collect();
         assert_eq!(values.as_slice(), &[1.0, 3.0, 4.0]);
     }
 }

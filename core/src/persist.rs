@@ -62,10 +62,16 @@ pub fn save<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
         .split_at_mut_checked(HEADER_LEN)
         .filter(|_| got >= needed)
         .ok_or(Error::BufferTooSmall { needed, got })?;
-    let mut w = Writer { buf: Some(body), at: 0 };
+    let mut w = Writer {
+        buf: Some(body),
+        at: 0,
+    };
     write_body(agent, &mut w)?;
     let body_len = w.at;
-    let crc = crc32(body.get(..body_len).ok_or(Error::BufferTooSmall { needed, got })?);
+    let crc = crc32(
+        body.get(..body_len)
+            .ok_or(Error::BufferTooSmall { needed, got })?,
+    );
     let len = u32::try_from(body_len).map_err(|_| Error::BufferTooSmall { needed, got })?;
     header.copy_from_slice(&header_bytes(len, crc));
     Ok(HEADER_LEN + body_len)
@@ -133,7 +139,10 @@ impl Writer<'_> {
                 let rest = buf.get_mut(self.at..).unwrap_or_default();
                 let got = rest.len();
                 postcard::to_slice(value, rest)
-                    .map_err(|_| Error::BufferTooSmall { needed: self.at + 1, got: self.at + got })?
+                    .map_err(|_| Error::BufferTooSmall {
+                        needed: self.at + 1,
+                        got: self.at + got,
+                    })?
                     .len()
             }
         };
@@ -184,7 +193,10 @@ impl<'a> SavedState<'a> {
             return Err(Error::BadMagic);
         }
         let field = |at: usize| header.get(at..at + 4).and_then(|b| b.try_into().ok());
-        let version = header.get(4..6).and_then(|b| b.try_into().ok()).map(u16::from_le_bytes);
+        let version = header
+            .get(4..6)
+            .and_then(|b| b.try_into().ok())
+            .map(u16::from_le_bytes);
         let version = version.ok_or(Error::BadMagic)?;
         if version != VERSION {
             return Err(Error::UnsupportedVersion { found: version });
@@ -192,9 +204,10 @@ impl<'a> SavedState<'a> {
         let body_len = field(8).map(u32::from_le_bytes).ok_or(Error::BadMagic)? as usize;
         let crc = field(12).map(u32::from_le_bytes).ok_or(Error::BadMagic)?;
         let needed = HEADER_LEN.saturating_add(body_len);
-        let body = bytes
-            .get(HEADER_LEN..needed)
-            .ok_or(Error::Truncated { needed, got: bytes.len() })?;
+        let body = bytes.get(HEADER_LEN..needed).ok_or(Error::Truncated {
+            needed,
+            got: bytes.len(),
+        })?;
         if crc32(body) != crc {
             return Err(Error::ChecksumMismatch);
         }
@@ -213,7 +226,13 @@ impl<'a> SavedState<'a> {
         if !r.bytes.is_empty() {
             return Err(Error::Malformed("trailing bytes after the last member"));
         }
-        Ok(SavedState { config, labels, label_count, members, member_count })
+        Ok(SavedState {
+            config,
+            labels,
+            label_count,
+            members,
+            member_count,
+        })
     }
 
     /// The label slots in id order (`None`: a forgotten category).
@@ -243,7 +262,9 @@ impl<'a> SavedMember<'a> {
     fn take(r: &mut Reader<'a>) -> Result<Self, Error> {
         let header: MemberHeader<'a> = r.take()?;
         let instances = *r;
-        let record = (header.dim as usize).checked_mul(4).ok_or(Error::Malformed("dimension"))?;
+        let record = (header.dim as usize)
+            .checked_mul(4)
+            .ok_or(Error::Malformed("dimension"))?;
         for _ in 0..header.instances {
             let _: u16 = r.take()?;
             r.raw(record)?;
@@ -286,8 +307,10 @@ impl<'a> Reader<'a> {
     }
 
     fn raw(&mut self, n: usize) -> Result<&'a [u8], Error> {
-        let (head, rest) =
-            self.bytes.split_at_checked(n).ok_or(Error::Malformed("instance record cut short"))?;
+        let (head, rest) = self
+            .bytes
+            .split_at_checked(n)
+            .ok_or(Error::Malformed("instance record cut short"))?;
         self.bytes = rest;
         Ok(head)
     }
@@ -341,13 +364,23 @@ fn check_fits<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
         let m = members.get(i).ok_or(Error::Malformed("member count"))?;
         let h = saved.header;
         if h.name != m.name() || h.dim as usize != m.storage().dim() {
-            return Err(Error::Malformed("saved member has another representation or dimension"));
+            return Err(Error::Malformed(
+                "saved member has another representation or dimension",
+            ));
         }
-        if m.storage().capacity().is_some_and(|c| c < h.instances as usize) {
+        if m.storage()
+            .capacity()
+            .is_some_and(|c| c < h.instances as usize)
+        {
             return Err(Error::Malformed("saved member has more instances than fit"));
         }
-        if saved.instances().any(|(label, _)| usize::from(label.0) >= state.label_slots()) {
-            return Err(Error::Malformed("instance refers to a category that does not exist"));
+        if saved
+            .instances()
+            .any(|(label, _)| usize::from(label.0) >= state.label_slots())
+        {
+            return Err(Error::Malformed(
+                "instance refers to a category that does not exist",
+            ));
         }
     }
     Ok(())
@@ -362,7 +395,11 @@ pub fn crc32(bytes: &[u8]) -> u32 {
             let mut c = i as u32;
             let mut k = 0;
             while k < 8 {
-                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
                 k += 1;
             }
             table[i] = c;
@@ -384,9 +421,19 @@ mod tests {
     type TestAgent<'a> = Agent<[f32; 2], [&'a mut dyn Member<[f32; 2]>; 2], 4, 16>;
 
     fn taught<'a>(a: &'a mut TestLearner, b: &'a mut TestLearner) -> TestAgent<'a> {
-        let mut agent = Agent::new([a as _, b as _], AgentConfig { self_supervised: true }).unwrap();
-        agent.teach("cup", &[&[0.0, 0.0], &[0.1, 0.0], &[0.0, 0.1]]).unwrap();
-        agent.teach("bowl", &[&[5.0, 5.0], &[5.1, 5.0], &[5.0, 5.1]]).unwrap();
+        let mut agent = Agent::new(
+            [a as _, b as _],
+            AgentConfig {
+                self_supervised: true,
+            },
+        )
+        .unwrap();
+        agent
+            .teach("cup", &[&[0.0, 0.0], &[0.1, 0.0], &[0.0, 0.1]])
+            .unwrap();
+        agent
+            .teach("bowl", &[&[5.0, 5.0], &[5.1, 5.0], &[5.0, 5.1]])
+            .unwrap();
         let mug = agent.teach("mug", &[&[9.0, 0.0]]).unwrap();
         agent.forget_category(mug).unwrap(); // leaves an empty slot to round-trip
         agent
@@ -405,31 +452,44 @@ mod tests {
         let agent = taught(&mut a, &mut b);
         let (buf, n) = saved(&agent);
         let (mut c, mut d) = (learner(None), learner(None));
-        let mut fresh: TestAgent<'_> = Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
+        let mut fresh: TestAgent<'_> =
+            Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
         fresh.load(&buf[..n]).unwrap();
         assert_eq!(fresh.config(), agent.config());
         assert_eq!(fresh.labels(), agent.labels());
         for i in 0..2 {
-            let (x, y) = (agent.members().get(i).unwrap(), fresh.members().get(i).unwrap());
+            let (x, y) = (
+                agent.members().get(i).unwrap(),
+                fresh.members().get(i).unwrap(),
+            );
             assert_eq!(x.knn(), y.knn());
             assert_eq!(x.storage().len(), y.storage().len());
             for j in 0..x.storage().len() {
                 assert_eq!(x.storage().instance(j), y.storage().instance(j));
             }
         }
-        assert_eq!(fresh.members().get(1).unwrap().knn().unknown_threshold, Some(2.0));
+        assert_eq!(
+            fresh.members().get(1).unwrap().knn().unknown_threshold,
+            Some(2.0)
+        );
         drop(agent);
         let (mut a2, mut b2) = (learner(None), learner(Some(2.0)));
         let mut original = taught(&mut a2, &mut b2);
         for q in [[0.05, 0.0], [4.9, 5.2], [2.4, 2.6]] {
-            assert_eq!(original.ask(&q).unwrap().verdict, fresh.ask(&q).unwrap().verdict);
+            assert_eq!(
+                original.ask(&q).unwrap().verdict,
+                fresh.ask(&q).unwrap().verdict
+            );
         }
         // The generic reader sees the same.
         let state = SavedState::parse(&buf[..n]).unwrap();
         let names: std::vec::Vec<_> = state.labels().collect();
         assert_eq!(names, [Some("cup"), Some("bowl"), None]);
         let m: std::vec::Vec<_> = state.members().collect();
-        assert_eq!((m.len(), m[0].header.name, m[0].header.instances), (2, "identity", 6));
+        assert_eq!(
+            (m.len(), m[0].header.name, m[0].header.instances),
+            (2, "identity", 6)
+        );
         let mut counts = [0usize; 3];
         m[0].count_per_category(&mut counts);
         assert_eq!(counts, [3, 3, 0]);
@@ -437,7 +497,8 @@ mod tests {
 
     fn load_error(bytes: &[u8]) -> Error {
         let (mut c, mut d) = (learner(None), learner(None));
-        let mut fresh: TestAgent<'_> = Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
+        let mut fresh: TestAgent<'_> =
+            Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
         fresh.teach("keep", &[&[1.0, 1.0]]).unwrap();
         let err = fresh.load(bytes).unwrap_err();
         // A failed load changes nothing.
@@ -461,9 +522,27 @@ mod tests {
         bad[4] = 9;
         assert_eq!(load_error(&bad), Error::UnsupportedVersion { found: 9 });
 
-        assert_eq!(load_error(&good[..n - 1]), Error::Truncated { needed: n, got: n - 1 });
-        assert_eq!(load_error(&good[..3]), Error::Truncated { needed: HEADER_LEN, got: 3 });
-        assert_eq!(load_error(&[]), Error::Truncated { needed: HEADER_LEN, got: 0 });
+        assert_eq!(
+            load_error(&good[..n - 1]),
+            Error::Truncated {
+                needed: n,
+                got: n - 1
+            }
+        );
+        assert_eq!(
+            load_error(&good[..3]),
+            Error::Truncated {
+                needed: HEADER_LEN,
+                got: 3
+            }
+        );
+        assert_eq!(
+            load_error(&[]),
+            Error::Truncated {
+                needed: HEADER_LEN,
+                got: 0
+            }
+        );
 
         for at in [HEADER_LEN, HEADER_LEN + 5, n - 1] {
             let mut bad = good.to_vec();
@@ -499,7 +578,10 @@ mod tests {
         let agent = taught(&mut a, &mut b);
         let mut buf = [0u8; 20];
         let needed = agent.saved_len().unwrap();
-        assert_eq!(agent.save(&mut buf), Err(Error::BufferTooSmall { needed, got: 20 }));
+        assert_eq!(
+            agent.save(&mut buf),
+            Err(Error::BufferTooSmall { needed, got: 20 })
+        );
     }
 
     #[test]

@@ -45,7 +45,10 @@ impl<'s> Esf<'s> {
     /// the 64³ occupancy grid, 32 KiB).
     pub fn new(seed: u32, scratch: &'s mut [u32]) -> Result<Self, Error> {
         if scratch.len() < esf::SCRATCH_LEN {
-            return Err(Error::BufferTooSmall { needed: esf::SCRATCH_LEN, got: scratch.len() });
+            return Err(Error::BufferTooSmall {
+                needed: esf::SCRATCH_LEN,
+                got: scratch.len(),
+            });
         }
         Ok(Esf { seed, scratch })
     }
@@ -60,8 +63,10 @@ impl Representation<[Point]> for Esf<'_> {
     }
     fn describe(&mut self, view: &[Point], out: &mut [f32]) -> Result<(), Error> {
         let got = out.len();
-        let out: &mut [f32; esf::LEN] =
-            out.try_into().map_err(|_| Error::DimensionMismatch { expected: esf::LEN, got })?;
+        let out: &mut [f32; esf::LEN] = out.try_into().map_err(|_| Error::DimensionMismatch {
+            expected: esf::LEN,
+            got,
+        })?;
         esf::describe(&Cloud::new(view)?, self.seed, self.scratch, out)
     }
 }

@@ -21,7 +21,11 @@ pub struct VecMemory {
 impl VecMemory {
     /// An empty memory for vectors of length `dim`.
     pub fn new(dim: usize) -> Self {
-        VecMemory { dim, labels: Vec::new(), features: Vec::new() }
+        VecMemory {
+            dim,
+            labels: Vec::new(),
+            features: Vec::new(),
+        }
     }
 }
 
@@ -42,7 +46,10 @@ impl Storage for VecMemory {
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         if features.len() != self.dim {
-            return Err(Error::DimensionMismatch { expected: self.dim, got: features.len() });
+            return Err(Error::DimensionMismatch {
+                expected: self.dim,
+                got: features.len(),
+            });
         }
         self.features.extend_from_slice(features);
         self.labels.push(label);
@@ -50,9 +57,14 @@ impl Storage for VecMemory {
     }
     fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
         if bytes.len() != 4 * self.dim {
-            return Err(Error::DimensionMismatch { expected: self.dim, got: bytes.len() / 4 });
+            return Err(Error::DimensionMismatch {
+                expected: self.dim,
+                got: bytes.len() / 4,
+            });
         }
-        let values = bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
+        let values = bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
         self.features.extend(values);
         self.labels.push(label);
         Ok(())
@@ -62,7 +74,8 @@ impl Storage for VecMemory {
             return Err(Error::InvalidParameter("instance index out of range"));
         }
         self.labels.remove(index);
-        self.features.drain(index * self.dim..(index + 1) * self.dim);
+        self.features
+            .drain(index * self.dim..(index + 1) * self.dim);
         Ok(())
     }
     fn truncate(&mut self, len: usize) {
@@ -126,7 +139,12 @@ mod tests {
     fn behaves_like_fixed_memory() {
         let mut v = VecMemory::new(2);
         let mut f: FixedMemory<8, 2> = FixedMemory::new();
-        let ops = [(A, [1.0, 2.0]), (B, [3.0, 4.0]), (A, [5.0, 6.0]), (B, [7.0, 8.0])];
+        let ops = [
+            (A, [1.0, 2.0]),
+            (B, [3.0, 4.0]),
+            (A, [5.0, 6.0]),
+            (B, [7.0, 8.0]),
+        ];
         for (l, x) in ops {
             v.push(l, &x).unwrap();
             f.push(l, &x).unwrap();
@@ -143,14 +161,23 @@ mod tests {
         same(&v, &f);
         assert_eq!(v.forget_category(A), f.forget_category(A));
         same(&v, &f);
-        let bytes: Vec<u8> = [9.0f32, 10.0].iter().flat_map(|x| x.to_le_bytes()).collect();
+        let bytes: Vec<u8> = [9.0f32, 10.0]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
         v.push_le_bytes(A, &bytes).unwrap();
         f.push_le_bytes(A, &bytes).unwrap();
         same(&v, &f);
         v.truncate(1);
         f.truncate(1);
         same(&v, &f);
-        assert_eq!(v.push(A, &[1.0]), Err(Error::DimensionMismatch { expected: 2, got: 1 }));
+        assert_eq!(
+            v.push(A, &[1.0]),
+            Err(Error::DimensionMismatch {
+                expected: 2,
+                got: 1
+            })
+        );
         assert!(v.remove(7).is_err());
         assert_eq!(v.capacity(), None);
     }

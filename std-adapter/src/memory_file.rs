@@ -33,26 +33,37 @@ pub enum MemoryFileError {
 
 /// Reads `path` whole.
 pub fn read(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
-    fs::read(path).map_err(|source| MemoryFileError::Io { path: path.to_owned(), source })
+    fs::read(path).map_err(|source| MemoryFileError::Io {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// Reads `path` and verifies it is a complete, uncorrupted agent state.
 pub fn read_verified(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
     let bytes = read(path)?;
-    SavedState::parse(&bytes)
-        .map_err(|source| MemoryFileError::Invalid { path: path.to_owned(), source })?;
+    SavedState::parse(&bytes).map_err(|source| MemoryFileError::Invalid {
+        path: path.to_owned(),
+        source,
+    })?;
     Ok(bytes)
 }
 
 /// Replaces `path` by `bytes` atomically: readers see the old file or the new one, never a
 /// mixture, and on any error the old file is untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryFileError> {
-    let io = |source| MemoryFileError::Io { path: path.to_owned(), source };
+    let io = |source| MemoryFileError::Io {
+        path: path.to_owned(),
+        source,
+    };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = (|| {
         let mut file = fs::File::create(&tmp)?;
@@ -86,15 +97,40 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
         })
         .collect();
     let mut out = String::new();
-    let names: Vec<(usize, &str)> =
-        state.labels().enumerate().filter_map(|(i, n)| Some((i, n?))).collect();
-    writeln!(out, "{} categories, {} members, self-supervised: {}", names.len(), members.len(),
-        if state.config.self_supervised { "yes" } else { "no" }).ok();
+    let names: Vec<(usize, &str)> = state
+        .labels()
+        .enumerate()
+        .filter_map(|(i, n)| Some((i, n?)))
+        .collect();
+    writeln!(
+        out,
+        "{} categories, {} members, self-supervised: {}",
+        names.len(),
+        members.len(),
+        if state.config.self_supervised {
+            "yes"
+        } else {
+            "no"
+        }
+    )
+    .ok();
     for m in &members {
         let h = m.header;
-        let threshold = h.knn.unknown_threshold.map_or("none".to_owned(), |t| t.to_string());
-        writeln!(out, "member {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
-            h.name, h.dim, h.knn.k, h.knn.distance.name(), threshold, h.instances).ok();
+        let threshold = h
+            .knn
+            .unknown_threshold
+            .map_or("none".to_owned(), |t| t.to_string());
+        writeln!(
+            out,
+            "member {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
+            h.name,
+            h.dim,
+            h.knn.k,
+            h.knn.distance.name(),
+            threshold,
+            h.instances
+        )
+        .ok();
     }
     let width = names.iter().map(|(_, n)| n.len()).max().unwrap_or(8).max(8);
     write!(out, "{:width$}", "category").ok();
@@ -123,7 +159,10 @@ mod tests {
         write_atomic(&path, b"first").unwrap();
         write_atomic(&path, b"second").unwrap();
         assert_eq!(read(&path).unwrap(), b"second");
-        let names: Vec<_> = fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names.len(), 1, "{names:?}");
     }
 
@@ -137,7 +176,11 @@ mod tests {
         fs::create_dir_all(blocked.join("inner")).unwrap();
         assert!(write_atomic(&blocked, b"new").is_err());
         assert_eq!(read(&path).unwrap(), b"old");
-        assert!(!dir.path().join(".blocked.tmp-".to_owned() + &std::process::id().to_string()).exists());
+        assert!(
+            !dir.path()
+                .join(".blocked.tmp-".to_owned() + &std::process::id().to_string())
+                .exists()
+        );
     }
 
     #[test]
@@ -146,8 +189,13 @@ mod tests {
         let path = dir.path().join("garbage.lense");
         fs::write(&path, b"not an agent at all").unwrap();
         let err = read_verified(&path).unwrap_err().to_string();
-        assert!(err.contains("garbage.lense") && err.contains("magic"), "{err}");
-        let missing = read_verified(&dir.path().join("missing.lense")).unwrap_err().to_string();
+        assert!(
+            err.contains("garbage.lense") && err.contains("magic"),
+            "{err}"
+        );
+        let missing = read_verified(&dir.path().join("missing.lense"))
+            .unwrap_err()
+            .to_string();
         assert!(missing.contains("missing.lense"), "{missing}");
     }
 }

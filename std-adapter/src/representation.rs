@@ -3,12 +3,12 @@
 //! [`Representation`] member of a host ensemble. The CNN representation lives in
 //! [`crate::deep`].
 
+use crate::surface;
 use lense_core::{
     Cloud, Error, Point,
     descriptor::{esf, good, grsd, vfh},
     learner::Representation,
-    normals::{self, Normal, NormalParams},
-    spatial::{Cell, Slot},
+    normals::NormalParams,
 };
 use serde::{Deserialize, Serialize};
 
@@ -50,8 +50,12 @@ impl Descriptor {
     /// The four handcrafted descriptors with their defaults, in the paper's order.
     pub const ALL: [Descriptor; 4] = [
         Descriptor::Good { bins: 9 },
-        Descriptor::Esf { seed: esf::REFERENCE_SEED },
-        Descriptor::Vfh { normal_radius_m: DEFAULT_NORMAL_RADIUS_M },
+        Descriptor::Esf {
+            seed: esf::REFERENCE_SEED,
+        },
+        Descriptor::Vfh {
+            normal_radius_m: DEFAULT_NORMAL_RADIUS_M,
+        },
         Descriptor::Grsd {
             normal_radius_m: DEFAULT_NORMAL_RADIUS_M,
             grsd_radius_m: DEFAULT_GRSD_RADIUS_M,
@@ -93,11 +97,17 @@ impl Descriptor {
         let cloud = Cloud::new(points)?;
         let got = out.len();
         if got != self.dim() {
-            return Err(Error::DimensionMismatch { expected: self.dim(), got });
+            return Err(Error::DimensionMismatch {
+                expected: self.dim(),
+                got,
+            });
         }
         match *self {
             Descriptor::Good { bins } => {
-                let params = good::GoodParams { bins, ..good::GoodParams::default() };
+                let params = good::GoodParams {
+                    bins,
+                    ..good::GoodParams::default()
+                };
                 good::describe(&cloud, &params, out).map(|_| ())
             }
             Descriptor::Esf { seed } => {
@@ -105,17 +115,25 @@ impl Descriptor {
                 esf::describe(&cloud, seed, &mut scratch, fixed(out)?)
             }
             Descriptor::Vfh { normal_radius_m } => {
-                let normals = estimate_normals(&cloud, normal_radius_m, viewpoint)?;
-                let params = vfh::VfhParams { viewpoint };
-                vfh::describe(&cloud, &normals, &params, fixed(out)?)?;
+                let (normals, _) =
+                    surface::estimate_normals(&cloud, &normal_params(normal_radius_m, viewpoint))?;
+                out.copy_from_slice(&surface::vfh(
+                    &cloud,
+                    &normals,
+                    &vfh::VfhParams { viewpoint },
+                )?);
                 normalise(out)
             }
-            Descriptor::Grsd { normal_radius_m, grsd_radius_m } => {
-                let normals = estimate_normals(&cloud, normal_radius_m, viewpoint)?;
-                let n = grsd::scratch_len(cloud.len());
-                let (mut slots, mut cells) = (vec![Slot::default(); n], vec![Cell::default(); n]);
-                let params = grsd::GrsdParams { radius_m: grsd_radius_m };
-                grsd::describe(&cloud, &normals, &params, &mut slots, &mut cells, fixed(out)?)?;
+            Descriptor::Grsd {
+                normal_radius_m,
+                grsd_radius_m,
+            } => {
+                let (normals, _) =
+                    surface::estimate_normals(&cloud, &normal_params(normal_radius_m, viewpoint))?;
+                let params = grsd::GrsdParams {
+                    radius_m: grsd_radius_m,
+                };
+                out.copy_from_slice(&surface::grsd(&cloud, &normals, &params)?);
                 normalise(out)
             }
         }
@@ -129,18 +147,11 @@ impl Descriptor {
     }
 }
 
-/// Normal estimation with PCL's semantics (spec §5) and Vec scratch.
-pub fn estimate_normals(
-    cloud: &Cloud<'_>,
-    radius_m: f64,
-    viewpoint: [f32; 3],
-) -> Result<Vec<Normal>, Error> {
-    let n = normals::scratch_len(cloud.len());
-    let (mut slots, mut cells) = (vec![Slot::default(); n], vec![Cell::default(); n]);
-    let mut out = vec![Normal::INVALID; cloud.len()];
-    let params = NormalParams { radius_m, viewpoint };
-    normals::estimate(cloud, &params, &mut slots, &mut cells, &mut out)?;
-    Ok(out)
+fn normal_params(radius_m: f64, viewpoint: [f32; 3]) -> NormalParams {
+    NormalParams {
+        radius_m,
+        viewpoint,
+    }
 }
 
 /// How VFH and GRSD are made comparable across views for k-NN: each histogram is divided by
@@ -157,7 +168,8 @@ pub fn normalise(h: &mut [f32]) -> Result<(), Error> {
 
 fn fixed<const N: usize>(out: &mut [f32]) -> Result<&mut [f32; N], Error> {
     let got = out.len();
-    out.try_into().map_err(|_| Error::DimensionMismatch { expected: N, got })
+    out.try_into()
+        .map_err(|_| Error::DimensionMismatch { expected: N, got })
 }
 
 /// A [`Descriptor`] as an ensemble member's representation over point slices, with the
@@ -210,8 +222,12 @@ mod tests {
         }
         assert_eq!(Descriptor::from_name("sift"), None);
         let mut direct = vec![0.0; 243];
-        good::describe(&Cloud::new(&pts).unwrap(), &good::GoodParams::default(), &mut direct)
-            .unwrap();
+        good::describe(
+            &Cloud::new(&pts).unwrap(),
+            &good::GoodParams::default(),
+            &mut direct,
+        )
+        .unwrap();
         assert_eq!(Descriptor::ALL[0].describe(&pts, [0.0; 3]).unwrap(), direct);
     }
 

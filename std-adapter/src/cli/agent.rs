@@ -69,7 +69,11 @@ fn read_view(path: &Path) -> anyhow::Result<Vec<lense::core::Point>> {
 fn new_memory(args: &TeachArgs) -> anyhow::Result<ViewAgent> {
     let distance = Distance::from_name(&args.distance)
         .with_context(|| format!("unknown distance `{}`", args.distance))?;
-    let knn = KnnParams { k: args.k, distance, unknown_threshold: None };
+    let knn = KnnParams {
+        k: args.k,
+        distance,
+        unknown_threshold: None,
+    };
     let members = args
         .representations
         .split('+')
@@ -85,14 +89,27 @@ fn new_memory(args: &TeachArgs) -> anyhow::Result<ViewAgent> {
 /// Runs `lense teach`.
 pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
     let path = &args.memory.memory;
-    let mut agent = if path.exists() { agent_file::load(path)? } else { new_memory(&args)? };
-    let views = args.views.iter().map(|v| read_view(v)).collect::<anyhow::Result<Vec<_>>>()?;
+    let mut agent = if path.exists() {
+        agent_file::load(path)?
+    } else {
+        new_memory(&args)?
+    };
+    let views = args
+        .views
+        .iter()
+        .map(|v| read_view(v))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let refs: Vec<&[_]> = views.iter().map(Vec::as_slice).collect();
     agent
         .teach(&args.label, &refs)
         .with_context(|| format!("teaching `{}` from {} views", args.label, refs.len()))?;
     agent_file::save(path, &agent)?;
-    println!("taught `{}` with {} views; memory {}", args.label, refs.len(), path.display());
+    println!(
+        "taught `{}` with {} views; memory {}",
+        args.label,
+        refs.len(),
+        path.display()
+    );
     Ok(())
 }
 
@@ -101,16 +118,25 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     let mut agent = agent_file::load(&args.memory.memory)?;
     for view in &args.views {
         let points = read_view(view)?;
-        let r = agent.ask(&points).with_context(|| format!("{}: recognising", view.display()))?;
-        let name = r.verdict.label.and_then(|id| agent.labels().name(id)).unwrap_or("unknown");
+        let r = agent
+            .ask(&points)
+            .with_context(|| format!("{}: recognising", view.display()))?;
+        let name = r
+            .verdict
+            .label
+            .and_then(|id| agent.labels().name(id))
+            .unwrap_or("unknown");
         let members: Vec<String> = r
             .answers
             .iter()
             .enumerate()
             .map(|(i, a)| {
-                let member = lense::core::agent::Members::get(agent.members(), i)
-                    .map_or("?", |m| m.name());
-                let label = a.label.and_then(|id| agent.labels().name(id)).unwrap_or("unknown");
+                let member =
+                    lense::core::agent::Members::get(agent.members(), i).map_or("?", |m| m.name());
+                let label = a
+                    .label
+                    .and_then(|id| agent.labels().name(id))
+                    .unwrap_or("unknown");
                 format!("{member}={label} ({} votes, d={:.4})", a.votes, a.distance)
             })
             .collect();
