@@ -9,5 +9,7 @@ pub mod agent_file;
 pub mod memory;
 pub mod memory_file;
 pub mod representation;
+pub mod dataset;
 pub mod io;
+pub mod perturb;
 pub mod surface;

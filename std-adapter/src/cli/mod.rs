@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 
 mod agent;
+mod dataset;
+mod perturb;
 mod memory;
 
 /// lense — lifelong ensemble learning for few-shot 3D object recognition.
@@ -25,6 +27,11 @@ enum Command {
     /// Inspect saved agent memories.
     #[command(subcommand_value_name = "ACTION")]
     Memory(memory::Args),
+    /// Inspect a dataset of object views (layout, categories, views, points).
+    #[command(subcommand_value_name = "ACTION")]
+    Dataset(dataset::Args),
+    /// Add Gaussian noise to a view or voxel-downsample it (robustness experiments).
+    Perturb(perturb::Args),
 }
 
 impl Cli {
@@ -35,6 +42,8 @@ impl Cli {
             Command::Recognize(args) => agent::recognize(args),
             Command::Correct(args) => agent::correct(args),
             Command::Memory(args) => memory::run(args),
+            Command::Dataset(args) => dataset::run(args),
+            Command::Perturb(args) => perturb::run(args),
         }
     }
 }
