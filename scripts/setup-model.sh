@@ -6,7 +6,8 @@
 #   bash scripts/setup-model.sh          # -> models/efficientnet_lite0.{onnx,toml}
 #
 # Also installs onnxruntime into the same venv (used by scripts/golden.py and
-# scripts/bench_ort.py, never by the Rust code).
+# scripts/bench_ort.py, never by the Rust code), and extracts the sample photos of Debian's
+# darknet package (nothing is installed) into .cache/darknet for the semantic model test.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.cache/venv"
@@ -23,3 +24,11 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "${pkgs[*]}" ]; then
 fi
 mkdir -p "$models"
 "$venv/bin/python" "$root/scripts/fetch_model.py" "$models"
+
+photos="$root/.cache/darknet"
+if [ ! -f "$photos/usr/share/darknet/data/eagle.jpg" ]; then
+    tmp="$(mktemp -d)"
+    (cd "$tmp" && { apt-get download darknet || { apt-get update -qq && apt-get download darknet; }; })
+    dpkg-deb -x "$tmp"/darknet_*.deb "$photos"
+    rm -rf "$tmp"
+fi

@@ -3,6 +3,9 @@
 
 use clap::{Parser, Subcommand};
 
+mod embed;
+mod views;
+
 mod agent;
 mod dataset;
 mod perturb;
@@ -18,6 +21,10 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Print the CNN embedding of an object's orthographic views as one line of numbers.
+    Embed(embed::Args),
+    /// Write an object's six orthographic views (depth/density and RGB) side by side as a PNG.
+    Views(views::Args),
     /// Teach a category: store views (PCD/PLY) in the agent's memory file.
     Teach(agent::TeachArgs),
     /// Recognise views with the agent of a memory file (label or `unknown`).
@@ -38,6 +45,8 @@ impl Cli {
     /// Runs the chosen subcommand.
     pub fn run(self) -> anyhow::Result<()> {
         match self.command {
+            Command::Embed(args) => embed::run(args),
+            Command::Views(args) => views::run(args),
             Command::Teach(args) => agent::teach(args),
             Command::Recognize(args) => agent::recognize(args),
             Command::Correct(args) => agent::correct(args),
