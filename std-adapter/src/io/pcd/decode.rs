@@ -141,10 +141,7 @@ pub fn decode(header: &Header, bytes: &[u8], start: usize) -> Result<PointCloud,
                 Ok(u32::from_le_bytes(b) as usize)
             };
             let (compressed, raw) = (word(0)?, word(4)?);
-            let expected = header
-                .points
-                .checked_mul(header.point_size)
-                .unwrap_or(usize::MAX);
+            let expected = header.points.saturating_mul(header.point_size);
             if raw != expected {
                 return Err(PcdError::CompressedSizes(format!(
                     "uncompressed size {raw} differs from {} points × {} bytes",
