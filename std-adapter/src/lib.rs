@@ -5,11 +5,12 @@
 //! evaluations. The `lense` binary is a thin command line over this library.
 
 pub use lense_core as core;
-pub mod deep;
 pub mod agent_file;
 pub mod memory;
 pub mod memory_file;
 pub mod representation;
+pub mod deep;
+pub mod eval;
 pub mod dataset;
 pub mod io;
 pub mod perturb;

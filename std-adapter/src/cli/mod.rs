@@ -3,13 +3,13 @@
 
 use clap::{Parser, Subcommand};
 
-mod embed;
-mod views;
-
 mod agent;
 mod dataset;
+mod eval;
 mod perturb;
 mod memory;
+mod embed;
+mod views;
 
 /// lense — lifelong ensemble learning for few-shot 3D object recognition.
 #[derive(Debug, Parser)]
@@ -21,10 +21,6 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Print the CNN embedding of an object's orthographic views as one line of numbers.
-    Embed(embed::Args),
-    /// Write an object's six orthographic views (depth/density and RGB) side by side as a PNG.
-    Views(views::Args),
     /// Teach a category: store views (PCD/PLY) in the agent's memory file.
     Teach(agent::TeachArgs),
     /// Recognise views with the agent of a memory file (label or `unknown`).
@@ -34,25 +30,33 @@ enum Command {
     /// Inspect saved agent memories.
     #[command(subcommand_value_name = "ACTION")]
     Memory(memory::Args),
+    /// Print the CNN embedding of an object's orthographic views as one line of numbers.
+    Embed(embed::Args),
+    /// Write an object's six orthographic views (depth/density and RGB) side by side as a PNG.
+    Views(views::Args),
     /// Inspect a dataset of object views (layout, categories, views, points).
     #[command(subcommand_value_name = "ACTION")]
     Dataset(dataset::Args),
     /// Add Gaussian noise to a view or voxel-downsample it (robustness experiments).
     Perturb(perturb::Args),
+    /// The paper's evaluations: open-ended simulated user, offline k-fold and robustness.
+    #[command(subcommand_value_name = "EVALUATION")]
+    Eval(eval::Args),
 }
 
 impl Cli {
     /// Runs the chosen subcommand.
     pub fn run(self) -> anyhow::Result<()> {
         match self.command {
-            Command::Embed(args) => embed::run(args),
-            Command::Views(args) => views::run(args),
             Command::Teach(args) => agent::teach(args),
             Command::Recognize(args) => agent::recognize(args),
             Command::Correct(args) => agent::correct(args),
             Command::Memory(args) => memory::run(args),
+            Command::Embed(args) => embed::run(args),
+            Command::Views(args) => views::run(args),
             Command::Dataset(args) => dataset::run(args),
             Command::Perturb(args) => perturb::run(args),
+            Command::Eval(args) => eval::run(args),
         }
     }
 }

@@ -1,0 +1,379 @@
+//! `lense eval open-ended|offline DATASET --method M ...`: the paper's evaluations
+//! ([`lense::eval`]) on a dataset of views. Features are computed once per view; results are
+//! printed as tables and, with `--out DIR`, written as `results.json`, CSV and PNG files.
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use lense::{
+    dataset::{Dataset, Layout},
+    deep::{DeepRepresentation, EmbeddingCache, Pooling},
+    eval::{
+        FeatureSet,
+        classifiers::{self, Classifier},
+        features::{self, Extractor, OnFailure},
+        method::Method,
+        offline::{self, OfflineConfig},
+        open_ended::{self, OpenEndedConfig},
+        report::{self, OfflineReport},
+        robustness,
+    },
+    io::PointCloud,
+    perturb,
+};
+use lense_core::distance::Distance;
+use std::path::PathBuf;
+
+/// Arguments of `lense eval`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: EvalCommand,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum EvalCommand {
+    /// The simulated-user protocol (paper §4.6): QCI, ALC, AIC, GCA, APA per method.
+    OpenEnded(OpenEndedArgs),
+    /// Stratified k-fold cross-validation (paper §4.3–4.4), with optional distance sweep,
+    /// category subsets, classifier comparison and robustness curves.
+    Offline(OfflineArgs),
+}
+
+/// What both evaluations need: data, methods, seed, output.
+#[derive(Debug, clap::Args)]
+struct DataArgs {
+    /// Dataset: a folder of category folders or of `.tar.xz` archives (layout detected).
+    dataset: PathBuf,
+    /// A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, ... (repeat, or separate
+    /// with commas). Members are `representation[:distance[:k]]`.
+    #[arg(long = "method", required = true)]
+    methods: Vec<String>,
+    /// Use only the first N views of each category (dataset order).
+    #[arg(long)]
+    views_per_category: Option<usize>,
+    /// Model config for the `deep` representation (e.g. models/efficientnet_lite0.toml).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Cache the CNN embeddings in this folder.
+    #[arg(long)]
+    embedding_cache: Option<PathBuf>,
+    /// Seed of every random order (folds, category and view orders, noise).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Write results.json, CSV files and PNG plots into this folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct OpenEndedArgs {
+    #[command(flatten)]
+    data: DataArgs,
+    /// Independent runs (experiments).
+    #[arg(long, default_value_t = 10)]
+    runs: usize,
+    /// Protocol threshold τ.
+    #[arg(long, default_value_t = 0.67)]
+    tau: f64,
+    /// Failing window checks before the user gives up.
+    #[arg(long, default_value_t = 100)]
+    patience: usize,
+    /// Use the lab code's sliding window of 3n − 1 results instead of 3n.
+    #[arg(long)]
+    lab_window: bool,
+}
+
+#[derive(Debug, clap::Args)]
+struct OfflineArgs {
+    #[command(flatten)]
+    data: DataArgs,
+    /// Number of folds.
+    #[arg(long, default_value_t = 10)]
+    folds: usize,
+    /// Also run every method with each of the paper's ten distance functions.
+    #[arg(long)]
+    distance_sweep: bool,
+    /// Also run on random subsets of this many categories (e.g. 5,10,15,20).
+    #[arg(long, value_delimiter = ',')]
+    category_subsets: Vec<usize>,
+    /// Also compare classifiers on every representation of the methods (knn, gnb, dt, svm,
+    /// logreg; default all).
+    #[arg(long, num_args = 0..=1, default_missing_value = "knn,gnb,dt,svm,logreg")]
+    classifiers: Option<String>,
+    /// Also test on views with Gaussian noise of these σ, in mm (e.g. 1,2,3,...,10).
+    #[arg(long, value_delimiter = ',')]
+    noise: Vec<f64>,
+    /// Also test on views voxel-downsampled with these leaf sizes, in mm.
+    #[arg(long, value_delimiter = ',')]
+    downsample: Vec<f64>,
+}
+
+/// Runs `lense eval`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.command {
+        EvalCommand::OpenEnded(a) => open_ended_cmd(a),
+        EvalCommand::Offline(a) => offline_cmd(a),
+    }
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let style = ProgressStyle::with_template(
+        "{msg:>24} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    ProgressBar::new(len)
+        .with_style(style)
+        .with_message(what.to_string())
+}
+
+/// The dataset's clouds grouped by category, and the methods and extractors they need.
+struct Loaded {
+    categories: Vec<String>,
+    clouds: Vec<Vec<PointCloud>>,
+    methods: Vec<Method>,
+    extractors: Vec<Extractor>,
+}
+
+fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow::Result<Loaded> {
+    let methods: Vec<Method> = data
+        .methods
+        .iter()
+        .map(|m| Method::parse_list(m))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    let mut names: Vec<String> = Vec::new();
+    let wanted = methods
+        .iter()
+        .flat_map(|m| m.members.iter().map(|x| x.representation.clone()));
+    for name in wanted.chain(extra_representations.iter().cloned()) {
+        if !names.contains(&name) {
+            names.push(name);
+        }
+    }
+    let deep = match &data.model {
+        Some(config) if names.iter().any(|n| n == "deep") => {
+            let mut d =
+                DeepRepresentation::from_config(config, Default::default(), Pooling::default())?;
+            if let Some(dir) = &data.embedding_cache {
+                d = d.with_cache(EmbeddingCache::open(dir)?);
+            }
+            Some(d)
+        }
+        _ => None,
+    };
+    let extractors = names
+        .iter()
+        .map(|n| Extractor::for_name(n, deep.as_ref()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let dataset = Dataset::open(&data.dataset, Layout::Auto)?;
+    let categories = dataset.categories().to_vec();
+    let limit = data.views_per_category.unwrap_or(usize::MAX);
+    let mut clouds: Vec<Vec<PointCloud>> = vec![Vec::new(); categories.len()];
+    let all = dataset
+        .load_all()
+        .with_context(|| format!("loading {}", data.dataset.display()))?;
+    for (view, cloud) in dataset.views().iter().zip(all) {
+        if let Some(c) = categories.iter().position(|n| n == &view.category) {
+            if clouds[c].len() < limit {
+                clouds[c].push(cloud);
+            }
+        }
+    }
+    Ok(Loaded {
+        categories,
+        clouds,
+        methods,
+        extractors,
+    })
+}
+
+fn clean_features(l: &Loaded) -> anyhow::Result<features::Computed> {
+    let n: usize = l.clouds.iter().map(Vec::len).sum();
+    let progress = bar((n * l.extractors.len()) as u64, "features");
+    let computed = features::compute(
+        &l.categories,
+        &l.clouds,
+        &l.extractors,
+        OnFailure::Skip,
+        &progress,
+    )?;
+    progress.finish_and_clear();
+    if let Some(first) = &computed.first_failure {
+        eprintln!(
+            "lense: {} views left out (features failed; first: {first})",
+            computed.failures
+        );
+    }
+    eprintln!(
+        "{} views of {} categories, representations: {}",
+        computed.set.len(),
+        computed.set.categories().len(),
+        computed.set.representations().join(", ")
+    );
+    Ok(computed)
+}
+
+fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
+    let loaded = load(&args.data, &[])?;
+    let set = clean_features(&loaded)?.set;
+    let config = OpenEndedConfig {
+        tau: args.tau,
+        patience: args.patience,
+        lab_window: args.lab_window,
+        runs: args.runs,
+        seed: args.data.seed,
+        ..OpenEndedConfig::default()
+    };
+    let progress = bar((loaded.methods.len() * args.runs) as u64, "open-ended runs");
+    let results = open_ended::run(&set, &loaded.methods, &config, &progress)?;
+    progress.finish_and_clear();
+    print!("{}", report::open_ended_table(&results));
+    if let Some(dir) = &args.data.out {
+        report::write_open_ended(dir, &set, &results, &config)?;
+        println!("results written to {}", dir.display());
+    }
+    Ok(())
+}
+
+fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
+    let classifier_list: Vec<Classifier> = match &args.classifiers {
+        Some(list) => list.split(',').map(str::parse).collect::<Result<_, _>>()?,
+        None => Vec::new(),
+    };
+    let loaded = load(&args.data, &[])?;
+    let computed = clean_features(&loaded)?;
+    let set = &computed.set;
+    let config = OfflineConfig {
+        folds: args.folds,
+        seed: args.data.seed,
+    };
+    let representations: Vec<String> = set.representations().to_vec();
+    let folds = args.folds as u64;
+    let methods = loaded.methods.len() as u64;
+    let curve = |levels: &[f64]| {
+        if levels.is_empty() {
+            0
+        } else {
+            1 + levels.len() as u64
+        }
+    };
+    let total = folds
+        * (methods
+            + u64::from(args.distance_sweep) * methods * Distance::PAPER.len() as u64
+            + args.category_subsets.len() as u64 * methods
+            + (representations.len() * classifier_list.len()) as u64
+            + methods * (curve(&args.noise) + curve(&args.downsample)));
+    let progress = bar(total, "cross-validation folds");
+    let mut report = OfflineReport {
+        config,
+        ..OfflineReport::default()
+    };
+    report.methods = offline::run(set, &loaded.methods, &config, &progress)?;
+    if args.distance_sweep {
+        report.distance_sweep =
+            offline::distance_sweep(set, &loaded.methods, &Distance::PAPER, &config, &progress)?;
+    }
+    if !args.category_subsets.is_empty() {
+        report.scalability = offline::scalability(
+            set,
+            &loaded.methods,
+            &args.category_subsets,
+            &config,
+            &progress,
+        )?;
+    }
+    if !classifier_list.is_empty() {
+        let distance = loaded
+            .methods
+            .first()
+            .and_then(|m| m.members.first())
+            .map_or(Distance::Motyka, |m| m.distance);
+        report.classifiers = classifiers::compare(
+            set,
+            &representations,
+            &classifier_list,
+            distance,
+            &config,
+            &progress,
+        )?;
+    }
+    let perturbed = |kind: &str, levels: &[f64]| -> anyhow::Result<Vec<(f64, FeatureSet)>> {
+        levels
+            .iter()
+            .map(|&mm| {
+                Ok((
+                    mm,
+                    perturbed_set(&loaded, &computed, kind, mm, args.data.seed)?,
+                ))
+            })
+            .collect()
+    };
+    if !args.noise.is_empty() || !args.downsample.is_empty() {
+        progress.suspend(|| eprintln!("computing the features of perturbed test views"));
+    }
+    if !args.noise.is_empty() {
+        report.noise = robustness::run(
+            set,
+            &perturbed("noise", &args.noise)?,
+            &loaded.methods,
+            &config,
+            &progress,
+        )?;
+    }
+    if !args.downsample.is_empty() {
+        let levels = perturbed("voxel", &args.downsample)?;
+        report.downsampling = robustness::run(set, &levels, &loaded.methods, &config, &progress)?;
+    }
+    progress.finish_and_clear();
+    print!("{}", report.tables());
+    if let Some(dir) = &args.data.out {
+        report.write(dir)?;
+        println!("results written to {}", dir.display());
+    }
+    Ok(())
+}
+
+/// The kept views perturbed at `mm` (noise σ or voxel leaf), with their features; views
+/// whose perturbed features fail are zero-filled so the set stays aligned with the clean one.
+fn perturbed_set(
+    loaded: &Loaded,
+    clean: &features::Computed,
+    kind: &str,
+    mm: f64,
+    seed: u64,
+) -> anyhow::Result<FeatureSet> {
+    let metres = (mm / 1000.0) as f32;
+    let mut clouds: Vec<Vec<PointCloud>> = Vec::new();
+    for (c, kept) in clean.kept.iter().enumerate() {
+        let mut list = Vec::new();
+        for &v in kept {
+            let cloud = &loaded.clouds[c][v];
+            let view_seed = seed ^ ((c as u64) << 40) ^ ((v as u64) << 20) ^ mm.to_bits();
+            let p = if kind == "noise" {
+                perturb::gaussian_noise(cloud, metres, view_seed)?
+            } else {
+                perturb::voxel_downsample(cloud, metres)?
+            };
+            list.push(p);
+        }
+        clouds.push(list);
+    }
+    let hidden = ProgressBar::hidden();
+    let computed = features::compute(
+        &loaded.categories,
+        &clouds,
+        &loaded.extractors,
+        OnFailure::Zero,
+        &hidden,
+    )?;
+    if computed.failures > 0 {
+        eprintln!(
+            "lense: {kind} {mm} mm: {} test views have no features (counted as they fall)",
+            computed.failures
+        );
+    }
+    Ok(computed.set)
+}
