@@ -15,3 +15,4 @@ pub mod dataset;
 pub mod io;
 pub mod perturb;
 pub mod surface;
+pub mod synth;

@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod synth;
+
 mod agent;
 mod dataset;
 mod eval;
@@ -21,6 +23,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Render the synthetic RGB-D dataset (procedural objects or meshes) into PCD views.
+    Synth(synth::Args),
     /// Teach a category: store views (PCD/PLY) in the agent's memory file.
     Teach(agent::TeachArgs),
     /// Recognise views with the agent of a memory file (label or `unknown`).
@@ -48,6 +52,7 @@ impl Cli {
     /// Runs the chosen subcommand.
     pub fn run(self) -> anyhow::Result<()> {
         match self.command {
+            Command::Synth(args) => synth::run(args),
             Command::Teach(args) => agent::teach(args),
             Command::Recognize(args) => agent::recognize(args),
             Command::Correct(args) => agent::correct(args),
