@@ -75,10 +75,42 @@ impl GlibcRand {
         self.step() >> 1
     }
 
-    /// `rand() % n` as C computes it for an unsigned `n` (PCL's index draw); `None` if `n` is 0.
-    pub fn below(&mut self, n: usize) -> Option<usize> {
-        let r = self.next() as usize;
-        r.checked_rem(n)
+    /// `rand() % n` as C computes it for an unsigned `n` (PCL's index draw).
+    pub fn below(&mut self, n: &Modulus) -> usize {
+        n.rem(self.next())
+    }
+}
+
+/// A divisor prepared for fast exact remainders of 31-bit values (Lemire's "fastmod":
+/// two multiplications instead of a hardware division).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Modulus {
+    /// The divisor, if below 2³²; `None` for larger divisors, which leave every `rand()`
+    /// value unchanged.
+    small: Option<(u32, u64)>,
+}
+
+impl Modulus {
+    /// Prepares division by `n`; `None` for `n == 0`.
+    pub fn new(n: usize) -> Option<Self> {
+        match u32::try_from(n) {
+            Ok(0) => None,
+            Ok(d) => Some(Modulus {
+                small: Some((d, u64::MAX / u64::from(d) + 1)),
+            }),
+            Err(_) => Some(Modulus { small: None }),
+        }
+    }
+
+    /// `a % n`.
+    pub fn rem(&self, a: u32) -> usize {
+        match self.small {
+            Some((d, m)) => {
+                let low = m.wrapping_mul(u64::from(a));
+                ((u128::from(low) * u128::from(d)) >> 64) as usize
+            }
+            None => a as usize,
+        }
     }
 }
 
@@ -161,9 +193,17 @@ mod tests {
     fn below_is_rand_mod_n() {
         let mut a = GlibcRand::new(7);
         let mut b = GlibcRand::new(7);
-        for n in 1..200usize {
-            assert_eq!(a.below(n), Some(b.next() as usize % n));
+        for n in (1..300usize).chain([13_704, 65_537, 1 << 31, u32::MAX as usize, usize::MAX]) {
+            let m = Modulus::new(n).unwrap();
+            assert_eq!(a.below(&m), b.next() as usize % n, "n = {n}");
         }
-        assert_eq!(a.below(0), None);
+        assert_eq!(Modulus::new(0), None);
+        // The remainder is exact for every 32-bit dividend, not just rand()'s 31 bits.
+        for d in [1u32, 3, 7, 10, 641, 13_704, 1 << 31, u32::MAX] {
+            let m = Modulus::new(d as usize).unwrap();
+            for a in [0u32, 1, d - 1, d, d.wrapping_add(1), RAND_MAX, u32::MAX] {
+                assert_eq!(m.rem(a), (a % d) as usize, "{a} % {d}");
+            }
+        }
     }
 }

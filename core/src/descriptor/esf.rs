@@ -20,7 +20,7 @@
 //! only rounding artefacts (fewer than 3 distinct points, all collinear) are refused up front,
 //! and any cloud that still yields too few valid triangles fails after [`MAX_DRAWS`] draws.
 
-use crate::glibc_rand::GlibcRand;
+use crate::glibc_rand::{GlibcRand, Modulus};
 use crate::{Cloud, Error, Point};
 
 /// Length of the descriptor: 10 blocks × 64 bins.
@@ -83,7 +83,7 @@ pub fn describe(
     // Pass 1: the maxima of the side lengths (D2) and of √area (D3) over the samples.
     let mut max_d2 = 0.0f32;
     let mut max_d3 = 0.0f32;
-    let mut sampler = Sampler::new(points, &unit, seed);
+    let mut sampler = Sampler::new(points, &unit, seed)?;
     for _ in 0..SAMPLES {
         let t = sampler.next_triangle()?;
         for d in t.sides {
@@ -102,11 +102,16 @@ pub fn describe(
         dilate(grid, unit.voxel(p));
     }
     let mut h = Histograms::default();
-    let mut sampler = Sampler::new(points, &unit, seed);
-    for _ in 0..SAMPLES {
-        let t = sampler.next_triangle()?;
-        h.add(grid, &t, max_d2, max_d3);
+    let mut sampler = Sampler::new(points, &unit, seed)?;
+    // Fetch each triangle before classifying the previous one, so that its memory accesses
+    // overlap that work; the histograms still see the triangles in order.
+    let mut pending = sampler.next_triangle()?;
+    for _ in 1..SAMPLES {
+        let next = sampler.next_triangle()?;
+        h.add(grid, &pending, max_d2, max_d3);
+        pending = next;
     }
+    h.add(grid, &pending, max_d2, max_d3);
     h.write(out);
     Ok(())
 }
@@ -141,7 +146,8 @@ impl UnitSphere {
     /// A point in voxel units (PCL multiplies by the scale; the other terms of its affine
     /// transform are zeros that cannot change the product).
     fn scaled(&self, p: &Point) -> [f32; 3] {
-        sub3(p.position(), self.centroid).map(|v| v * self.scale)
+        let d = sub3(p.position(), self.centroid);
+        [d[0] * self.scale, d[1] * self.scale, d[2] * self.scale]
     }
 
     fn voxel(&self, p: &Point) -> [i32; 3] {
@@ -189,15 +195,24 @@ impl UnitSphere {
 /// coordinates (~4·10⁻⁶ voxel) and far below any real object's thickness.
 const COLLINEAR_VOXELS: f32 = 1e-4;
 
-/// PCL's voxel index of a scaled point: ⌊v⌋ + 32 below zero, ⌈v⌉ + 31 otherwise.
+/// PCL's voxel index of a scaled point: ⌊v⌋ + 32 below zero, ⌈v⌉ + 31 otherwise (for the
+/// |v| ≲ 32 of a scaled cloud this integer form is exact; `as` saturates for anything else).
 fn voxel_of(q: [f32; 3]) -> [i32; 3] {
-    q.map(|v| {
-        if v < 0.0 {
-            (libm::floorf(v) + GRID_HALF as f32) as i32
-        } else {
-            (libm::ceilf(v) + (GRID_HALF - 1) as f32) as i32
-        }
-    })
+    [voxel_index(q[0]), voxel_index(q[1]), voxel_index(q[2])]
+}
+
+fn voxel_index(v: f32) -> i32 {
+    // Branch-free (the sign of v is a coin toss): with t = trunc(v) and f = [v ∉ ℤ],
+    // ⌊v⌋ + 32 = t − f + 32 below zero and ⌈v⌉ + 31 = t + f + 31 otherwise.
+    let t = v as i32;
+    let fractional = i32::from(t as f32 != v);
+    let negative = v < 0.0;
+    let (offset, sign) = if negative {
+        (GRID_HALF, -1)
+    } else {
+        (GRID_HALF - 1, 1)
+    };
+    t.saturating_add(offset + sign * fractional)
 }
 
 fn sub3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -220,26 +235,23 @@ fn normalize4(v: [f32; 3]) -> [f32; 3] {
     let z = dot4(v, v);
     if z > 0.0 {
         let n = libm::sqrtf(z);
-        v.map(|c| c / n)
+        [v[0] / n, v[1] / n, v[2] / n]
     } else {
         v
     }
 }
 
-/// PCL's `pcl_round(float)`: ⌈x − ½⌉ below zero, ⌊x + ½⌋ otherwise.
-fn pcl_round(x: f32) -> f32 {
-    if x < 0.0 {
-        libm::ceilf(x - 0.5)
-    } else {
-        libm::floorf(x + 0.5)
-    }
-}
-
-/// `static_cast<int>(pcl_round(x))` as a bin index, `None` outside 0..64 (or for NaN).
+/// `static_cast<int>(pcl_round(x))` as a bin index, `None` outside 0..64 or for NaN.
+/// `pcl_round(float)` is ⌈x − ½⌉ below zero and ⌊x + ½⌋ otherwise, both in f32.
 fn bin_of(x: f32) -> Option<usize> {
-    let r = pcl_round(x);
-    if r >= 0.0 && r < BINS as f32 {
-        Some(r as usize)
+    if x < 0.0 {
+        // ⌈x − ½⌉ is 0 (as −0) for x − ½ > −1, negative otherwise.
+        return if x - 0.5 > -1.0 { Some(0) } else { None };
+    }
+    let y = x + 0.5;
+    // y ≥ ½ here, so truncation is ⌊y⌋; comparing before the cast also rejects NaN.
+    if y < BINS as f32 {
+        Some(y as usize)
     } else {
         None
     }
@@ -265,72 +277,94 @@ fn dilate(grid: &mut [u32], v: [i32; 3]) {
     }
 }
 
-/// Whether voxel (x, y, z) is occupied; voxels outside the grid are empty.
-fn occupied(grid: &[u32], x: i32, y: i32, z: i32) -> bool {
-    if !(0..GRID).contains(&x) || !(0..GRID).contains(&y) || !(0..GRID).contains(&z) {
-        return false;
-    }
-    let bit = ((x * GRID + y) * GRID + z) as usize;
-    grid.get(bit >> 5)
-        .is_some_and(|w| (w >> (bit & 31)) & 1 == 1)
+/// Bit-index strides of x, y, z in the grid: bit = x·4096 + y·64 + z.
+const STRIDE: [i32; 3] = [GRID * GRID, GRID, 1];
+
+/// Whether voxel `v` lies in the 64³ grid (one test: negative numbers have high bits set).
+fn in_grid(v: [i32; 3]) -> bool {
+    ((v[0] | v[1] | v[2]) as u32) < GRID as u32
+}
+
+/// 1 if bit `bit` (x·4096 + y·64 + z) of the grid is set, 0 otherwise or out of range.
+fn bit_at(grid: &[u32], bit: i32) -> u32 {
+    let bit = bit as usize;
+    grid.get(bit >> 5).map_or(0, |w| (w >> (bit & 31)) & 1)
 }
 
 /// One accepted triangle: what both passes need.
 struct Triangle {
     /// Scaled vertices p1, p2, p3.
     p: [[f32; 3]; 3],
-    /// |cos| of the angles at p1, p3, p2 (PCL's th1, th2, th3 before `acos`).
-    abs_cos: [f32; 3],
     /// Side lengths p1–p2, p1–p3, p2–p3 as PCL's `euclideanDistance` computes them.
     sides: [f32; 3],
     /// √area = (Heron's area²)^¼.
     d3: f32,
 }
 
+impl Triangle {
+    /// |cos| of the angles at p1, p3, p2.
+    fn abs_cos(&self) -> [f32; 3] {
+        let [p1, p2, p3] = self.p;
+        abs_cos(sub3(p2, p1), sub3(p3, p1), sub3(p2, p3))
+    }
+}
+
 /// The random triangle stream of PCL's sampling loop.
 struct Sampler<'a> {
     points: &'a [Point],
     unit: &'a UnitSphere,
+    /// rand() % N, prepared once.
+    modulus: Modulus,
     rng: GlibcRand,
     draws: usize,
+    /// The next draw (indices and points), fetched one draw early so that its random memory
+    /// accesses overlap the work on the current one.
+    ahead: ([usize; 3], [Point; 3]),
 }
 
 impl<'a> Sampler<'a> {
-    fn new(points: &'a [Point], unit: &'a UnitSphere, seed: u32) -> Self {
-        Sampler {
+    fn new(points: &'a [Point], unit: &'a UnitSphere, seed: u32) -> Result<Self, Error> {
+        let modulus = Modulus::new(points.len()).ok_or(Error::EmptyCloud)?;
+        let mut sampler = Sampler {
             points,
             unit,
+            modulus,
             rng: GlibcRand::new(seed),
             draws: 0,
-        }
+            ahead: ([0; 3], [Point::default(); 3]),
+        };
+        sampler.ahead = sampler.draw();
+        Ok(sampler)
+    }
+
+    /// Draws i1, i2, i3 = rand() % N (in that order) and fetches their points.
+    fn draw(&mut self) -> ([usize; 3], [Point; 3]) {
+        let i = [
+            self.rng.below(&self.modulus),
+            self.rng.below(&self.modulus),
+            self.rng.below(&self.modulus),
+        ];
+        let at = |k: usize| self.points.get(k).copied().unwrap_or_default();
+        (i, [at(i[0]), at(i[1]), at(i[2])])
     }
 
     /// The next accepted triangle, or [`Error::DegenerateCloud`] once [`MAX_DRAWS`] draws
     /// have been spent.
     fn next_triangle(&mut self) -> Result<Triangle, Error> {
-        let n = self.points.len();
         loop {
             if self.draws >= MAX_DRAWS {
                 return Err(Error::DegenerateCloud);
             }
             self.draws += 1;
-            let i1 = self.rng.below(n).unwrap_or(0);
-            let i2 = self.rng.below(n).unwrap_or(0);
-            let i3 = self.rng.below(n).unwrap_or(0);
+            let next = self.draw();
+            let ([i1, i2, i3], [a, b, c]) = core::mem::replace(&mut self.ahead, next);
             if i1 == i2 || i1 == i3 || i2 == i3 {
                 continue;
             }
-            let (Some(a), Some(b), Some(c)) = (
-                self.points.get(i1),
-                self.points.get(i2),
-                self.points.get(i3),
-            ) else {
-                continue;
-            };
             if let Some(t) = self.triangle([
-                self.unit.scaled(a),
-                self.unit.scaled(b),
-                self.unit.scaled(c),
+                self.unit.scaled(&a),
+                self.unit.scaled(&b),
+                self.unit.scaled(&c),
             ]) {
                 return Ok(t);
             }
@@ -343,32 +377,53 @@ impl<'a> Sampler<'a> {
         let v21 = sub3(p2, p1);
         let v31 = sub3(p3, p1);
         let v23 = sub3(p2, p3);
-        let a = libm::sqrtf(dot4(v21, v21));
-        let b = libm::sqrtf(dot4(v31, v31));
-        let c = libm::sqrtf(dot4(v23, v23));
+        let (a2, b2, c2) = (dot4(v21, v21), dot4(v31, v31), dot4(v23, v23));
+        let (a, b, c) = (libm::sqrtf(a2), libm::sqrtf(b2), libm::sqrtf(c2));
         let s = (a + b + c) * 0.5;
         let heron = s * (s - a) * (s - b) * (s - c);
         if heron <= 0.001 {
             return None;
         }
-        let (v21, v31, v23) = (normalize4(v21), normalize4(v31), normalize4(v23));
-        let abs_cos = [
-            dot4(v21, v31).abs(),
-            dot4(v23, v31).abs(),
-            dot4(v23, v21).abs(),
-        ];
-        // acos is NaN exactly when |cos| > 1 (or NaN); PCL rejects the NaN bin index.
-        if !abs_cos.iter().all(|&x| x <= 1.0) {
+        // acos is NaN exactly when |cos| > 1 (or NaN); PCL rejects the NaN bin index. That can
+        // only happen for a nearly flat angle, so the normalised dot products are only needed
+        // here when the triangle is not clearly well shaped.
+        if !well_shaped(v21, v31, [a2, b2, c2]) && !abs_cos(v21, v31, v23).iter().all(|&x| x <= 1.0)
+        {
             return None;
         }
         let side = |x: [f32; 3], y: [f32; 3]| libm::sqrtf(norm2_3(sub3(x, y)));
         Some(Triangle {
             p,
-            abs_cos,
             sides: [side(p1, p2), side(p1, p3), side(p2, p3)],
             d3: libm::sqrtf(libm::sqrtf(heron)),
         })
     }
+}
+
+/// |cos| of the angles at p1, p3 and p2 (PCL's th1, th2, th3 before `acos`) from the side
+/// vectors v21 = p2 − p1, v31 = p3 − p1, v23 = p2 − p3, normalised as Eigen's `Vector4f` does.
+fn abs_cos(v21: [f32; 3], v31: [f32; 3], v23: [f32; 3]) -> [f32; 3] {
+    let (v21, v31, v23) = (normalize4(v21), normalize4(v31), normalize4(v23));
+    [
+        dot4(v21, v31).abs(),
+        dot4(v23, v31).abs(),
+        dot4(v23, v21).abs(),
+    ]
+}
+
+/// A sufficient condition for all three computed |cos| to be ≤ 1: every angle's sin² is at
+/// least 10⁻⁴. The triangle's doubled area vector N = v21 × v31 gives sin²θ = |N|² / (product of
+/// the squared adjacent sides), and the largest such product bounds all three. f32 rounding
+/// moves the computed |N|² by a few 10⁻⁷ of that product and a normalised dot product by a few
+/// 10⁻⁷, far inside the margin |cos| ≤ 1 − 5·10⁻⁵ that sin² ≥ 10⁻⁴ leaves.
+fn well_shaped(v21: [f32; 3], v31: [f32; 3], sq: [f32; 3]) -> bool {
+    let n = [
+        v21[1] * v31[2] - v21[2] * v31[1],
+        v21[2] * v31[0] - v21[0] * v31[2],
+        v21[0] * v31[1] - v21[1] * v31[0],
+    ];
+    let largest = (sq[0] * sq[1]).max(sq[1] * sq[2]).max(sq[0] * sq[2]);
+    norm2_3(n) >= 1e-4 * largest
 }
 
 /// Class of a traced line or a triangle.
@@ -379,66 +434,175 @@ enum Class {
     Mixed,
 }
 
-/// PCL's `lci`: walks the 3-D Bresenham line from voxel `s` towards `t` (start voxel and
-/// L − 1 more, where L is the largest |Δ|; the end voxel itself is not visited) and returns
-/// (class, occupied voxels, visited voxels).
-fn trace(grid: &[u32], s: [i32; 3], t: [i32; 3]) -> (Class, u32, u32) {
-    let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
-    let inc = d.map(|v| if v < 0 { -1 } else { 1 });
-    let len = d.map(i32::abs);
-    // The major axis and the two minor ones, in PCL's order of tests and updates.
-    let (major, minor) = if len[0] >= len[1] && len[0] >= len[2] {
-        (0, [1, 2])
-    } else if len[1] >= len[0] && len[1] >= len[2] {
-        (1, [0, 2])
+/// PCL's `lci` for the three sides 1→2, 1→3, 2→3 of a triangle with vertex voxels `vox`:
+/// each side is walked with 3-D Bresenham from its first voxel towards its second (the start
+/// voxel and L − 1 more, where L is the largest |Δ|; the end voxel itself is not visited),
+/// giving (class, occupied voxels, visited voxels). The three walks are interleaved so that
+/// their dependency chains overlap; this loop is most of ESF's cost.
+fn trace_sides(grid: &[u32], vox: [[i32; 3]; 3]) -> [(Class, u32, u32); 3] {
+    let lines = [
+        Line::new(vox[0], vox[1]),
+        Line::new(vox[0], vox[2]),
+        Line::new(vox[1], vox[2]),
+    ];
+    // All vertex voxels in the grid ⇒ every walked voxel is (a walk stays in its ends' box).
+    let inside = if vox.iter().all(|&v| in_grid(v)) {
+        walk_all::<false>(grid, &lines)
     } else {
-        (2, [1, 0])
+        walk_all::<true>(grid, &lines)
     };
-    let steps = len[major];
-    let twice = len.map(|v| 2 * v);
-    let mut err = [twice[minor[0]] - steps, twice[minor[1]] - steps];
-    let mut v = s;
-    let mut visited = 0u32;
-    let mut inside = 0u32;
-    for _ in 1..steps {
-        visited += 1;
-        inside += u32::from(occupied(grid, v[0], v[1], v[2]));
-        for (e, &axis) in err.iter_mut().zip(minor.iter()) {
-            if *e > 0 {
-                v[axis] += inc[axis];
-                *e -= twice[major];
-            }
-            *e += twice[axis];
-        }
-        v[major] += inc[major];
-    }
-    visited += 1;
-    inside += u32::from(occupied(grid, v[0], v[1], v[2]));
-    let class = if inside + 1 >= visited {
+    let side = |k: usize| {
+        let visited = lines[k].steps.max(1) as u32;
+        (classify(inside[k], visited), inside[k], visited)
+    };
+    [side(0), side(1), side(2)]
+}
+
+/// PCL's line class from occupied and visited voxel counts.
+fn classify(inside: u32, visited: u32) -> Class {
+    if inside + 1 >= visited {
         Class::In
     } else if inside <= 7 {
         Class::Out
     } else {
         Class::Mixed
-    };
-    (class, inside, visited)
+    }
 }
 
-/// The ten 64-bin histograms of PCL's `computeESF`.
+/// Occupied-voxel counts of three walks, stepped in lockstep while all are running.
+fn walk_all<const CHECKED: bool>(grid: &[u32], lines: &[Line; 3]) -> [u32; 3] {
+    let mut w = [
+        Walk::<CHECKED>::new(&lines[0]),
+        Walk::new(&lines[1]),
+        Walk::new(&lines[2]),
+    ];
+    // Each walk looks at `steps − 1` voxels in its loop and one more at the end.
+    let common = lines.iter().map(|l| l.steps).min().unwrap_or(0) - 1;
+    let [a, b, c] = &mut w;
+    for _ in 0..common.max(0) {
+        a.step(grid);
+        b.step(grid);
+        c.step(grid);
+    }
+    let mut inside = [0u32; 3];
+    for ((walk, line), out) in w.iter_mut().zip(lines.iter()).zip(inside.iter_mut()) {
+        for _ in common.max(0)..line.steps - 1 {
+            walk.step(grid);
+        }
+        *out = walk.finish(grid);
+    }
+    inside
+}
+
+/// A Bresenham line in (major, minor 1, minor 2) coordinates.
+struct Line {
+    start: [i32; 3],
+    inc: [i32; 3],
+    /// Bit-index weight of each walk coordinate (a permutation of [`STRIDE`]).
+    stride: [i32; 3],
+    twice: [i32; 3],
+    steps: i32,
+}
+
+impl Line {
+    fn new(s: [i32; 3], t: [i32; 3]) -> Self {
+        let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
+        let len = [d[0].abs(), d[1].abs(), d[2].abs()];
+        // The major axis and the two minor ones, in PCL's order of tests and updates.
+        let [major, m1, m2] = if len[0] >= len[1] && len[0] >= len[2] {
+            [0, 1, 2]
+        } else if len[1] >= len[0] && len[1] >= len[2] {
+            [1, 0, 2]
+        } else {
+            [2, 1, 0]
+        };
+        let inc = |axis: usize| if d[axis] < 0 { -1 } else { 1 };
+        Line {
+            start: [s[major], s[m1], s[m2]],
+            inc: [inc(major), inc(m1), inc(m2)],
+            stride: [STRIDE[major], STRIDE[m1], STRIDE[m2]],
+            twice: [2 * len[major], 2 * len[m1], 2 * len[m2]],
+            steps: len[major],
+        }
+    }
+}
+
+/// The running state of one Bresenham walk. `CHECKED` tracks the coordinates and tests each
+/// voxel against the grid bounds (needed only when a vertex voxel is outside the grid). The
+/// minor steps are branch-free selects: Bresenham's error tests are unpredictable.
+struct Walk<const CHECKED: bool> {
+    v: [i32; 3],
+    bit: i32,
+    e: [i32; 2],
+    inside: u32,
+    step_bit: [i32; 3],
+    inc: [i32; 3],
+    /// Error increments without and with a minor step, per minor axis.
+    de: [[i32; 2]; 2],
+}
+
+impl<const CHECKED: bool> Walk<CHECKED> {
+    fn new(l: &Line) -> Self {
+        let [s0, s1, s2] = l.stride;
+        let [t0, t1, t2] = l.twice;
+        Walk {
+            v: l.start,
+            bit: l.start[0] * s0 + l.start[1] * s1 + l.start[2] * s2,
+            e: [t1 - l.steps, t2 - l.steps],
+            inside: 0,
+            step_bit: [l.inc[0] * s0, l.inc[1] * s1, l.inc[2] * s2],
+            inc: l.inc,
+            de: [[t1, t1 - t0], [t2, t2 - t0]],
+        }
+    }
+
+    #[inline(always)]
+    fn look(&self, grid: &[u32]) -> u32 {
+        if !CHECKED || in_grid(self.v) {
+            bit_at(grid, self.bit)
+        } else {
+            0
+        }
+    }
+
+    #[inline(always)]
+    fn step(&mut self, grid: &[u32]) {
+        self.inside += self.look(grid);
+        let up = [self.e[0] > 0, self.e[1] > 0];
+        self.bit += self.step_bit[0]
+            + if up[0] { self.step_bit[1] } else { 0 }
+            + if up[1] { self.step_bit[2] } else { 0 };
+        self.e[0] += self.de[0][usize::from(up[0])];
+        self.e[1] += self.de[1][usize::from(up[1])];
+        if CHECKED {
+            self.v[0] += self.inc[0];
+            self.v[1] += if up[0] { self.inc[1] } else { 0 };
+            self.v[2] += if up[1] { self.inc[2] } else { 0 };
+        }
+    }
+
+    fn finish(&self, grid: &[u32]) -> u32 {
+        self.inside + self.look(grid)
+    }
+}
+
+/// The ten 64-bin histograms of PCL's `computeESF`, as integers: the A3 blocks in units of
+/// 1/32 voxel, the others in counts. PCL accumulates the same values in f32, where every
+/// partial sum is exact (below 2²⁴ units), so converting at the end gives identical floats.
 struct Histograms {
-    a3: [[f32; BINS]; 3],
-    d3: [[f32; BINS]; 3],
-    d2: [[f32; BINS]; 3],
-    ratio: [f32; BINS],
+    a3: [[u32; BINS]; 3],
+    d3: [[u32; BINS]; 3],
+    d2: [[u32; BINS]; 3],
+    ratio: [u32; BINS],
 }
 
 impl Default for Histograms {
     fn default() -> Self {
         Histograms {
-            a3: [[0.0; BINS]; 3],
-            d3: [[0.0; BINS]; 3],
-            d2: [[0.0; BINS]; 3],
-            ratio: [0.0; BINS],
+            a3: [[0; BINS]; 3],
+            d3: [[0; BINS]; 3],
+            d2: [[0; BINS]; 3],
+            ratio: [0; BINS],
         }
     }
 }
@@ -452,9 +616,9 @@ fn slot(c: Class) -> usize {
     }
 }
 
-fn bump(h: &mut [f32; BINS], bin: Option<usize>, by: f32) {
+fn bump(h: &mut [u32; BINS], bin: Option<usize>, by: u32) {
     if let Some(cell) = bin.and_then(|b| h.get_mut(b)) {
-        *cell += by;
+        *cell = cell.saturating_add(by);
     }
 }
 
@@ -462,10 +626,12 @@ impl Histograms {
     fn add(&mut self, grid: &[u32], t: &Triangle, max_d2: f32, max_d3: f32) {
         let half_pi = core::f32::consts::PI / 2.0;
         let top = (BINS - 1) as f32;
-        let th = t.abs_cos.map(|x| bin_of(libm::acosf(x) / half_pi * top));
-        let vox = t.p.map(voxel_of);
+        let angle_bin = |x: f32| bin_of(libm::acosf(x) / half_pi * top);
+        let cos = t.abs_cos();
+        let th = [angle_bin(cos[0]), angle_bin(cos[1]), angle_bin(cos[2])];
+        let vox = [voxel_of(t.p[0]), voxel_of(t.p[1]), voxel_of(t.p[2])];
         // Sides 1→2, 1→3, 2→3, as PCL traces them.
-        let lines = [(0, 1), (0, 2), (1, 2)].map(|(i, j)| trace(grid, vox[i], vox[j]));
+        let lines = trace_sides(grid, vox);
         let mut in_sum = 0u32;
         let mut count_sum = 0u32;
         for (&(class, inside, visited), &d) in lines.iter().zip(t.sides.iter()) {
@@ -473,10 +639,10 @@ impl Histograms {
                 bump(
                     &mut self.ratio,
                     bin_of(inside as f32 / visited as f32 * top),
-                    1.0,
+                    1,
                 );
             }
-            bump(&mut self.d2[slot(class)], bin_of(d / max_d2 * top), 1.0);
+            bump(&mut self.d2[slot(class)], bin_of(d / max_d2 * top), 1);
             in_sum += inside;
             count_sum += visited;
         }
@@ -490,18 +656,21 @@ impl Histograms {
         // Each angle is weighted by the voxel length of its opposite side: th1 (at p1) by
         // line 2→3, th2 (at p3) by line 1→2, th3 (at p2) by line 1→3.
         let a3 = &mut self.a3[slot(class)];
-        bump(a3, th[0], lines[2].2 as f32 / 32.0);
-        bump(a3, th[1], lines[0].2 as f32 / 32.0);
-        bump(a3, th[2], lines[1].2 as f32 / 32.0);
-        bump(&mut self.d3[slot(class)], bin_of(t.d3 / max_d3 * top), 1.0);
+        bump(a3, th[0], lines[2].2);
+        bump(a3, th[1], lines[0].2);
+        bump(a3, th[2], lines[1].2);
+        bump(&mut self.d3[slot(class)], bin_of(t.d3 / max_d3 * top), 1);
     }
 
-    /// Weights, concatenation and normalisation to sum 1 (PCL's order of summation).
+    /// Weights, concatenation and normalisation to sum 1 (PCL's order of summation). The
+    /// weights are PCL's (§2.4); for A3 they include the 1/32 of its units. Every product is
+    /// a power-of-two scaling, exact in f32.
     fn write(&self, out: &mut [f32; LEN]) {
-        let blocks: [(&[f32; BINS], f32); 10] = [
-            (&self.a3[0], 0.5),
-            (&self.a3[1], 0.5),
-            (&self.a3[2], 0.5),
+        let a3 = 0.5 / 32.0;
+        let blocks: [(&[u32; BINS], f32); 10] = [
+            (&self.a3[0], a3),
+            (&self.a3[1], a3),
+            (&self.a3[2], a3),
             (&self.d3[0], 0.5),
             (&self.d3[1], 0.5),
             (&self.d3[2], 1.0),
@@ -511,8 +680,8 @@ impl Histograms {
             (&self.ratio, 1.0),
         ];
         for (chunk, (h, w)) in out.chunks_exact_mut(BINS).zip(blocks) {
-            for (o, v) in chunk.iter_mut().zip(h.iter()) {
-                *o = v * w;
+            for (o, &v) in chunk.iter_mut().zip(h.iter()) {
+                *o = v as f32 * w;
             }
         }
         let mut total = 0.0f32;
@@ -529,21 +698,34 @@ impl Histograms {
 mod tests {
     use super::*;
 
+    /// 1 if voxel `v` is occupied, 0 if not or outside the grid.
+    fn occupancy(grid: &[u32], v: [i32; 3]) -> u32 {
+        if in_grid(v) {
+            bit_at(grid, v[0] * STRIDE[0] + v[1] * STRIDE[1] + v[2] * STRIDE[2])
+        } else {
+            0
+        }
+    }
+
     #[test]
     fn voxel_indexing_matches_pcl() {
         assert_eq!(voxel_of([0.0, 0.5, 1.0]), [31, 32, 32]);
         assert_eq!(voxel_of([-0.5, -1.0, -32.0]), [31, 31, 0]);
         assert_eq!(voxel_of([32.0, 1.5, -1.5]), [63, 33, 30]);
+        assert_eq!(voxel_of([-0.0, 32.000004, -32.000004]), [31, 64, -1]);
     }
 
     #[test]
     fn rounding_is_pcls() {
-        assert_eq!(pcl_round(2.5), 3.0);
-        assert_eq!(pcl_round(-2.5), -3.0);
-        assert_eq!(pcl_round(0.49999997), 1.0); // floor(x + 0.5f) rounds up in f32
+        assert_eq!(bin_of(2.5), Some(3));
+        assert_eq!(bin_of(2.4999998), Some(2));
+        assert_eq!(bin_of(0.49999997), Some(1)); // x + 0.5f rounds up to 1.0 in f32
+        assert_eq!(bin_of(-0.4), Some(0));
+        assert_eq!(bin_of(-0.5), None);
         assert_eq!(bin_of(63.4), Some(63));
         assert_eq!(bin_of(63.5), None);
         assert_eq!(bin_of(f32::NAN), None);
+        assert_eq!(bin_of(f32::INFINITY), None);
     }
 
     #[test]
@@ -552,12 +734,78 @@ mod tests {
         dilate(&mut grid, [0, 31, 63]);
         let count: u32 = grid.iter().map(|w| w.count_ones()).sum();
         assert_eq!(count, 2 * 3 * 2);
-        assert!(occupied(&grid, 0, 30, 62) && occupied(&grid, 1, 32, 63));
-        assert!(!occupied(&grid, 2, 31, 63) && !occupied(&grid, 0, 31, 61));
-        assert!(!occupied(&grid, -1, 31, 63) && !occupied(&grid, 0, 31, 64));
+        let occupied = |x, y, z| occupancy(&grid, [x, y, z]) == 1;
+        assert!(occupied(0, 30, 62) && occupied(1, 32, 63));
+        assert!(!occupied(2, 31, 63) && !occupied(0, 31, 61));
+        assert!(!occupied(-1, 31, 63) && !occupied(0, 31, 64));
         // A run straddling the two words of a row.
         dilate(&mut grid, [10, 10, 31]);
-        assert!(occupied(&grid, 10, 10, 30) && occupied(&grid, 10, 10, 32));
+        let occupied = |x, y, z| occupancy(&grid, [x, y, z]) == 1;
+        assert!(occupied(10, 10, 30) && occupied(10, 10, 32));
+    }
+
+    /// One side: the first of the three sides of the triangle (s, t, t).
+    fn trace(grid: &[u32], s: [i32; 3], t: [i32; 3]) -> (Class, u32, u32) {
+        trace_sides(grid, [s, t, t])[0]
+    }
+
+    /// PCL's `lci` written plainly (branches, per-voxel bounds checks), to check the
+    /// interleaved branch-free walk against.
+    fn lci_plain(grid: &[u32], s: [i32; 3], t: [i32; 3]) -> (u32, u32) {
+        let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
+        let inc = d.map(|v| if v < 0 { -1 } else { 1 });
+        let (l, m, n) = (d[0].abs(), d[1].abs(), d[2].abs());
+        let mut v = s;
+        let (mut visited, mut inside) = (0u32, 0u32);
+        let (major, a, b) = if l >= m && l >= n {
+            (0, 1, 2)
+        } else if m >= l && m >= n {
+            (1, 0, 2)
+        } else {
+            (2, 1, 0)
+        };
+        let len = [l, m, n];
+        let (mut e1, mut e2) = (2 * len[a] - len[major], 2 * len[b] - len[major]);
+        for _ in 1..len[major] {
+            visited += 1;
+            inside += occupancy(grid, v);
+            if e1 > 0 {
+                v[a] += inc[a];
+                e1 -= 2 * len[major];
+            }
+            if e2 > 0 {
+                v[b] += inc[b];
+                e2 -= 2 * len[major];
+            }
+            e1 += 2 * len[a];
+            e2 += 2 * len[b];
+            v[major] += inc[major];
+        }
+        (visited + 1, inside + occupancy(grid, v))
+    }
+
+    #[test]
+    fn interleaved_walks_equal_plain_lci() {
+        let mut grid = [0u32; SCRATCH_LEN];
+        let mut rng = GlibcRand::new(11);
+        let mut coord = |lo: i32, hi: i32| lo + (rng.next() % (hi - lo + 1) as u32) as i32;
+        for _ in 0..400 {
+            let v = [coord(0, 63), coord(0, 63), coord(0, 63)];
+            dilate(&mut grid, v);
+        }
+        for _ in 0..3000 {
+            // Mostly in-grid vertices, some one voxel outside (the unchecked and checked paths).
+            let vox: [[i32; 3]; 3] =
+                core::array::from_fn(|_| core::array::from_fn(|_| coord(-1, 64)));
+            let got = trace_sides(&grid, vox);
+            for (k, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
+                let (visited, inside) = lci_plain(&grid, vox[i], vox[j]);
+                assert!(
+                    got[k] == (classify(inside, visited), inside, visited),
+                    "{vox:?} side {k}"
+                );
+            }
+        }
     }
 
     #[test]
