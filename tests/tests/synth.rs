@@ -7,6 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use lense::dataset::{Dataset, Layout};
 use lense::io::read_cloud;
 use lense::synth::mesh::Colouring;
 use lense::synth::{self, SynthConfig, generate, generate_to_dir, mesh_library};
@@ -72,6 +73,19 @@ fn tiny_generation_has_the_layout_and_counts_asked_for() {
     assert_eq!(lines[1], "can/can_0.pcd,can,can_0,0");
     assert_eq!(lines[6], "can/can_5.pcd,can,can_1,1");
     assert_eq!(lines[24], "mug/mug_7.pcd,mug,mug_1,3");
+}
+
+#[test]
+fn the_dataset_reader_takes_the_output_as_category_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    generate_to_dir(&tiny(2), dir.path()).unwrap();
+    let set = Dataset::open(dir.path(), Layout::Auto).unwrap();
+    assert_eq!(set.layout(), Layout::CategoryFolders);
+    assert_eq!(set.categories(), ["bottle", "can", "mug"]);
+    assert_eq!(set.views().len(), 24);
+    assert_eq!(set.ignored(), 0);
+    let clouds = set.load_all().unwrap();
+    assert!(clouds.iter().all(|c| c.points.len() >= 200));
 }
 
 #[test]
