@@ -96,7 +96,8 @@ impl Modulus {
         match u32::try_from(n) {
             Ok(0) => None,
             Ok(d) => Some(Modulus {
-                small: Some((d, u64::MAX / u64::from(d) + 1)),
+                // For d = 1 the magic wraps to 0, which still yields a % 1 = 0.
+                small: Some((d, (u64::MAX / u64::from(d)).wrapping_add(1))),
             }),
             Err(_) => Some(Modulus { small: None }),
         }
