@@ -131,8 +131,8 @@ impl Moments {
     fn add_point(&mut self, p: [f32; 3], k: [f32; 3]) {
         let d: [f64; 3] = core::array::from_fn(|a| f64::from(p[a]) - f64::from(k[a]));
         self.count += 1;
-        for a in 0..3 {
-            self.sum[a] += d[a];
+        for (acc, v) in self.sum.iter_mut().zip(d) {
+            *acc += v;
         }
         let outer = [
             d[0] * d[0],
@@ -330,8 +330,8 @@ mod tests {
         let len = libm::sqrtf(0.2 * 0.2 + 0.1 * 0.1 + 1.0);
         let expected = [0.2 / len, -0.1 / len, -1.0 / len];
         for n in &out {
-            for a in 0..3 {
-                assert!((n.n[a] - expected[a]).abs() < 1e-4, "{n:?}");
+            for (got, want) in n.n.iter().zip(expected) {
+                assert!((got - want).abs() < 1e-4, "{n:?}");
             }
             assert!(n.curvature < 1e-4);
         }

@@ -270,7 +270,7 @@ impl<'s> Grid<'s> {
         whole_cells: bool,
         mut visit: impl FnMut(Hit<'_>),
     ) {
-        if !(radius_sq.is_finite() && radius_sq > 0.0) || !q.iter().all(|v| v.is_finite()) {
+        if !radius_sq.is_finite() || radius_sq <= 0.0 || !q.iter().all(|v| v.is_finite()) {
             return;
         }
         // Widen the searched box slightly so f32 rounding can never hide a neighbour.
@@ -424,10 +424,10 @@ fn fill_cells(slots: &[Slot], cells: &mut [Cell]) {
             c.len += 1;
             let d: [f64; 3] =
                 core::array::from_fn(|a| f64::from(s.pos[a]) - f64::from(c.origin[a]));
-            for a in 0..3 {
+            for (a, &da) in d.iter().enumerate() {
                 c.lo[a] = c.lo[a].min(s.pos[a]);
                 c.hi[a] = c.hi[a].max(s.pos[a]);
-                c.sum[a] += d[a];
+                c.sum[a] += da;
             }
             let outer = [
                 d[0] * d[0],

@@ -101,14 +101,13 @@ pub fn describe(
             }
         }
     }
-    let mut slots_out = out.iter_mut();
-    for i in 0..=EMPTY {
-        for j in i..=EMPTY {
-            let v = t[i][j] + t[j][i];
-            if let Some(o) = slots_out.next() {
-                *o = v as f32;
-            }
-        }
+    let pairs = (0..=EMPTY).flat_map(|i| (i..=EMPTY).map(move |j| (i, j)));
+    for (o, (i, j)) in out.iter_mut().zip(pairs) {
+        let (ij, ji) = (
+            t.get(i).and_then(|r| r.get(j)),
+            t.get(j).and_then(|r| r.get(i)),
+        );
+        *o = (ij.copied().unwrap_or(0) + ji.copied().unwrap_or(0)) as f32;
     }
     Ok(())
 }
@@ -164,12 +163,12 @@ fn rsd(
     let mut reference: Option<(f32, u32)> = None;
     let mut count = 0usize;
     grid.for_each_within(q, radius_sq, false, |hit| {
-        if let Hit::Point { index, sq_dist, .. } = hit {
-            if valid(index).is_some() {
-                count += 1;
-                if reference.is_none_or(|best| (sq_dist, index) < best) {
-                    reference = Some((sq_dist, index));
-                }
+        if let Hit::Point { index, sq_dist, .. } = hit
+            && valid(index).is_some()
+        {
+            count += 1;
+            if reference.is_none_or(|best| (sq_dist, index) < best) {
+                reference = Some((sq_dist, index));
             }
         }
     });
@@ -180,8 +179,7 @@ fn rsd(
         return (0.0, 0.0);
     }
     let ref_index = reference.map_or(u32::MAX, |(_, i)| i);
-    let mut min_max = [(f64::MAX, -f64::MAX); SUBDIV];
-    min_max[0] = (0.0, 0.0);
+    let mut extremes = [CosineExtremes::EMPTY; SUBDIV];
     grid.for_each_within(q, radius_sq, false, |hit| {
         let Hit::Point { index, sq_dist, .. } = hit else {
             return;
@@ -189,21 +187,24 @@ fn rsd(
         let Some(nb) = valid(index).filter(|_| index != ref_index) else {
             return;
         };
-        let cosine = f64::from(nb.n[0] * n_ref[0] + nb.n[1] * n_ref[1] + nb.n[2] * n_ref[2]);
-        let mut angle = libm::acos(cosine.clamp(-1.0, 1.0));
-        if angle > core::f64::consts::FRAC_PI_2 {
-            angle = core::f64::consts::PI - angle;
-        }
         let dist = libm::sqrt(f64::from(sq_dist));
         if dist > max_dist {
             return;
         }
         let bin = libm::floor(SUBDIV as f64 * dist / max_dist) as usize;
-        if let Some(mm) = min_max.get_mut(bin) {
+        let cosine = f64::from(nb.n[0] * n_ref[0] + nb.n[1] * n_ref[1] + nb.n[2] * n_ref[2]);
+        if let Some(e) = extremes.get_mut(bin) {
+            e.add(cosine.clamp(-1.0, 1.0));
+        }
+    });
+    let mut min_max = [(f64::MAX, -f64::MAX); SUBDIV];
+    min_max[0] = (0.0, 0.0);
+    for (mm, e) in min_max.iter_mut().zip(&extremes) {
+        for angle in e.candidate_angles().into_iter().flatten() {
             mm.0 = angle.min(mm.0);
             mm.1 = angle.max(mm.1);
         }
-    });
+    }
     let (mut amin_sq, mut amin_d, mut amax_sq, mut amax_d) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for (di, (p_min, p_max)) in min_max.iter().enumerate() {
         if *p_max >= 0.0 {
@@ -227,6 +228,51 @@ fn rsd(
         (min_radius, max_radius)
     } else {
         (max_radius, min_radius)
+    }
+}
+
+/// The cosines that can give a distance bin's smallest and largest folded angle.
+///
+/// PCL folds each angle acos(c) to [0, π/2] by π − acos(c) when it exceeds π/2, i.e. for
+/// c < 0; the folded angle falls as c grows on c ≥ 0 and rises as c grows on c < 0. So
+/// the bin's extreme angles come from the extreme cosines of each sign, and only those
+/// (at most 4 per bin) need an `acos`, evaluated exactly as PCL evaluates every one.
+#[derive(Debug, Clone, Copy)]
+struct CosineExtremes {
+    pos: Option<(f64, f64)>,
+    neg: Option<(f64, f64)>,
+}
+
+impl CosineExtremes {
+    const EMPTY: Self = CosineExtremes {
+        pos: None,
+        neg: None,
+    };
+
+    fn add(&mut self, c: f64) {
+        let side = if c >= 0.0 {
+            &mut self.pos
+        } else {
+            &mut self.neg
+        };
+        *side = Some(side.map_or((c, c), |(lo, hi)| (lo.min(c), hi.max(c))));
+    }
+
+    fn candidate_angles(&self) -> [Option<f64>; 4] {
+        let folded = |c: f64| {
+            let angle = libm::acos(c);
+            if angle > core::f64::consts::FRAC_PI_2 {
+                core::f64::consts::PI - angle
+            } else {
+                angle
+            }
+        };
+        [
+            self.pos.map(|(lo, _)| folded(lo)),
+            self.pos.map(|(_, hi)| folded(hi)),
+            self.neg.map(|(lo, _)| folded(lo)),
+            self.neg.map(|(_, hi)| folded(hi)),
+        ]
     }
 }
 
