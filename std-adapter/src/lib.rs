@@ -6,6 +6,7 @@
 
 pub use lense_core as core;
 pub mod agent_file;
+pub mod demo;
 pub mod memory;
 pub mod memory_file;
 pub mod representation;

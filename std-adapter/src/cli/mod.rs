@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod synth;
 
 mod agent;
+mod demo;
 mod dataset;
 mod eval;
 mod perturb;
@@ -23,6 +24,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The main job: generate synthetic household objects, run open-ended and offline evaluations.
+    Demo(demo::Args),
     /// Render the synthetic RGB-D dataset (procedural objects or meshes) into PCD views.
     Synth(synth::Args),
     /// Teach a category: store views (PCD/PLY) in the agent's memory file.
@@ -52,6 +55,7 @@ impl Cli {
     /// Runs the chosen subcommand.
     pub fn run(self) -> anyhow::Result<()> {
         match self.command {
+            Command::Demo(args) => demo::run(args),
             Command::Synth(args) => synth::run(args),
             Command::Teach(args) => agent::teach(args),
             Command::Recognize(args) => agent::recognize(args),

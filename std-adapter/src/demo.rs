@@ -1,0 +1,232 @@
+//! `lense demo`: the whole pipeline on the built-in synthetic dataset, with nothing
+//! downloaded — render household objects with the virtual RGB-D camera, describe every view
+//! with GOOD, ESF, VFH and GRSD, run the simulated user (open-ended, paper §4.5) and a k-fold
+//! offline evaluation (paper §4.3) of the handcrafted ensemble against its members, print the
+//! tables and write results and plots.
+
+use crate::{
+    deep::{DeepRepresentation, Pooling},
+    eval::features::{self, Extractor, OnFailure},
+    eval::{
+        EvalError, FeatureSet,
+        method::Method,
+        offline::{self, OfflineConfig},
+        open_ended::{self, MethodRuns, OpenEndedConfig},
+        report::{self, OfflineReport},
+    },
+    io::PointCloud,
+    representation::Descriptor,
+    synth::{self, SynthConfig, SynthError},
+};
+use indicatif::ProgressBar;
+use std::path::PathBuf;
+
+/// What the demo runs.
+#[derive(Debug, Clone)]
+pub struct DemoConfig {
+    /// Synthetic categories (of the 12+ procedural ones).
+    pub categories: usize,
+    /// Instances per category.
+    pub instances: usize,
+    /// Views per instance.
+    pub views: usize,
+    /// Open-ended runs.
+    pub runs: usize,
+    /// Offline folds.
+    pub folds: usize,
+    /// Seed of the data, the orders and the folds.
+    pub seed: u64,
+    /// Where results and plots go.
+    pub out: PathBuf,
+    /// A CNN model config: when given, the deep learner and the mixed ensemble join in.
+    pub model: Option<PathBuf>,
+}
+
+impl Default for DemoConfig {
+    fn default() -> Self {
+        DemoConfig {
+            categories: 12,
+            instances: 3,
+            views: 10,
+            runs: 3,
+            folds: 5,
+            seed: 1,
+            out: PathBuf::from("lense-demo"),
+            model: None,
+        }
+    }
+}
+
+/// The demo's methods: the handcrafted ensemble (paper: "handcrafted-only") and its members.
+pub const METHODS: &str = "ensemble:good+esf+vfh+grsd,good,esf,vfh,grsd";
+/// Added when a model is configured: the paper's mixed ensemble and the deep learner alone.
+pub const DEEP_METHODS: &str = "ensemble:esf+good+deep,deep";
+/// Where `scripts/setup-model.sh` puts the default model's config.
+pub const DEFAULT_MODEL: &str = "models/efficientnet_lite0.toml";
+
+/// Why the demo failed.
+#[derive(Debug, thiserror::Error)]
+pub enum DemoError {
+    /// Generating the synthetic data failed.
+    #[error(transparent)]
+    Synth(#[from] SynthError),
+    /// Describing or evaluating failed.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    /// The configured CNN model could not be loaded.
+    #[error("{path}: {message}")]
+    Model {
+        /// The model config.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// What the demo measured.
+#[derive(Debug)]
+pub struct DemoReport {
+    /// Number of synthetic views generated.
+    pub views: usize,
+    /// The open-ended results, one per method.
+    pub open_ended: Vec<MethodRuns>,
+    /// The offline results.
+    pub offline: OfflineReport,
+}
+
+impl DemoReport {
+    /// Both result tables as text.
+    pub fn tables(&self) -> String {
+        format!(
+            "open-ended (simulated user), {} runs:\n{}\noffline k-fold:\n{}",
+            self.open_ended.first().map_or(0, |m| m.runs.len()),
+            report::open_ended_table(&self.open_ended),
+            self.offline.tables()
+        )
+    }
+}
+
+/// The synthetic dataset, described by the four handcrafted descriptors (and the CNN when a
+/// model is configured).
+pub fn synthetic_features(
+    config: &DemoConfig,
+    progress: &ProgressBar,
+) -> Result<FeatureSet, DemoError> {
+    let synth = SynthConfig {
+        categories: Some(config.categories),
+        instances: config.instances,
+        views: config.views,
+        seed: config.seed,
+        ..SynthConfig::default()
+    };
+    let mut categories: Vec<String> = Vec::new();
+    let mut clouds: Vec<Vec<PointCloud>> = Vec::new();
+    for view in synth::generate(&synth)? {
+        match categories.iter().position(|c| *c == view.category) {
+            Some(c) => clouds[c].push(view.cloud),
+            None => {
+                categories.push(view.category);
+                clouds.push(vec![view.cloud]);
+            }
+        }
+    }
+    let mut extractors: Vec<Extractor> = Descriptor::ALL
+        .into_iter()
+        .map(Extractor::Handcrafted)
+        .collect();
+    if let Some(path) = &config.model {
+        let deep = DeepRepresentation::from_config(path, Default::default(), Pooling::default())
+            .map_err(|e| DemoError::Model {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        extractors.push(Extractor::Deep(Box::new(deep)));
+    }
+    let total: usize = clouds.iter().map(Vec::len).sum();
+    progress.set_length((total * extractors.len()) as u64);
+    let computed = features::compute(&categories, &clouds, &extractors, OnFailure::Skip, progress)?;
+    Ok(computed.set)
+}
+
+/// Runs the demo and writes `open-ended/` and `offline/` results under `config.out`.
+pub fn run(config: &DemoConfig, progress: &ProgressBar) -> Result<DemoReport, DemoError> {
+    let set = synthetic_features(config, progress)?;
+    let mut methods = Method::parse_list(METHODS)?;
+    if config.model.is_some() {
+        methods.extend(Method::parse_list(DEEP_METHODS)?);
+    }
+    let oe_config = OpenEndedConfig {
+        runs: config.runs,
+        seed: config.seed,
+        ..OpenEndedConfig::default()
+    };
+    progress.set_position(0);
+    progress.set_length((methods.len() * config.runs) as u64);
+    let open_ended = open_ended::run(&set, &methods, &oe_config, progress)?;
+    report::write_open_ended(
+        &config.out.join("open-ended"),
+        &set,
+        &open_ended,
+        &oe_config,
+    )?;
+    let off_config = OfflineConfig {
+        folds: config.folds,
+        seed: config.seed,
+    };
+    progress.set_position(0);
+    let methods_offline = offline::run(&set, &methods, &off_config, progress)?;
+    let offline = OfflineReport {
+        config: off_config,
+        methods: methods_offline,
+        ..OfflineReport::default()
+    };
+    offline.write(&config.out.join("offline"))?;
+    Ok(DemoReport {
+        views: set.len(),
+        open_ended,
+        offline,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_demo_runs_end_to_end_and_writes_results() {
+        let dir = tempfile::tempdir().unwrap();
+        let config = DemoConfig {
+            categories: 4,
+            instances: 2,
+            views: 4,
+            runs: 1,
+            folds: 2,
+            seed: 3,
+            out: dir.path().to_owned(),
+            model: None,
+        };
+        let report = run(&config, &ProgressBar::hidden()).unwrap();
+        assert_eq!(report.views, 4 * 2 * 4);
+        assert_eq!(report.open_ended.len(), 5);
+        assert_eq!(report.offline.methods.len(), 5);
+        for m in &report.offline.methods {
+            assert!((0.0..=1.0).contains(&m.aca), "{}: {}", m.method, m.aca);
+        }
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("open-ended/results.json")).unwrap(),
+        )
+        .unwrap();
+        let text = json.to_string();
+        for key in ["qci", "alc", "aic", "gca", "apa", "runs"] {
+            assert!(text.contains(key), "results.json lacks {key}");
+        }
+        assert!(dir.path().join("offline/results.json").is_file());
+        assert!(
+            report
+                .tables()
+                .contains("ensemble:good:motyka:3+esf:motyka:3"),
+            "{}",
+            report.tables()
+        );
+    }
+}
