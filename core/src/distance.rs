@@ -64,19 +64,8 @@ impl Distance {
         Distance::SymmetricKl,
     ];
 
-    /// The ten the paper compares.
-    pub const PAPER: [Distance; 10] = [
-        Distance::Cosine,
-        Distance::Gower,
-        Distance::Motyka,
-        Distance::Euclidean,
-        Distance::Dice,
-        Distance::Sorensen,
-        Distance::PearsonChi2,
-        Distance::NeymanChi2,
-        Distance::Bhattacharyya,
-        Distance::KlDivergence,
-    ];
+    /// The ten the paper compares (the first ten of [`Distance::ALL`]).
+    pub const PAPER: &'static [Distance] = Distance::ALL.as_slice().split_at(10).0;
 
     /// The lower-case name used on the command line and in saved states.
     pub const fn name(self) -> &'static str {
