@@ -63,9 +63,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .context("progress bar template")?,
     );
     let written = synth::generate_to_dir_with_progress(&config, &args.out, &progress)?;
+    progress.finish_and_clear();
     println!(
-        "wrote {written} views to {} (index: {})",
+        "wrote {written} views to {} in {:.1} s (index: {})",
         args.out.display(),
+        progress.elapsed().as_secs_f64(),
         synth::MANIFEST
     );
     if let Some(path) = &args.preview {
