@@ -584,6 +584,42 @@ mod tests {
         );
     }
 
+    proptest::proptest! {
+        /// Loading never panics, whatever the bytes: random ones, and valid states with bytes
+        /// flipped, cut or appended (the header's checksum is recomputed half of the time so
+        /// that the body decoder itself is exercised).
+        #[test]
+        fn load_never_panics(
+            noise in proptest::collection::vec(proptest::num::u8::ANY, 0..300),
+            flips in proptest::collection::vec((0usize..400, 1u8..=255), 0..6),
+            cut in 0usize..400,
+            fix_crc in proptest::bool::ANY,
+        ) {
+            let _ = SavedState::parse(&noise);
+            let (mut a, mut b) = (learner(None), learner(None));
+            let agent = taught(&mut a, &mut b);
+            let (buf, n) = saved(&agent);
+            let mut bytes = buf[..n].to_vec();
+            for (at, x) in flips {
+                let i = at % bytes.len();
+                bytes[i] ^= x;
+            }
+            bytes.truncate(cut.max(1).min(bytes.len()));
+            bytes.extend_from_slice(&noise);
+            if fix_crc && bytes.len() >= HEADER_LEN {
+                let body = bytes[HEADER_LEN..].to_vec();
+                let header = header_bytes(body.len() as u32, crc32(&body));
+                bytes[..HEADER_LEN].copy_from_slice(&header);
+            }
+            let (mut c, mut d) = (learner(None), learner(None));
+            let mut fresh: TestAgent<'_> =
+                Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
+            if fresh.load(&bytes).is_err() {
+                proptest::prop_assert!(fresh.labels().is_empty());
+            }
+        }
+    }
+
     #[test]
     fn crc32_check_value() {
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
