@@ -41,7 +41,7 @@ enum EvalCommand {
 
 /// What both evaluations need: data, methods, seed, output.
 #[derive(Debug, clap::Args)]
-struct DataArgs {
+pub(super) struct DataArgs {
     /// Dataset: a folder of category folders or of `.tar.xz` archives (layout detected).
     dataset: PathBuf,
     /// A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, ... (repeat, or separate
@@ -53,7 +53,7 @@ struct DataArgs {
     views_per_category: Option<usize>,
     /// Model config for the `deep` representation (e.g. models/efficientnet_lite0.toml).
     #[arg(long)]
-    model: Option<PathBuf>,
+    pub(super) model: Option<PathBuf>,
     /// Cache the CNN embeddings in this folder.
     #[arg(long)]
     embedding_cache: Option<PathBuf>,
@@ -62,7 +62,7 @@ struct DataArgs {
     seed: u64,
     /// Write results.json, CSV files and PNG plots into this folder.
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub(super) out: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -128,14 +128,14 @@ fn bar(len: u64, what: &str) -> ProgressBar {
 }
 
 /// The dataset's clouds grouped by category, and the methods and extractors they need.
-struct Loaded {
+pub(super) struct Loaded {
     categories: Vec<String>,
-    clouds: Vec<Vec<PointCloud>>,
-    methods: Vec<Method>,
+    pub(super) clouds: Vec<Vec<PointCloud>>,
+    pub(super) methods: Vec<Method>,
     extractors: Vec<Extractor>,
 }
 
-fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow::Result<Loaded> {
+pub(super) fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow::Result<Loaded> {
     let methods: Vec<Method> = data
         .methods
         .iter()
@@ -190,7 +190,7 @@ fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow::Result<Loa
     })
 }
 
-fn clean_features(l: &Loaded) -> anyhow::Result<features::Computed> {
+pub(super) fn clean_features(l: &Loaded) -> anyhow::Result<features::Computed> {
     let n: usize = l.clouds.iter().map(Vec::len).sum();
     let progress = bar((n * l.extractors.len()) as u64, "features");
     let computed = features::compute(

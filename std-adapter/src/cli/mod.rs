@@ -3,14 +3,13 @@
 
 use clap::{Parser, Subcommand};
 
-mod synth;
-
 mod agent;
 mod demo;
 mod dataset;
 mod eval;
 mod perturb;
 mod memory;
+mod synth;
 mod embed;
 mod views;
 
@@ -26,8 +25,6 @@ pub struct Cli {
 enum Command {
     /// The main job: generate synthetic household objects, run open-ended and offline evaluations.
     Demo(demo::Args),
-    /// Render the synthetic RGB-D dataset (procedural objects or meshes) into PCD views.
-    Synth(synth::Args),
     /// Teach a category: store views (PCD/PLY) in the agent's memory file.
     Teach(agent::TeachArgs),
     /// Recognise views with the agent of a memory file (label or `unknown`).
@@ -37,6 +34,8 @@ enum Command {
     /// Inspect saved agent memories.
     #[command(subcommand_value_name = "ACTION")]
     Memory(memory::Args),
+    /// Render the synthetic RGB-D dataset (procedural objects or meshes) into PCD views.
+    Synth(synth::Args),
     /// Print the CNN embedding of an object's orthographic views as one line of numbers.
     Embed(embed::Args),
     /// Write an object's six orthographic views (depth/density and RGB) side by side as a PNG.
@@ -56,11 +55,11 @@ impl Cli {
     pub fn run(self) -> anyhow::Result<()> {
         match self.command {
             Command::Demo(args) => demo::run(args),
-            Command::Synth(args) => synth::run(args),
             Command::Teach(args) => agent::teach(args),
             Command::Recognize(args) => agent::recognize(args),
             Command::Correct(args) => agent::correct(args),
             Command::Memory(args) => memory::run(args),
+            Command::Synth(args) => synth::run(args),
             Command::Embed(args) => embed::run(args),
             Command::Views(args) => views::run(args),
             Command::Dataset(args) => dataset::run(args),

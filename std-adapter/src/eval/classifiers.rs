@@ -5,8 +5,9 @@
 //! [`super::offline`]). The others come from maintained Rust machine-learning crates:
 //! Gaussian naive Bayes from `linfa-bayes` (it has scikit-learn's variance smoothing, without
 //! which descriptor bins that are constant within a category make the likelihood NaN;
-//! smartcore's GNB has none), a CART decision tree and a one-vs-one RBF support vector
-//! machine from `smartcore`. No maintained Rust crate offers QDA or an MLP (neither smartcore nor linfa), so:
+//! smartcore's GNB has none), a CART decision tree from `smartcore`, and an RBF support vector
+//! machine from `linfa-svm`, one-vs-all (smartcore's SVC truncates every sample to as many
+//! features as there are samples, which breaks on 640-d ESF). No maintained Rust crate offers QDA or an MLP (neither smartcore nor linfa), so:
 //! *QDA* is not run — its closest relative, a Gaussian classifier with per-class diagonal
 //! covariances, is exactly the GNB row; *MLP* is replaced by smartcore's multinomial logistic
 //! regression, a perceptron without hidden layer trained on the softmax loss.
@@ -24,10 +25,6 @@ use serde::Serialize;
 use smartcore::{
     linalg::basic::matrix::DenseMatrix,
     linear::logistic_regression::{LogisticRegression, LogisticRegressionParameters},
-    svm::{
-        Kernels,
-        svc::{MultiClassSVC, SVCParameters},
-    },
     tree::decision_tree_classifier::{DecisionTreeClassifier, DecisionTreeClassifierParameters},
 };
 use std::{str::FromStr, time::Instant};
@@ -42,7 +39,7 @@ pub enum Classifier {
     GaussianNb,
     /// smartcore CART decision tree (Gini, unlimited depth).
     DecisionTree,
-    /// smartcore one-vs-one SVM, RBF kernel with γ = 1 / (d · var(X)) as scikit-learn's
+    /// linfa-svm one-vs-all SVM, RBF kernel with γ = 1 / (d · var(X)) as scikit-learn's
     /// default, C = 1.
     Svm,
     /// smartcore multinomial logistic regression, standing in for the paper's MLP.
@@ -235,30 +232,47 @@ fn fit_predict(
             let model = LogisticRegression::fit(&xm, &y, params).map_err(err)?;
             model.predict(&tm).map_err(err)
         }
-        Classifier::Svm => {
-            let params = SVCParameters::default()
-                .with_kernel(Kernels::rbf().with_gamma(scale_gamma(x)))
-                .with_seed(Some(0));
-            let model = MultiClassSVC::fit(&xm, &y, &params).map_err(err)?;
-            let predicted = model.predict(&tm).map_err(err)?;
-            Ok(predicted
-                .into_iter()
-                .map(|p| p.round().max(0.0) as u32)
-                .collect())
-        }
+        Classifier::Svm => svm(x, &y, test),
     }
+}
+
+fn matrix(rows: &[Vec<f64>]) -> Result<ndarray::Array2<f64>, String> {
+    let d = rows.first().map_or(0, Vec::len);
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    ndarray::Array2::from_shape_vec((rows.len(), d), flat).map_err(|e| e.to_string())
+}
+
+fn dataset(x: &[Vec<f64>], y: &[u32]) -> Result<linfa::Dataset<f64, usize, ndarray::Ix1>, String> {
+    let labels = ndarray::Array1::from_iter(y.iter().map(|&c| c as usize));
+    Ok(linfa::Dataset::new(matrix(x)?, labels))
+}
+
+/// linfa-svm: one binary RBF machine per category against the rest; the most confident
+/// machine's category wins.
+fn svm(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String> {
+    use linfa::prelude::{Fit, Pr, Predict};
+    let data = dataset(x, y)?;
+    let params = linfa_svm::Svm::<f64, Pr>::params().gaussian_kernel(1.0 / scale_gamma(x));
+    let machines = data.one_vs_all().map_err(|e| e.to_string())?;
+    let fitted = machines
+        .into_iter()
+        .map(|(label, binary)| {
+            params
+                .fit(&binary)
+                .map(|m| (label, m))
+                .map_err(|e| e.to_string())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let model: linfa::composing::MultiClassModel<ndarray::Array2<f64>, usize> =
+        fitted.into_iter().collect();
+    let predicted: ndarray::Array1<usize> = model.predict(&matrix(test)?);
+    Ok(predicted.iter().map(|&c| c as u32).collect())
 }
 
 /// linfa-bayes Gaussian naive Bayes with its defaults.
 fn gaussian_nb(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String> {
     use linfa::prelude::{Fit, Predict};
-    let matrix = |rows: &[Vec<f64>]| {
-        let d = rows.first().map_or(0, Vec::len);
-        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-        ndarray::Array2::from_shape_vec((rows.len(), d), flat).map_err(|e| e.to_string())
-    };
-    let labels = ndarray::Array1::from_iter(y.iter().map(|&c| c as usize));
-    let data = linfa::Dataset::new(matrix(x)?, labels);
+    let data = dataset(x, y)?;
     let model = linfa_bayes::GaussianNb::params()
         .fit(&data)
         .map_err(|e| e.to_string())?;
@@ -282,26 +296,40 @@ fn scale_gamma(x: &[Vec<f64>]) -> f64 {
 mod tests {
     use super::*;
 
-    /// Two well separated 2-d blobs: every library classifier must get them right.
+    /// Three well separated blobs in 16-d, 4 samples each (more features than samples, as
+    /// with ESF on small folds), 3 test rows: every library classifier must get them right.
     #[test]
     fn library_classifiers_separate_blobs() {
-        let mut x = Vec::new();
-        let mut y = Vec::new();
-        for i in 0..10 {
-            let t = f64::from(i) * 0.01;
-            x.push(vec![t, 1.0 - t]);
-            y.push(0);
-            x.push(vec![5.0 + t, 6.0 - t]);
-            y.push(1);
+        let point = |class: usize, t: f64| -> Vec<f64> {
+            (0..16)
+                .map(|d| {
+                    if d % 3 == class {
+                        5.0 + t * (d as f64 + 1.0)
+                    } else {
+                        t
+                    }
+                })
+                .collect()
+        };
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for class in 0..3 {
+            for i in 0..4 {
+                x.push(point(class, f64::from(i) * 0.01));
+                y.push(class as u32);
+            }
         }
-        let test = vec![vec![0.05, 0.95], vec![5.05, 5.95]];
+        let test = vec![point(2, 0.015), point(0, 0.005), point(1, 0.025)];
         for c in [
             Classifier::GaussianNb,
             Classifier::DecisionTree,
             Classifier::Svm,
             Classifier::LogisticRegression,
         ] {
-            assert_eq!(fit_predict(c, &x, &y, &test).unwrap(), vec![0, 1], "{c:?}");
+            assert_eq!(
+                fit_predict(c, &x, &y, &test).unwrap(),
+                vec![2, 0, 1],
+                "{c:?}"
+            );
         }
         assert!(fit_predict(Classifier::Knn, &x, &y, &test).is_err());
         assert_eq!("svm".parse::<Classifier>().unwrap(), Classifier::Svm);

@@ -214,7 +214,7 @@ mod tests {
         ] {
             assert!(bad.parse::<Method>().is_err(), "{bad:?} should not parse");
         }
-        let nine = format!("ensemble:{}", vec!["good"; 9].join("+"));
+        let nine = format!("ensemble:{}", ["good"; 9].join("+"));
         assert!(nine.parse::<Method>().is_err());
     }
 }

@@ -121,6 +121,8 @@ fn draw_lines(path: &Path, c: &LineChart<'_>) -> Result<(), String> {
         .configure_mesh()
         .x_desc(c.x_label)
         .y_desc(c.y_label)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .label_style((FAMILY, 16))
         .draw()
         .map_err(|e| e.to_string())?;
@@ -170,6 +172,15 @@ fn draw_lines(path: &Path, c: &LineChart<'_>) -> Result<(), String> {
     root.present().map_err(|e| e.to_string())
 }
 
+/// A tick label: integers without decimals, others with two.
+fn tick(x: &f64) -> String {
+    if (x - x.round()).abs() < 1e-9 {
+        format!("{:.0}", x)
+    } else {
+        format!("{x:.2}")
+    }
+}
+
 /// Draws grouped bars: one group per label in `groups`, one bar per series (values aligned
 /// with `groups`), into the PNG `path`.
 pub fn bar_chart(
@@ -190,7 +201,9 @@ fn draw_bars(
     groups: &[String],
     series: &[(String, Vec<f64>)],
 ) -> Result<(), String> {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    // Wide enough for every group's label written horizontally.
+    let width = SIZE.0.max(75 * groups.len() as u32 + 200);
+    let root = BitMapBackend::new(path, (width, SIZE.1)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let top = series
         .iter()
@@ -200,9 +213,9 @@ fn draw_bars(
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FAMILY, 26))
         .margin(20)
-        .x_label_area_size(90)
+        .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(-0.5..n - 0.5, 0.0..(top * 1.1).max(1e-9))
+        .build_cartesian_2d(-0.5..n - 0.5, 0.0..(top * 1.3).max(1e-9))
         .map_err(|e| e.to_string())?;
     let label_of = |x: &f64| {
         let i = x.round();
@@ -218,7 +231,7 @@ fn draw_bars(
         .disable_x_mesh()
         .x_labels(groups.len().max(1) * 4 + 1)
         .x_label_formatter(&label_of)
-        .x_label_style((FAMILY, 13).into_font().transform(FontTransform::Rotate90))
+        .x_label_style((FAMILY, 13))
         .y_desc(y_label)
         .label_style((FAMILY, 15))
         .draw()
@@ -243,7 +256,7 @@ fn draw_bars(
             .label_font((FAMILY, 15))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|e| e.to_string())?;
     }

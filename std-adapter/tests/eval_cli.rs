@@ -1,0 +1,204 @@
+//! `lense eval open-ended` and `lense eval offline` end to end on a small dataset of PCD
+//! views written here (three shapes × 10 views), checking the tables and the output folder.
+
+use lense::core::Point;
+use lense::io::{PointCloud, pcd};
+use std::{path::Path, process::Command};
+
+fn lense(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_lense"))
+        .args(args)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.success(), text)
+}
+
+/// A `<cat>/<cat>_<i>.pcd` dataset: boxes, half cylinders and tilted planes of varying size.
+fn dataset(root: &Path) {
+    for (c, cat) in ["box", "cylinder", "plane"].iter().enumerate() {
+        std::fs::create_dir_all(root.join(cat)).unwrap();
+        for v in 0..10 {
+            let s = 0.05 + v as f32 * 0.003;
+            let mut points = Vec::new();
+            for i in 0..30 {
+                for j in 0..20 {
+                    let (u, w) = (i as f32 / 30.0, j as f32 / 20.0);
+                    let p = match c {
+                        0 if i % 2 == 0 => Point::xyz(u * s, w * s * 0.6, 0.8),
+                        0 => Point::xyz(u * s, s * 0.6, 0.8 + w * s * 0.4),
+                        1 => {
+                            let a = u * std::f32::consts::PI;
+                            Point::xyz(s * 0.5 * a.cos(), w * s * 1.5, 0.8 - s * 0.5 * a.sin())
+                        }
+                        _ => Point::xyz(u * s * 2.0, w * s * 0.3, 0.8 + u * s * 0.5),
+                    };
+                    points.push(p);
+                }
+            }
+            let path = root.join(cat).join(format!("{cat}_{v}.pcd"));
+            pcd::write(
+                &path,
+                &PointCloud::from_points(points),
+                pcd::Encoding::Binary,
+            )
+            .unwrap();
+        }
+    }
+}
+
+#[test]
+fn open_ended_writes_metrics_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    dataset(&data);
+    let out = dir.path().join("out");
+    let (ok, text) = lense(&[
+        "eval",
+        "open-ended",
+        data.to_str().unwrap(),
+        "--method",
+        "good,esf",
+        "--runs",
+        "2",
+        "--seed",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    for head in [
+        "QCI",
+        "ALC",
+        "AIC",
+        "GCA",
+        "APA",
+        "good:motyka:3",
+        "esf:motyka:3",
+    ] {
+        assert!(text.contains(head), "table lacks {head}: {text}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let good = &json["methods"]["good:motyka:3"];
+    for key in ["qci", "alc", "aic", "gca", "apa"] {
+        assert!(good[key].is_number(), "{key}");
+        assert!(good["runs"][1][key].is_number(), "runs[1].{key}");
+    }
+    assert_eq!(good["runs"].as_array().unwrap().len(), 2);
+    assert!(good["alc"].as_f64().unwrap() >= 2.0);
+    for file in [
+        "runs.csv",
+        "iterations.csv",
+        "protocol_good_motyka_3.png",
+        "global_accuracy.png",
+        "instances_per_category.png",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    // Same seed, same results.
+    let again = dir.path().join("again");
+    let (ok, _) = lense(&[
+        "eval",
+        "open-ended",
+        data.to_str().unwrap(),
+        "--method",
+        "good,esf",
+        "--runs",
+        "2",
+        "--seed",
+        "4",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(ok);
+    assert_eq!(
+        std::fs::read(out.join("runs.csv")).unwrap(),
+        std::fs::read(again.join("runs.csv")).unwrap()
+    );
+}
+
+#[test]
+fn offline_writes_accuracies_sweep_and_robustness() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    dataset(&data);
+    let out = dir.path().join("out");
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "good",
+        "--method",
+        "ensemble:good+esf",
+        "--folds",
+        "5",
+        "--distance-sweep",
+        "--category-subsets",
+        "2,3",
+        "--classifiers",
+        "knn,gnb",
+        "--noise",
+        "1,5",
+        "--downsample",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    for head in [
+        "ACA",
+        "Distance functions",
+        "Scalability",
+        "Classifiers",
+        "Gaussian noise",
+        "Downsampling",
+    ] {
+        assert!(text.contains(head), "output lacks {head}: {text}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let m = &json["methods"]["ensemble:good:motyka:3+esf:motyka:3"];
+    for key in ["aca", "instance_accuracy", "seconds"] {
+        assert!(m[key].is_number(), "{key}");
+    }
+    assert!(
+        m["aca"].as_f64().unwrap() > 0.8,
+        "three distinct shapes: {}",
+        m["aca"]
+    );
+    assert_eq!(json["distance_sweep"].as_array().unwrap().len(), 20);
+    assert_eq!(
+        json["noise"][0]["points"].as_array().unwrap().len(),
+        3,
+        "clean + 2 levels"
+    );
+    for file in [
+        "methods.csv",
+        "distance_sweep.png",
+        "scalability.png",
+        "classifiers.csv",
+        "noise.png",
+        "downsampling.png",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "good:nope",
+    ]);
+    assert!(!ok && text.contains("unknown distance"), "{text}");
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "deep",
+    ]);
+    assert!(!ok && text.contains("--model"), "{text}");
+}
