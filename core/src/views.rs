@@ -19,7 +19,7 @@
 //!   occupied pixels are at least 1.
 //! * Holes: the paper renders "regardless of how accurate/complete the point cloud is", so
 //!   each point is drawn as a square splat of radius r pixels. [`Fill::Auto`] takes r from the
-//!   point spacing s = √(box area in pixels / N): r = ⌈s − ½⌉ (splat side ≥ 2s), capped at n / 10,
+//!   point spacing s = √(box area in pixels / N): r = max(1, ⌈s − ½⌉) (splat side ≥ 2s), capped at n / 10,
 //!   which closes the gaps of a randomly or regularly sampled surface.
 //!
 //! Views are in the fixed order YoZ, XoZ, XoY (the frame orders the axes by variance); GOOD's
@@ -297,7 +297,9 @@ fn splat_radius(params: &ViewParams, points: usize, eu: f32, ev: f32) -> u8 {
             let cap = (params.resolution / 10).min(usize::from(u8::MAX)) as f32;
             // A (2r+1)² splat per point covers at least 4 × the spacing squared: ~98 % of
             // the box for randomly placed points, all of it for a regular sampling.
-            libm::ceilf(spacing - 0.5).clamp(0.0, cap) as u8
+            // At least 1 (a 3 × 3 dilation, as the lab's 5 × 5 at 224 px): real clouds are
+            // never sampled evenly enough for single pixels.
+            libm::ceilf(spacing - 0.5).clamp(1.0, cap.max(1.0)) as u8
         }
     }
 }
