@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 
 mod agent;
+mod bench;
+mod describe;
 mod demo;
 mod dataset;
 mod eval;
@@ -31,6 +33,11 @@ enum Command {
     Recognize(agent::RecognizeArgs),
     /// Correct a wrong answer: store the view under its true category.
     Correct(agent::CorrectArgs),
+    /// Print one global descriptor (GOOD, ESF, ...) of a view as a line of numbers.
+    Describe(describe::Args),
+    /// Benchmarks: lense's descriptors beside the PCL 1.13 peer, in the same run.
+    #[command(subcommand_value_name = "WHAT")]
+    Bench(bench::Args),
     /// Inspect saved agent memories.
     #[command(subcommand_value_name = "ACTION")]
     Memory(memory::Args),
@@ -55,6 +62,8 @@ impl Cli {
     pub fn run(self) -> anyhow::Result<()> {
         match self.command {
             Command::Demo(args) => demo::run(args),
+            Command::Describe(args) => describe::run(args),
+            Command::Bench(args) => bench::run(args),
             Command::Teach(args) => agent::teach(args),
             Command::Recognize(args) => agent::recognize(args),
             Command::Correct(args) => agent::correct(args),

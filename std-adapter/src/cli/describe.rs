@@ -1,0 +1,244 @@
+//! `lense describe FILE --descriptor good|esf|vfh|grsd`: one global descriptor of one view
+//! (paper §3.1, spec `descriptors.md`), printed as one line of space-separated numbers, each
+//! the shortest decimal that reads back as the same f32 (the reference harness's lines are
+//! the same numbers after their `NAME` field).
+//!
+//! VFH and GRSD need normals: estimated with PCL `NormalEstimation` semantics at
+//! `--normal-radius` (viewpoint: `--viewpoint`, else the file's sensor origin), or read
+//! from the file's `normal_x/y/z` with `--normals-from-file`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use clap::{Args as ClapArgs, ValueEnum};
+
+use lense::core::descriptor::{esf, good, grsd, vfh};
+use lense::core::normals::{Normal, NormalParams};
+use lense::io::{self, PointCloud};
+use lense::surface;
+
+/// Print one global descriptor of a point cloud.
+#[derive(Debug, ClapArgs)]
+pub struct Args {
+    /// The view (.pcd or .ply).
+    file: PathBuf,
+    /// Which descriptor.
+    #[arg(long, value_enum)]
+    descriptor: Descriptor,
+    /// GOOD: bins per side of each projection (3·n² values).
+    #[arg(long = "bins", alias = "good-bins", default_value_t = good::GoodParams::default().bins)]
+    good_bins: usize,
+    /// ESF: seed of the glibc-compatible `rand()` (1704067200 = the reference's frozen clock).
+    #[arg(long = "seed", alias = "esf-seed", default_value_t = esf::REFERENCE_SEED)]
+    esf_seed: u32,
+    /// VFH/GRSD: normal-estimation radius, metres.
+    #[arg(long, default_value_t = 0.03)]
+    normal_radius: f64,
+    /// GRSD: voxel size and RSD radius, metres.
+    #[arg(long, default_value_t = 0.05)]
+    grsd_radius: f64,
+    /// VFH/GRSD: use the normals stored in the file instead of estimating them.
+    #[arg(long)]
+    normals_from_file: bool,
+    /// VFH/normals: viewpoint X Y Z in metres (default: the file's sensor origin).
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_negative_numbers = true)]
+    viewpoint: Option<Vec<f32>>,
+    /// Divide the output by its L1 norm (for k-NN; the reference values are raw).
+    #[arg(long)]
+    normalize: bool,
+}
+
+/// The `--descriptor` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Descriptor {
+    /// GOOD (Kasaei et al. 2016), 3·n² values.
+    Good,
+    /// ESF (Wohlkinger & Vincze 2011), 640 values.
+    Esf,
+    /// VFH (Rusu et al. 2010), 308 values.
+    Vfh,
+    /// GRSD (Marton et al.), 21 transition counts.
+    Grsd,
+}
+
+/// Runs `lense describe`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (_, values) = compute(&args)?;
+    let line: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
+    println!("{}", line.join(" "));
+    Ok(())
+}
+
+/// The descriptor's label and values for `args`.
+fn compute(args: &Args) -> anyhow::Result<(&'static str, Vec<f32>)> {
+    let pc = io::read_cloud(&args.file)?;
+    let cloud = pc
+        .cloud()
+        .with_context(|| format!("{}: no points", args.file.display()))?;
+    let ctx = || format!("{}: {:?}", args.file.display(), args.descriptor);
+    let (name, mut values) = match args.descriptor {
+        Descriptor::Good => {
+            let params = good::GoodParams {
+                bins: args.good_bins,
+                ..good::GoodParams::default()
+            };
+            let mut out = vec![0.0; good::len(args.good_bins)];
+            good::describe(&cloud, &params, &mut out).with_context(ctx)?;
+            ("GOOD", out)
+        }
+        Descriptor::Esf => {
+            let mut scratch = vec![0u32; esf::scratch_len()];
+            let mut out = [0.0; esf::LEN];
+            esf::describe(&cloud, args.esf_seed, &mut scratch, &mut out).with_context(ctx)?;
+            ("ESF", out.to_vec())
+        }
+        Descriptor::Vfh => {
+            let normals = normals_for(args, &pc)?;
+            let params = vfh::VfhParams {
+                viewpoint: viewpoint(args, &pc),
+            };
+            (
+                "VFH",
+                surface::vfh(&cloud, &normals, &params)
+                    .with_context(ctx)?
+                    .to_vec(),
+            )
+        }
+        Descriptor::Grsd => {
+            let normals = normals_for(args, &pc)?;
+            let params = grsd::GrsdParams {
+                radius_m: args.grsd_radius,
+            };
+            (
+                "GRSD",
+                surface::grsd(&cloud, &normals, &params)
+                    .with_context(ctx)?
+                    .to_vec(),
+            )
+        }
+    };
+    if args.normalize {
+        vfh::normalize_l1(&mut values).with_context(ctx)?;
+    }
+    Ok((name, values))
+}
+
+fn viewpoint(args: &Args, pc: &PointCloud) -> [f32; 3] {
+    match args.viewpoint.as_deref() {
+        Some(&[x, y, z]) => [x, y, z],
+        _ => pc.viewpoint,
+    }
+}
+
+/// The normals VFH and GRSD use: from the file, or estimated.
+fn normals_for(args: &Args, pc: &PointCloud) -> anyhow::Result<Vec<Normal>> {
+    if args.normals_from_file {
+        return match surface::normals_from_file(pc) {
+            Some(n) => Ok(n),
+            None => bail!(
+                "{}: --normals-from-file, but the file has no normal_x/y/z",
+                args.file.display()
+            ),
+        };
+    }
+    let cloud = pc
+        .cloud()
+        .with_context(|| format!("{}: no points", args.file.display()))?;
+    let params = NormalParams {
+        radius_m: args.normal_radius,
+        viewpoint: viewpoint(args, pc),
+    };
+    let (normals, _) = surface::estimate_normals(&cloud, &params)
+        .with_context(|| format!("{}: normal estimation", args.file.display()))?;
+    Ok(normals)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use lense::core::Point;
+    use lense::io::pcd;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn sheet(dir: &std::path::Path, with_normals: bool) -> PathBuf {
+        let points: Vec<Point> = (0..400)
+            .map(|i| {
+                Point::xyz(
+                    0.005 + (i % 20) as f32 * 0.01,
+                    0.005 + (i / 20) as f32 * 0.01,
+                    1.0,
+                )
+            })
+            .collect();
+        let mut pc = PointCloud::from_points(points);
+        if with_normals {
+            pc.normals = Some(vec![[0.0, 0.0, -1.0]; 400]);
+        }
+        let path = dir.join(if with_normals { "n.pcd" } else { "p.pcd" });
+        pcd::write(&path, &pc, pcd::Encoding::Ascii).unwrap();
+        path
+    }
+
+    fn parse(argv: &[&str]) -> Args {
+        Cli::try_parse_from(std::iter::once("describe").chain(argv.iter().copied()))
+            .unwrap()
+            .args
+    }
+
+    #[test]
+    fn vfh_and_grsd_of_a_sheet() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = sheet(dir.path(), false);
+        let f = file.to_str().unwrap();
+        let (name, v) = compute(&parse(&[f, "--descriptor", "grsd"])).unwrap();
+        assert_eq!(name, "GRSD");
+        assert_eq!((v.len(), v[6], v[10]), (21, 168.0, 332.0));
+        let (_, v) = compute(&parse(&[f, "--descriptor", "grsd", "--normalize"])).unwrap();
+        assert!((v.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+        let (name, v) = compute(&parse(&[
+            f,
+            "--descriptor",
+            "vfh",
+            "--viewpoint",
+            "0",
+            "0",
+            "-1",
+        ]))
+        .unwrap();
+        assert_eq!((name, v.len()), ("VFH", 308));
+        // Viewpoint behind the sheet: normals flip to +z, dv·n > 0 puts the viewpoint block
+        // in its upper half.
+        assert!(v[180 + 64..].iter().sum::<f32>() > 99.9);
+    }
+
+    #[test]
+    fn normals_from_file_and_its_absence() {
+        let dir = tempfile::tempdir().unwrap();
+        let with = sheet(dir.path(), true);
+        let args = parse(&[
+            with.to_str().unwrap(),
+            "--descriptor",
+            "vfh",
+            "--normals-from-file",
+        ]);
+        assert_eq!(compute(&args).unwrap().1.len(), 308);
+        let without = sheet(dir.path(), false);
+        let args = parse(&[
+            without.to_str().unwrap(),
+            "--descriptor",
+            "grsd",
+            "--normals-from-file",
+        ]);
+        let err = compute(&args).unwrap_err().to_string();
+        assert!(
+            err.contains("p.pcd") && err.contains("no normal_x"),
+            "{err}"
+        );
+    }
+}
