@@ -12,6 +12,7 @@ mod eval;
 mod perturb;
 mod memory;
 mod synth;
+mod bench_deep;
 mod embed;
 mod views;
 
@@ -45,6 +46,8 @@ enum Command {
     Synth(synth::Args),
     /// Print the CNN embedding of an object's orthographic views as one line of numbers.
     Embed(embed::Args),
+    /// Time view rendering and CNN embedding per object (deep representation benchmark).
+    BenchDeep(bench_deep::Args),
     /// Write an object's six orthographic views (depth/density and RGB) side by side as a PNG.
     Views(views::Args),
     /// Inspect a dataset of object views (layout, categories, views, points).
@@ -70,6 +73,7 @@ impl Cli {
             Command::Memory(args) => memory::run(args),
             Command::Synth(args) => synth::run(args),
             Command::Embed(args) => embed::run(args),
+            Command::BenchDeep(args) => bench_deep::run(args),
             Command::Views(args) => views::run(args),
             Command::Dataset(args) => dataset::run(args),
             Command::Perturb(args) => perturb::run(args),
