@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod agent;
 mod bench;
+mod bench_recognition;
 mod describe;
 mod demo;
 mod dataset;
@@ -39,6 +40,8 @@ enum Command {
     /// Benchmarks: lense's descriptors beside the PCL 1.13 peer, in the same run.
     #[command(subcommand_value_name = "WHAT")]
     Bench(bench::Args),
+    /// Per-object recognition latency of each method against memory size (100 .. 10 000).
+    BenchRecognition(bench_recognition::Args),
     /// Inspect saved agent memories.
     #[command(subcommand_value_name = "ACTION")]
     Memory(memory::Args),
@@ -67,6 +70,7 @@ impl Cli {
             Command::Demo(args) => demo::run(args),
             Command::Describe(args) => describe::run(args),
             Command::Bench(args) => bench::run(args),
+            Command::BenchRecognition(args) => bench_recognition::run(args),
             Command::Teach(args) => agent::teach(args),
             Command::Recognize(args) => agent::recognize(args),
             Command::Correct(args) => agent::correct(args),

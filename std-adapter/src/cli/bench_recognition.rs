@@ -1,0 +1,223 @@
+//! `lense bench-recognition DATASET --method M ... [--memory 100,1000,10000]`: the
+//! per-object recognition latency of each method (paper §3.2: the object's representations,
+//! then every member's k-NN over its memory and the majority vote) against memory size.
+//!
+//! The memory of each size is filled with the dataset's own views (their features computed
+//! once, the deep ones possibly from `--embedding-cache`), cycled when the size exceeds the
+//! dataset. Each query is a view spread evenly over the dataset; its representations are
+//! computed afresh on the calling thread without any cache, as for an object the robot has
+//! just seen, then the agent answers it. A representation shared by several members is
+//! computed once. Reported per method and memory size: median descriptor time, median
+//! k-NN + vote time, their sum, and the sum's ratio to the first method's (the peer of the
+//! same run).
+
+use super::eval::{DataArgs, clean_features, load};
+use anyhow::Context;
+use lense::{
+    deep::{DeepRepresentation, Pooling},
+    eval::{build_agent, features::Extractor},
+    io::PointCloud,
+};
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+/// Arguments of `lense bench-recognition`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    data: DataArgs,
+    /// Memory sizes (stored instances per member) to time.
+    #[arg(long, value_delimiter = ',', default_values_t = [100, 1000, 10000])]
+    memory: Vec<usize>,
+    /// Query objects timed per method and memory size.
+    #[arg(long, default_value_t = 20)]
+    queries: usize,
+}
+
+/// One row of the result table.
+struct Row {
+    method: String,
+    memory: usize,
+    describe: Duration,
+    knn: Duration,
+}
+
+/// Runs `lense bench-recognition`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    anyhow::ensure!(args.queries > 0, "--queries must be at least 1");
+    anyhow::ensure!(
+        args.memory.iter().all(|&n| n > 0),
+        "memory sizes must be at least 1"
+    );
+    let loaded = load(&args.data, &[])?;
+    let computed = clean_features(&loaded)?;
+    let set = &computed.set;
+    let fresh = fresh_extractors(set.representations(), args.data.model.as_deref())?;
+    let items = set.items();
+    anyhow::ensure!(!items.is_empty(), "the dataset has no describable view");
+    let queries: Vec<(usize, usize)> = (0..args.queries)
+        .filter_map(|q| items.get(q * items.len() / args.queries).copied())
+        .collect();
+    // describe[r][q]: time to compute representation r of query q.
+    let mut describe = vec![Vec::new(); fresh.len()];
+    for &(c, v) in &queries {
+        let kept = computed.kept.get(c).and_then(|k| k.get(v));
+        let cloud = kept
+            .and_then(|&i| loaded.clouds.get(c)?.get(i))
+            .context("query view missing from the loaded clouds")?;
+        for (r, extractor) in fresh.iter().enumerate() {
+            describe[r].push(time_describe(extractor, cloud)?);
+        }
+    }
+    let mut rows = Vec::new();
+    for method in &loaded.methods {
+        let mut used: Vec<usize> = Vec::new();
+        for m in &method.members {
+            let r = set
+                .representation_index(&m.representation)
+                .context("method representation not computed")?;
+            if !used.contains(&r) {
+                used.push(r);
+            }
+        }
+        let per_query: Vec<Duration> = (0..queries.len())
+            .map(|q| used.iter().filter_map(|&r| describe[r].get(q)).sum())
+            .collect();
+        for &size in &args.memory {
+            let mut agent = build_agent(set, method)?;
+            for i in 0..size {
+                let (c, v) = items[i % items.len()];
+                let view = set.view((c, v)).context("memory view")?;
+                let name = set.categories().get(c).context("category")?;
+                agent.teach(name, &[view])?;
+            }
+            let mut knn = Vec::with_capacity(queries.len());
+            for &item in &queries {
+                let view = set.view(item).context("query view")?;
+                let start = Instant::now();
+                std::hint::black_box(agent.ask(view)?);
+                knn.push(start.elapsed());
+            }
+            rows.push(Row {
+                method: method.name(),
+                memory: size,
+                describe: median(per_query.clone()),
+                knn: median(knn),
+            });
+        }
+    }
+    let table = render(&rows, queries.len());
+    print!("{table}");
+    if let Some(dir) = &args.data.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let path = dir.join("recognition_latency.md");
+        let mut f =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        f.write_all(table.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("results written to {}", path.display());
+    }
+    Ok(())
+}
+
+/// Extractors for `names` that compute everything afresh (the deep one without a cache).
+fn fresh_extractors(
+    names: &[String],
+    model: Option<&std::path::Path>,
+) -> anyhow::Result<Vec<Extractor>> {
+    let deep =
+        match model {
+            Some(config) if names.iter().any(|n| n == "deep") => Some(
+                DeepRepresentation::from_config(config, Default::default(), Pooling::default())?,
+            ),
+            _ => None,
+        };
+    names
+        .iter()
+        .map(|n| Ok(Extractor::for_name(n, deep.as_ref())?))
+        .collect()
+}
+
+/// Time to compute one representation of `cloud` on this thread.
+fn time_describe(extractor: &Extractor, cloud: &PointCloud) -> anyhow::Result<Duration> {
+    let start = Instant::now();
+    match extractor {
+        Extractor::Handcrafted(d) => {
+            std::hint::black_box(d.describe(&cloud.points, cloud.viewpoint)?);
+        }
+        Extractor::Deep(deep) => {
+            let mut deep = deep.clone();
+            let mut out = vec![0.0; deep.dim()];
+            deep.describe(&cloud.cloud()?, &mut out)?;
+            std::hint::black_box(out);
+        }
+    }
+    Ok(start.elapsed())
+}
+
+fn median(mut times: Vec<Duration>) -> Duration {
+    times.sort();
+    times.get(times.len() / 2).copied().unwrap_or_default()
+}
+
+/// The Markdown table of `rows`; the ratio is against the first method at the same size.
+fn render(rows: &[Row], queries: usize) -> String {
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let mut out = format!(
+        "medians over {queries} queries, one thread\n\n\
+         | method | memory | descriptors (ms) | k-NN + vote (ms) | total (ms) | total vs first |\n\
+         |---|---:|---:|---:|---:|---:|\n"
+    );
+    for row in rows {
+        let total = ms(row.describe + row.knn);
+        let peer = rows
+            .iter()
+            .find(|p| p.memory == row.memory)
+            .map_or(total, |p| ms(p.describe + p.knn));
+        out.push_str(&format!(
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} |\n",
+            row.method,
+            row.memory,
+            ms(row.describe),
+            ms(row.knn),
+            total,
+            total / peer
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_ratios_are_against_the_first_method_at_each_size() {
+        let ms = Duration::from_millis;
+        let row = |method: &str, memory, d, k| Row {
+            method: method.into(),
+            memory,
+            describe: ms(d),
+            knn: ms(k),
+        };
+        let rows = [
+            row("good", 100, 1, 1),
+            row("good", 1000, 1, 3),
+            row("ens", 100, 4, 4),
+            row("ens", 1000, 4, 12),
+        ];
+        let table = render(&rows, 5);
+        assert!(table.starts_with("medians over 5 queries"));
+        assert!(table.contains("| ens | 100 | 4.000 | 4.000 | 8.000 | 4.00 |"));
+        assert!(table.contains("| ens | 1000 | 4.000 | 12.000 | 16.000 | 4.00 |"));
+        assert!(table.contains("| good | 1000 | 1.000 | 3.000 | 4.000 | 1.00 |"));
+    }
+
+    #[test]
+    fn median_of_odd_even_and_empty() {
+        let ms = Duration::from_millis;
+        assert_eq!(median(vec![ms(3), ms(1), ms(2)]), ms(2));
+        assert_eq!(median(vec![ms(4), ms(1), ms(3), ms(2)]), ms(3));
+        assert_eq!(median(Vec::new()), Duration::ZERO);
+    }
+}
