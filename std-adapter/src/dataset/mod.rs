@@ -257,84 +257,96 @@ impl Dataset {
         &self.categories
     }
 
-    /// Reads one view (for an archive member, decodes the archive up to it).
-    pub fn load(&self, view: &ViewRef) -> Result<PointCloud, DatasetError> {
+    /// The bytes of one view's file (for an archive member, decodes the archive up to it).
+    pub fn read_bytes(&self, view: &ViewRef) -> Result<Vec<u8>, DatasetError> {
         match &view.source {
-            ViewSource::File(path) => Ok(io::read_cloud(path)?),
+            ViewSource::File(path) => std::fs::read(path).map_err(|source| DatasetError::Os {
+                path: path.clone(),
+                source,
+            }),
             ViewSource::Archive {
                 archive: path,
                 member,
             } => {
-                let bytes = archive::read(path, &[member.as_str()])?;
-                let data = bytes.get(member).map_or(&[][..], Vec::as_slice);
-                Ok(io::parse_cloud(Path::new(&view.source.to_string()), data)?)
+                let mut bytes = archive::read(path, &[member.as_str()])?;
+                Ok(bytes.remove(member).unwrap_or_default())
             }
         }
+    }
+
+    /// Reads one view.
+    pub fn load(&self, view: &ViewRef) -> Result<PointCloud, DatasetError> {
+        parse(view, &self.read_bytes(view)?)
+    }
+
+    /// The bytes of every view, in [`Dataset::views`] order, read in parallel with each
+    /// archive decoded once.
+    pub fn read_all_bytes(&self) -> Result<Vec<Vec<u8>>, DatasetError> {
+        // Views grouped by archive; plain files each read on their own.
+        let mut by_archive: BTreeMap<&Path, Vec<usize>> = BTreeMap::new();
+        for (i, view) in self.views.iter().enumerate() {
+            if let ViewSource::Archive { archive, .. } = &view.source {
+                by_archive.entry(archive.as_path()).or_default().push(i);
+            }
+        }
+        let archives: Vec<(&Path, Vec<usize>)> = by_archive.into_iter().collect();
+        let decoded = archives
+            .par_iter()
+            .map(|(path, indices)| {
+                let members: Vec<&str> = indices
+                    .iter()
+                    .filter_map(|&i| member_of(self.views.get(i)?))
+                    .collect();
+                archive::read(path, &members)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut found: Vec<Option<Vec<u8>>> = vec![None; self.views.len()];
+        for ((_, indices), mut members) in archives.iter().zip(decoded) {
+            for &i in indices {
+                if let (Some(slot), Some(name)) =
+                    (found.get_mut(i), self.views.get(i).and_then(member_of))
+                {
+                    *slot = members.remove(name);
+                }
+            }
+        }
+        let bytes: Vec<Result<Vec<u8>, DatasetError>> = self
+            .views
+            .par_iter()
+            .zip(found)
+            .map(|(view, bytes)| match bytes {
+                Some(bytes) => Ok(bytes),
+                None => self.read_bytes(view),
+            })
+            .collect();
+        bytes.into_iter().collect()
     }
 
     /// Reads every view in parallel, in [`Dataset::views`] order, decoding each archive once;
     /// fails with the first failing view's error.
     pub fn load_all(&self) -> Result<Vec<PointCloud>, DatasetError> {
-        // Group view indices by archive; plain files form one group with no archive.
-        let mut groups: BTreeMap<Option<&Path>, Vec<usize>> = BTreeMap::new();
-        for (i, view) in self.views.iter().enumerate() {
-            let key = match &view.source {
-                ViewSource::File(_) => None,
-                ViewSource::Archive { archive, .. } => Some(archive.as_path()),
-            };
-            groups.entry(key).or_default().push(i);
-        }
-        let groups: Vec<(Option<&Path>, Vec<usize>)> = groups.into_iter().collect();
-        let loaded: Vec<Vec<(usize, Result<PointCloud, DatasetError>)>> = groups
+        let bytes = self.read_all_bytes()?;
+        let clouds: Vec<Result<PointCloud, DatasetError>> = self
+            .views
             .par_iter()
-            .map(|(archive_path, indices)| self.load_group(*archive_path, indices))
+            .zip(bytes.par_iter())
+            .map(|(view, data)| parse(view, data))
             .collect();
-        let mut flat: Vec<(usize, Result<PointCloud, DatasetError>)> =
-            loaded.into_iter().flatten().collect();
-        flat.sort_by_key(|(i, _)| *i);
-        flat.into_iter().map(|(_, cloud)| cloud).collect()
+        clouds.into_iter().collect()
     }
+}
 
-    /// Loads the views at `indices`, all in `archive` if given.
-    fn load_group(
-        &self,
-        archive_path: Option<&Path>,
-        indices: &[usize],
-    ) -> Vec<(usize, Result<PointCloud, DatasetError>)> {
-        let views: Vec<(usize, &ViewRef)> = indices
-            .iter()
-            .filter_map(|&i| Some((i, self.views.get(i)?)))
-            .collect();
-        let Some(archive_path) = archive_path else {
-            return views.par_iter().map(|&(i, v)| (i, self.load(v))).collect();
-        };
-        let members: Vec<&str> = views
-            .iter()
-            .filter_map(|(_, v)| match &v.source {
-                ViewSource::Archive { member, .. } => Some(member.as_str()),
-                ViewSource::File(_) => None,
-            })
-            .collect();
-        match archive::read(archive_path, &members) {
-            Ok(bytes) => views
-                .par_iter()
-                .map(|&(i, v)| {
-                    let data = match &v.source {
-                        ViewSource::Archive { member, .. } => {
-                            bytes.get(member).map_or(&[][..], Vec::as_slice)
-                        }
-                        ViewSource::File(_) => &[][..],
-                    };
-                    (
-                        i,
-                        io::parse_cloud(Path::new(&v.source.to_string()), data)
-                            .map_err(DatasetError::from),
-                    )
-                })
-                .collect(),
-            Err(e) => vec![(indices.first().copied().unwrap_or_default(), Err(e))],
-        }
+/// The member name of an archived view.
+fn member_of(view: &ViewRef) -> Option<&str> {
+    match &view.source {
+        ViewSource::Archive { member, .. } => Some(member),
+        ViewSource::File(_) => None,
     }
+}
+
+/// Parses a view's bytes, naming the view's source in errors.
+fn parse(view: &ViewRef, data: &[u8]) -> Result<PointCloud, DatasetError> {
+    Ok(io::parse_cloud(Path::new(&view.source.to_string()), data)?)
 }
 
 /// Collects `.pcd`/`.ply` files below `dir` as (`/`-joined relative path, full path).

@@ -143,17 +143,16 @@ impl fmt::Display for Summary {
             .max()
             .unwrap_or(0)
             .max(8);
-        writeln!(
-            f,
-            "\n{:width$}  views  instances  points per view",
-            "category"
-        )?;
+        // The instances column only for layouts that name instances (Washington).
+        let instances = self.categories.iter().any(|c| c.instances > 0);
+        let head = if instances { "  instances" } else { "" };
+        writeln!(f, "\n{:width$}  views{head}  points per view", "category")?;
         for c in &self.categories {
-            writeln!(
-                f,
-                "{:width$}  {:>5}  {:>9}  {}",
-                c.name, c.views, c.instances, c.points
-            )?;
+            write!(f, "{:width$}  {:>5}", c.name, c.views)?;
+            if instances {
+                write!(f, "  {:>9}", c.instances)?;
+            }
+            writeln!(f, "  {}", c.points)?;
         }
         Ok(())
     }

@@ -161,6 +161,16 @@ fn each_layout_is_detected() {
             ("apple", Some("apple_2"), 1)
         ])
     );
+    // Only Washington names instances, so only its summary has that column.
+    let text = w.summary().unwrap().to_string();
+    assert!(text.contains("category  views  instances  points per view\napple         3          2  min 1 / median 2 / max 3\n"), "{text}");
+    let text = r.summary().unwrap().to_string();
+    assert!(
+        text.contains(
+            "category  views  points per view\nBottle        2  min 1 / median 1 / max 2\n"
+        ),
+        "{text}"
+    );
     let err = Dataset::open(&restaurant, Layout::Washington)
         .unwrap_err()
         .to_string();
