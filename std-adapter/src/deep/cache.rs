@@ -47,7 +47,7 @@ impl EmbeddingCache {
     pub fn open(dir: &Path) -> Result<Self, DeepError> {
         std::fs::create_dir_all(dir).map_err(|source| DeepError::Io {
             path: dir.to_path_buf(),
-            source,
+            error: source,
         })?;
         Ok(EmbeddingCache {
             dir: dir.to_path_buf(),
@@ -64,7 +64,12 @@ impl EmbeddingCache {
         let bytes = match std::fs::read(&path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(source) => return Err(DeepError::Io { path, source }),
+            Err(source) => {
+                return Err(DeepError::Io {
+                    path,
+                    error: source,
+                });
+            }
         };
         if bytes.len() != len * 4 {
             return Ok(None);
@@ -84,7 +89,10 @@ impl EmbeddingCache {
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
         std::fs::write(&tmp, bytes)
             .and_then(|()| std::fs::rename(&tmp, &path))
-            .map_err(|source| DeepError::Io { path, source })
+            .map_err(|source| DeepError::Io {
+                path,
+                error: source,
+            })
     }
 }
 

@@ -68,7 +68,7 @@ impl ModelConfig {
     pub fn load(path: &Path) -> Result<Self, DeepError> {
         let text = std::fs::read_to_string(path).map_err(|source| DeepError::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         })?;
         let dir = path.parent().unwrap_or_else(|| Path::new("."));
         Self::parse(&text, dir).map_err(|msg| DeepError::Config {

@@ -32,13 +32,12 @@ pub const IMAGES_PER_OBJECT: usize = 6;
 #[derive(Debug, thiserror::Error)]
 pub enum DeepError {
     /// Reading or writing a file failed.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
+        /// The I/O error (in the message, so not also chained as a source).
+        error: std::io::Error,
     },
     /// A model config is malformed.
     #[error("{}: bad model config: {msg}", path.display())]

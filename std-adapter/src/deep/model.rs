@@ -48,7 +48,7 @@ impl Model {
         let path = config.path.clone();
         let bytes = std::fs::read(&path).map_err(|source| DeepError::Io {
             path: path.clone(),
-            source,
+            error: source,
         })?;
         let sha256 = hex(&Sha256::digest(&bytes));
         if let Some(expected) = &config.sha256 {
