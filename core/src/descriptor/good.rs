@@ -15,6 +15,14 @@
 //!    two in [YoZ, XoZ, XoY] order unless the first of them has a larger variance of the bin
 //!    index distribution.
 //!
+//! **Invariance.** The frame takes Eigen's eigenvector signs ([`crate::eigen`]): deterministic
+//! but not covariant, so rotating or reordering a cloud can flip v0 and/or v1, and the sign
+//! vote repairs only a half-turn about Z, and only when exactly one of Sx, Sy is decisive. The
+//! descriptor of a moved or permuted cloud therefore equals the original's computed in one of
+//! the four frames (±v0, ±v1) ([`describe_in_frame`] with [`LocalFrame::from_eigenvectors`]),
+//! up to f32 rounding (order-dependent sums, rotated coordinates) that can move a point across
+//! a bin edge. Matching the reference needs exactly these signs, so no other rule is imposed.
+//!
 //! Arithmetic follows the reference bit for bit where it moves bins: f32 centroid, covariance
 //! and transform; the grid coordinate u + L/2 computed in f64 and stored as f32, divided by the
 //! f64 bin width. Nothing allocates: the histograms are accumulated in `out` itself.
@@ -140,9 +148,10 @@ pub fn describe_in_frame(
     let width = side / n as f64;
     let bin = |u: f32| -> Option<usize> {
         let shifted = (f64::from(u) + half) as f32;
-        let k = libm::trunc(f64::from(shifted) / width);
-        // trunc, not floor: (−1, 0) lands in bin 0, as in the reference.
-        if k >= 0.0 && k < n as f64 {
+        let k = f64::from(shifted) / width;
+        // The reference keeps trunc(k) in 0..n, i.e. k in (−1, n): trunc, not floor, so
+        // (−1, 0) lands in bin 0. The cast truncates toward zero.
+        if k > -1.0 && k < n as f64 {
             Some(k as usize)
         } else {
             None
