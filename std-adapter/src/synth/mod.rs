@@ -343,3 +343,83 @@ pub fn generate_to_dir_with_progress(
     progress.finish();
     Ok(rows.iter().map(Vec::len).sum())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> SynthConfig {
+        SynthConfig {
+            categories: Some(2),
+            instances: 2,
+            views: 3,
+            ..SynthConfig::default()
+        }
+    }
+
+    #[test]
+    fn thread_count_does_not_change_the_views() {
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| generate(&tiny())).unwrap()
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one.len(), 12);
+        for (a, b) in one.iter().zip(&two) {
+            assert_eq!((&a.instance, a.view), (&b.instance, b.view));
+            assert_eq!(a.cloud, b.cloud);
+        }
+        // Instances of a category differ from each other.
+        assert_ne!(one[0].cloud.points.len(), one[3].cloud.points.len());
+    }
+
+    #[test]
+    fn impossible_configurations_are_refused() {
+        for config in [
+            SynthConfig { views: 0, ..tiny() },
+            SynthConfig {
+                instances: 0,
+                ..tiny()
+            },
+            SynthConfig {
+                categories: Some(0),
+                ..tiny()
+            },
+            SynthConfig {
+                categories: Some(15),
+                ..tiny()
+            },
+        ] {
+            let err = generate(&config).unwrap_err();
+            assert!(matches!(err, SynthError::Config(_)), "{err}");
+        }
+    }
+
+    #[test]
+    fn mesh_categories_have_at_most_one_instance_per_file() {
+        let library = vec![CategorySpec {
+            name: "m".into(),
+            source: InstanceSource::Meshes(vec!["a.obj".into(), "b.obj".into()]),
+        }];
+        let config = SynthConfig {
+            library,
+            categories: None,
+            instances: 5,
+            ..tiny()
+        };
+        let jobs = jobs(&config).unwrap();
+        assert_eq!(
+            jobs.iter().map(|j| j.instance_name()).collect::<Vec<_>>(),
+            ["m_0", "m_1"]
+        );
+        // The files do not exist: loading names the path.
+        let err = generate(&config).unwrap_err().to_string();
+        assert!(
+            err.starts_with("a.obj: ") || err.starts_with("b.obj: "),
+            "{err}"
+        );
+    }
+}
