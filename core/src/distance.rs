@@ -167,7 +167,7 @@ impl Distance {
         if value.is_nan() {
             f32::MAX
         } else {
-            value.min(f32::MAX).max(-f32::MAX)
+            value.clamp(-f32::MAX, f32::MAX)
         }
     }
 }

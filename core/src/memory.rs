@@ -81,10 +81,11 @@ impl EvictionPolicy {
                 got: features.len(),
             });
         }
-        if self == EvictionPolicy::OldestOfLargestCategory && storage.remaining() == Some(0) {
-            if let Some(victim) = oldest_of_largest(storage) {
-                storage.remove(victim)?;
-            }
+        if self == EvictionPolicy::OldestOfLargestCategory
+            && storage.remaining() == Some(0)
+            && let Some(victim) = oldest_of_largest(storage)
+        {
+            storage.remove(victim)?;
         }
         storage.push(label, features)
     }
