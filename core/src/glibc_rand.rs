@@ -28,7 +28,7 @@ pub struct GlibcRand {
 }
 
 impl GlibcRand {
-    /// The generator after `srand(seed)`; its first [`next`](Self::next) equals glibc's first
+    /// The generator after `srand(seed)`; its first [`rand`](Self::rand) equals glibc's first
     /// `rand()`.
     pub fn new(seed: u32) -> Self {
         let mut ring = [0u32; DEGREE];
@@ -71,13 +71,13 @@ impl GlibcRand {
     }
 
     /// The next `rand()` value, in 0..=[`RAND_MAX`].
-    pub fn next(&mut self) -> u32 {
+    pub fn rand(&mut self) -> u32 {
         self.step() >> 1
     }
 
     /// `rand() % n` as C computes it for an unsigned `n` (PCL's index draw).
     pub fn below(&mut self, n: &Modulus) -> usize {
-        n.rem(self.next())
+        n.rem(self.rand())
     }
 }
 
@@ -181,12 +181,12 @@ mod tests {
         ];
         for (seed, first, thousand_and_first) in cases {
             let mut rng = GlibcRand::new(seed);
-            let got: [u32; 5] = core::array::from_fn(|_| rng.next());
+            let got: [u32; 5] = core::array::from_fn(|_| rng.rand());
             assert_eq!(got, first, "seed {seed}");
             for _ in 5..1000 {
-                assert!(rng.next() <= RAND_MAX);
+                assert!(rng.rand() <= RAND_MAX);
             }
-            assert_eq!(rng.next(), thousand_and_first, "seed {seed}");
+            assert_eq!(rng.rand(), thousand_and_first, "seed {seed}");
         }
     }
 
@@ -196,7 +196,7 @@ mod tests {
         let mut b = GlibcRand::new(7);
         for n in (1..300usize).chain([13_704, 65_537, 1 << 31, u32::MAX as usize, usize::MAX]) {
             let m = Modulus::new(n).unwrap();
-            assert_eq!(a.below(&m), b.next() as usize % n, "n = {n}");
+            assert_eq!(a.below(&m), b.rand() as usize % n, "n = {n}");
         }
         assert_eq!(Modulus::new(0), None);
         // The remainder is exact for every 32-bit dividend, not just rand()'s 31 bits.

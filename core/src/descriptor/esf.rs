@@ -788,7 +788,7 @@ mod tests {
     fn interleaved_walks_equal_plain_lci() {
         let mut grid = [0u32; SCRATCH_LEN];
         let mut rng = GlibcRand::new(11);
-        let mut coord = |lo: i32, hi: i32| lo + (rng.next() % (hi - lo + 1) as u32) as i32;
+        let mut coord = |lo: i32, hi: i32| lo + (rng.rand() % (hi - lo + 1) as u32) as i32;
         for _ in 0..400 {
             let v = [coord(0, 63), coord(0, 63), coord(0, 63)];
             dilate(&mut grid, v);

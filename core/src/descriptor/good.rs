@@ -164,10 +164,10 @@ pub fn describe_in_frame(
         let z = bin(q[2]);
         let planes = [(sy, z), (sx, z), (sx, sy)];
         for (block, (a, b)) in planes.into_iter().enumerate() {
-            if let (Some(a), Some(b)) = (a, b) {
-                if let Some(cell) = out.get_mut(block * cells + a * n + b) {
-                    *cell = f32::from_bits(cell.to_bits().saturating_add(1));
-                }
+            if let (Some(a), Some(b)) = (a, b)
+                && let Some(cell) = out.get_mut(block * cells + a * n + b)
+            {
+                *cell = f32::from_bits(cell.to_bits().saturating_add(1));
             }
         }
     }
@@ -267,13 +267,12 @@ fn index_variance(hist: &[f32]) -> f32 {
 fn arrange_blocks(out: &mut [f32], cells: usize, order: [usize; 3]) {
     // Every permutation of three blocks is at most two block swaps.
     let mut current = [0usize, 1, 2];
-    for target in 0..3 {
-        let want = order[target];
-        if let Some(pos) = current.iter().position(|&b| b == want) {
-            if pos != target {
-                swap_blocks(out, cells, target, pos);
-                current.swap(target, pos);
-            }
+    for (target, want) in order.into_iter().enumerate() {
+        if let Some(pos) = current.iter().position(|&b| b == want)
+            && pos != target
+        {
+            swap_blocks(out, cells, target, pos);
+            current.swap(target, pos);
         }
     }
 }
