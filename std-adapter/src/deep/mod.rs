@@ -278,10 +278,10 @@ mod tests {
         assert_eq!(cat, e);
         let mut max = [0.0; 2];
         Pooling::Max.pool(&e, 2, &mut max);
-        assert_eq!(max, [4.0, 3.0]);
+        assert_eq!(max, [3.0, 4.0]);
         let mut avg = [0.0; 2];
         Pooling::Avg.pool(&e, 2, &mut avg);
-        assert_eq!(avg, [5.0 / 3.0, -5.0 / 3.0]);
+        assert_eq!(avg, [4.0 / 3.0, -4.0 / 3.0]);
         assert_eq!(
             (Pooling::Concat.len(1280), Pooling::Max.len(1280)),
             (7680, 1280)
