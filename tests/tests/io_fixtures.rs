@@ -301,10 +301,9 @@ fn fixture_bytes() -> Vec<Vec<u8>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
-
     /// Fuzzing by mutation: corrupting or cutting a real file (all three encodings among the
     /// seeds) gives a cloud or an error, never a panic or a huge allocation.
+    /// `PROPTEST_CASES` sets the run length (256 by default).
     #[test]
     #[ignore = "needs ../shared"]
     fn mutated_fixtures_never_panic(

@@ -317,8 +317,16 @@ fn malformed_data_says_what_is_wrong() {
     );
 }
 
+/// Cases per property: `$PROPTEST_CASES` for a long fuzzing run, else `default`.
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(ProptestConfig::with_cases(cases(2000)))]
 
     /// Mutating any bytes of a valid file gives a cloud or an error, never a panic.
     #[test]
