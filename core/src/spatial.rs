@@ -153,15 +153,17 @@ impl<'s> Grid<'s> {
             });
         }
         let inv = 1.0f32 / cell_m;
-        let mut min = [i64::MAX; 3];
-        let mut max = [i64::MIN; 3];
+        // ⌊x·inv⌋ is monotone in x, so the extreme cells are those of the extreme coordinates.
+        let mut lo_p = [f32::INFINITY; 3];
+        let mut hi_p = [f32::NEG_INFINITY; 3];
         for p in points {
-            let c = cell_coords(inv, p.position())?;
-            for a in 0..3 {
-                min[a] = min[a].min(c[a]);
-                max[a] = max[a].max(c[a]);
+            for (a, v) in p.position().into_iter().enumerate() {
+                lo_p[a] = lo_p[a].min(v);
+                hi_p[a] = hi_p[a].max(v);
             }
         }
+        let min = cell_coords(inv, lo_p)?;
+        let max = cell_coords(inv, hi_p)?;
         let mut dims = [0u64; 3];
         for a in 0..3 {
             dims[a] = u64::try_from(max[a] - min[a] + 1)
@@ -270,6 +272,65 @@ impl<'s> Grid<'s> {
         whole_cells: bool,
         mut visit: impl FnMut(Hit<'_>),
     ) {
+        self.for_each_cell_near(q, radius_sq, |_, cell, _, far| {
+            if whole_cells && far < f64::from(radius_sq) * 0.9999 {
+                visit(Hit::Cell(cell));
+                return;
+            }
+            for s in self.points_of(cell) {
+                let sq_dist = sq_dist_f32(q, s.pos);
+                if sq_dist < radius_sq {
+                    visit(Hit::Point {
+                        index: s.index,
+                        pos: s.pos,
+                        sq_dist,
+                    });
+                }
+            }
+        });
+    }
+
+    /// The point nearest to `q` among those strictly within `radius_sq` that `accept`s,
+    /// as (f32 squared distance, index); exact ties go to the lower index (the order of
+    /// PCL's distance-sorted search). Scans the query's own cell first and then skips
+    /// every cell that cannot hold anything nearer.
+    pub fn nearest_within(
+        &self,
+        q: [f32; 3],
+        radius_sq: f32,
+        accept: impl Fn(u32) -> bool,
+    ) -> Option<(f32, u32)> {
+        let mut best: Option<(f32, u32)> = None;
+        let mut scan = |cell: &Cell, best: &mut Option<(f32, u32)>| {
+            for s in self.points_of(cell) {
+                let d = sq_dist_f32(q, s.pos);
+                if d < radius_sq && best.is_none_or(|b| (d, s.index) < b) && accept(s.index) {
+                    *best = Some((d, s.index));
+                }
+            }
+        };
+        let own = self.cell_of(q).and_then(|c| self.find_cell(c));
+        if let Some(cell) = own.and_then(|i| self.cells.get(i)) {
+            scan(cell, &mut best);
+        }
+        self.for_each_cell_near(q, radius_sq, |at, cell, near, _| {
+            let beaten = best.is_some_and(|(d, _)| near > f64::from(d) * 1.0001);
+            if Some(at) != own && !beaten {
+                scan(cell, &mut best);
+            }
+        });
+        best
+    }
+
+    /// Calls `visit(index, cell, near, far)` for every occupied cell whose bounding box
+    /// comes within (a hair over) `radius_sq` of `q`; near and far are the smallest and
+    /// largest f64 squared distances from `q` to the box.
+    fn for_each_cell_near(
+        &self,
+        q: [f32; 3],
+        radius_sq: f32,
+        mut visit: impl FnMut(usize, &Cell, f64, f64),
+    ) {
         if !radius_sq.is_finite() || radius_sq <= 0.0 || !q.iter().all(|v| v.is_finite()) {
             return;
         }
@@ -300,37 +361,12 @@ impl<'s> Grid<'s> {
                 };
                 let first = self.cells.partition_point(|c| c.key < key_lo);
                 let row = self.cells.get(first..).unwrap_or(&[]);
-                for cell in row.iter().take_while(|c| c.key <= key_hi) {
-                    self.visit_cell(cell, q, radius_sq, whole_cells, &mut visit);
+                for (at, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
+                    let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
+                    if near <= f64::from(radius_sq) * 1.0001 {
+                        visit(at, cell, near, far);
+                    }
                 }
-            }
-        }
-    }
-
-    fn visit_cell(
-        &self,
-        cell: &Cell,
-        q: [f32; 3],
-        radius_sq: f32,
-        whole_cells: bool,
-        visit: &mut impl FnMut(Hit<'_>),
-    ) {
-        let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
-        if near > f64::from(radius_sq) * 1.0001 {
-            return;
-        }
-        if whole_cells && far < f64::from(radius_sq) * 0.9999 {
-            visit(Hit::Cell(cell));
-            return;
-        }
-        for s in self.points_of(cell) {
-            let sq_dist = sq_dist_f32(q, s.pos);
-            if sq_dist < radius_sq {
-                visit(Hit::Point {
-                    index: s.index,
-                    pos: s.pos,
-                    sq_dist,
-                });
             }
         }
     }
@@ -518,6 +554,33 @@ mod tests {
                 assert_eq!(count, expected);
             }
         }
+    }
+
+    #[test]
+    fn nearest_within_equals_brute_force_with_index_ties() {
+        let mut pts = lcg_points(300, 11, 0.2);
+        pts[40] = pts[7]; // an exact tie: the lower index must win
+        let mut slots = [Slot::default(); 300];
+        let mut cells = [Cell::default(); 300];
+        let grid = Grid::build(&pts, 0.05, &mut slots, &mut cells).unwrap();
+        for (qi, q) in pts.iter().enumerate().step_by(3) {
+            let q = [q.x + 0.003, q.y - 0.002, q.z];
+            let skip_odd = |i: u32| i % 2 == 0 || qi % 2 == 0;
+            let expected = pts
+                .iter()
+                .zip(0u32..)
+                .map(|(p, i)| (sq_dist_f32(q, p.position()), i))
+                .filter(|&(d, i)| d < 0.0025 && skip_odd(i))
+                .min_by(|a, b| a.partial_cmp(b).unwrap());
+            assert_eq!(
+                grid.nearest_within(q, 0.0025, skip_odd),
+                expected,
+                "query {qi}"
+            );
+        }
+        let q = pts[40].position();
+        assert_eq!(grid.nearest_within(q, 0.0025, |_| true), Some((0.0, 7)));
+        assert_eq!(grid.nearest_within([9.0, 9.0, 9.0], 0.0025, |_| true), None);
     }
 
     #[test]

@@ -160,25 +160,14 @@ fn rsd(
     max_dist: f64,
 ) -> (f32, f32) {
     let valid = |index: u32| normals.get(index as usize).filter(|n| n.is_valid());
-    let mut reference: Option<(f32, u32)> = None;
-    let mut count = 0usize;
-    grid.for_each_within(q, radius_sq, false, |hit| {
-        if let Hit::Point { index, sq_dist, .. } = hit
-            && valid(index).is_some()
-        {
-            count += 1;
-            if reference.is_none_or(|best| (sq_dist, index) < best) {
-                reference = Some((sq_dist, index));
-            }
-        }
-    });
-    let Some(n_ref) = reference.and_then(|(_, i)| valid(i)).map(|n| n.n) else {
+    let reference = grid.nearest_within(q, radius_sq, |i| valid(i).is_some());
+    let Some((_, ref_index)) = reference else {
         return (0.0, 0.0);
     };
-    if count < 2 {
+    let Some(n_ref) = valid(ref_index).map(|n| n.n) else {
         return (0.0, 0.0);
-    }
-    let ref_index = reference.map_or(u32::MAX, |(_, i)| i);
+    };
+    let mut others = 0usize;
     let mut extremes = [CosineExtremes::EMPTY; SUBDIV];
     grid.for_each_within(q, radius_sq, false, |hit| {
         let Hit::Point { index, sq_dist, .. } = hit else {
@@ -187,6 +176,7 @@ fn rsd(
         let Some(nb) = valid(index).filter(|_| index != ref_index) else {
             return;
         };
+        others += 1;
         let dist = libm::sqrt(f64::from(sq_dist));
         if dist > max_dist {
             return;
@@ -197,6 +187,10 @@ fn rsd(
             e.add(cosine.clamp(-1.0, 1.0));
         }
     });
+    if others == 0 {
+        // PCL: fewer than 2 neighbours.
+        return (0.0, 0.0);
+    }
     let mut min_max = [(f64::MAX, -f64::MAX); SUBDIV];
     min_max[0] = (0.0, 0.0);
     for (mm, e) in min_max.iter_mut().zip(&extremes) {
