@@ -195,7 +195,7 @@ impl ViewSummary {
 ///
 /// Errors: [`Error::InvalidParameter`] for a zero resolution or a non-positive margin;
 /// [`Error::DimensionMismatch`] when a buffer has the wrong length;
-/// [`Error::DegenerateCloud`] if the coordinates are too large for f32 arithmetic. A single
+/// [`Error::NonFiniteValue`] if the coordinates are too large for f32 arithmetic. A single
 /// point, or identical, collinear or flat points, give valid (small) images.
 pub fn render(
     cloud: &Cloud<'_>,
@@ -227,7 +227,7 @@ pub fn render(
     }
     let side = largest + params.margin_m;
     if !side.is_finite() {
-        return Err(Error::DegenerateCloud);
+        return Err(Error::NonFiniteValue("view coordinates"));
     }
     let centre = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
     let n = params.resolution;
@@ -267,7 +267,7 @@ fn sign_and_box(cloud: &Cloud<'_>, frame: &LocalFrame) -> Result<(f32, [f32; 3],
     for p in cloud.points() {
         let q = frame.to_local(p.position());
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(Error::DegenerateCloud);
+            return Err(Error::NonFiniteValue("view coordinates"));
         }
         for axis in 0..3 {
             lo[axis] = lo[axis].min(q[axis]);
@@ -617,6 +617,17 @@ mod tests {
         assert!(matches!(
             run(no_margin, 27),
             Some(Error::InvalidParameter(_))
+        ));
+        let huge = [Point::xyz(-3e38, 0.0, 0.0), Point::xyz(3e38, 1e38, 0.0)];
+        let huge = Cloud::new(&huge).unwrap();
+        let b = ViewBuffers {
+            grey: &mut g,
+            rgb: &mut c,
+            scratch: &mut s,
+        };
+        assert!(matches!(
+            render(&huge, &p3, b),
+            Err(Error::NonFiniteValue(_))
         ));
     }
 }
