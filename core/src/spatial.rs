@@ -301,7 +301,7 @@ impl<'s> Grid<'s> {
         accept: impl Fn(u32) -> bool,
     ) -> Option<(f32, u32)> {
         let mut best: Option<(f32, u32)> = None;
-        let mut scan = |cell: &Cell, best: &mut Option<(f32, u32)>| {
+        let scan = |cell: &Cell, best: &mut Option<(f32, u32)>| {
             for s in self.points_of(cell) {
                 let d = sq_dist_f32(q, s.pos);
                 if d < radius_sq && best.is_none_or(|b| (d, s.index) < b) && accept(s.index) {
