@@ -565,7 +565,7 @@ mod tests {
         let grid = Grid::build(&pts, 0.05, &mut slots, &mut cells).unwrap();
         for (qi, q) in pts.iter().enumerate().step_by(3) {
             let q = [q.x + 0.003, q.y - 0.002, q.z];
-            let skip_odd = |i: u32| i % 2 == 0 || qi % 2 == 0;
+            let skip_odd = |i: u32| i.is_multiple_of(2) || qi.is_multiple_of(2);
             let expected = pts
                 .iter()
                 .zip(0u32..)
