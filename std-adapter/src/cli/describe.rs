@@ -218,6 +218,30 @@ mod tests {
     }
 
     #[test]
+    fn good_and_esf_options() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = sheet(dir.path(), false);
+        let f = file.to_str().unwrap();
+        let (name, v) = compute(&parse(&[f, "--descriptor", "good", "--bins", "5"])).unwrap();
+        assert_eq!((name, v.len()), ("GOOD", 75));
+        for block in v.chunks_exact(25) {
+            assert!((block.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+        }
+        assert_eq!(
+            compute(&parse(&[f, "--descriptor", "good"]))
+                .unwrap()
+                .1
+                .len(),
+            243
+        );
+        let (name, a) = compute(&parse(&[f, "--descriptor", "esf"])).unwrap();
+        assert_eq!((name, a.len()), ("ESF", 640));
+        assert!((a.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+        let (_, b) = compute(&parse(&[f, "--descriptor", "esf", "--seed", "7"])).unwrap();
+        assert_ne!(a, b);
+    }
+
+    #[test]
     fn normals_from_file_and_its_absence() {
         let dir = tempfile::tempdir().unwrap();
         let with = sheet(dir.path(), true);
