@@ -122,7 +122,7 @@ fn draw_lines(path: &Path, c: &LineChart<'_>) -> Result<(), String> {
         .x_desc(c.x_label)
         .y_desc(c.y_label)
         .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .y_label_formatter(&|y| format!("{y:.2}"))
         .label_style((FAMILY, 16))
         .draw()
         .map_err(|e| e.to_string())?;
