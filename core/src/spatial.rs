@@ -406,10 +406,13 @@ impl GridKeys {
     }
 }
 
+/// ⌊v · inv⌋ as an integer (truncation corrected downwards for negative fractions, which
+/// equals `floorf` for every finite f32 within the coordinate limit).
 fn axis_coord(inv: f32, v: f32) -> Result<i64, Error> {
-    let c = libm::floorf(v * inv);
+    let c = v * inv;
     if c.is_finite() && c.abs() <= MAX_CELL_COORD {
-        Ok(c as i64)
+        let t = c as i64;
+        Ok(if (t as f32) > c { t - 1 } else { t })
     } else {
         Err(Error::InvalidParameter(
             "cell size too small for the coordinates",
@@ -605,6 +608,26 @@ mod tests {
         // Moments about the first point: x offsets 0 and 0.049.
         let m = grid.cells()[first].second_moments();
         assert!((m[0] - 0.049f64 * 0.049).abs() < 1e-9);
+    }
+
+    #[test]
+    fn axis_coord_is_floor() {
+        for v in [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999_999_8,
+            -2.999_999_8,
+            1.0e8,
+            -1.0e8 - 4.0,
+        ] {
+            assert_eq!(axis_coord(1.0, v), Ok(libm::floorf(v) as i64), "{v}");
+        }
+        assert!(axis_coord(1.0, f32::NAN).is_err());
+        assert!(axis_coord(1.0, 2.0e9).is_err());
     }
 
     #[test]

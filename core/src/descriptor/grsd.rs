@@ -181,7 +181,8 @@ fn rsd(
         if dist > max_dist {
             return;
         }
-        let bin = libm::floor(SUBDIV as f64 * dist / max_dist) as usize;
+        // dist ≥ 0, so truncation is PCL's floor.
+        let bin = (SUBDIV as f64 * dist / max_dist) as usize;
         let cosine = f64::from(nb.n[0] * n_ref[0] + nb.n[1] * n_ref[1] + nb.n[2] * n_ref[2]);
         if let Some(e) = extremes.get_mut(bin) {
             e.add(cosine.clamp(-1.0, 1.0));
