@@ -12,6 +12,7 @@ use crate::{
     knn::Answer,
     labels::{CategoryId, Labels},
     learner::Member,
+    memory::EvictionPolicy,
 };
 use core::fmt::Write;
 use serde::{Deserialize, Serialize};
@@ -149,23 +150,33 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
 
     fn store_all(&mut self, id: CategoryId, views: &[&V]) -> Result<(), Error> {
         for i in 0..self.members.count() {
+            // A member that may evict makes room itself; the others must have it already.
+            let never_evicts = self
+                .members
+                .get(i)
+                .is_some_and(|m| m.eviction() == EvictionPolicy::Never);
             let remaining = self.members.get(i).and_then(|m| m.storage().remaining());
-            if let Some(free) = remaining.filter(|&free| free < views.len()) {
+            if let Some(free) = remaining.filter(|&free| never_evicts && free < views.len()) {
                 let capacity = self.members.get(i).map_or(0, |m| m.storage().len()) + free;
                 return Err(Error::CapacityExceeded { capacity });
             }
         }
         for view in views {
             for i in 0..self.members.count() {
-                let m = self
-                    .members
-                    .get_mut(i)
-                    .ok_or(Error::InvalidParameter("member"))?;
-                m.describe(view)?;
-                m.store_described(id)?;
+                self.describe_with(i, view)?.store_described(id)?;
             }
         }
         Ok(())
+    }
+
+    /// Member `i`, after it has described `view`.
+    fn describe_with(&mut self, i: usize, view: &V) -> Result<&mut M::Member, Error> {
+        let m = self
+            .members
+            .get_mut(i)
+            .ok_or(Error::InvalidParameter("member index"))?;
+        m.describe(view)?;
+        Ok(m)
     }
 
     /// Recognises `view`: every member answers by k-NN, the ensemble votes. In self-supervised
@@ -173,12 +184,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
     pub fn ask(&mut self, view: &V) -> Result<Recognition, Error> {
         let mut answers: heapless::Vec<Answer, MAX_MEMBERS> = heapless::Vec::new();
         for i in 0..self.members.count() {
-            let m = self
-                .members
-                .get_mut(i)
-                .ok_or(Error::InvalidParameter("member"))?;
-            m.describe(view)?;
-            let answer = m.answer_described()?;
+            let answer = self.describe_with(i, view)?.answer_described()?;
             answers.push(answer).map_err(|_| Error::CapacityExceeded {
                 capacity: MAX_MEMBERS,
             })?;
@@ -336,6 +342,19 @@ pub(crate) mod tests {
         assert_eq!(agent.members().get(0).unwrap().storage().len(), 3);
         // The next new category gets the next id.
         assert_eq!(agent.teach("mug", &[&[2.0, 2.0]]).unwrap(), CategoryId(1));
+    }
+
+    #[test]
+    fn a_full_memory_that_may_evict_still_learns() {
+        let mut a = learner(None);
+        a.eviction = EvictionPolicy::OldestOfLargestCategory;
+        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
+        let eight = [[0.0, 0.0]; 8];
+        agent.teach("cup", &eight.each_ref()).unwrap();
+        let bowl = agent.teach("bowl", &BOWLS.each_ref()).unwrap();
+        let storage = agent.members().get(0).unwrap().storage();
+        assert_eq!((storage.len(), storage.count(bowl)), (8, 3));
     }
 
     #[test]
