@@ -31,9 +31,12 @@ pub enum Distance {
     NeymanChi2,
     /// −ln Σ √(pᵢ qᵢ) (negative products count as 0). No overlap at all: `f32::MAX`.
     Bhattacharyya,
-    /// Kullback–Leibler Σ pᵢ ln(pᵢ / qᵢ), natural log, over bins where both pᵢ > 0 and
-    /// qᵢ > 0 (the textbook value is infinite elsewhere; skipping, as the authors' code does,
-    /// keeps it finite). Can be negative for vectors that are not distributions.
+    /// Kullback–Leibler Σ p̂ᵢ ln(p̂ᵢ / q̂ᵢ), natural log, of the vectors as distributions:
+    /// p̂ = p / Σp and q̂ = max(q / Σq, ε) with ε = [`KL_EPSILON`] (negative entries count as
+    /// 0). Normalising keeps it ≥ 0 for descriptors that do not sum to 1 (GOOD sums to 3);
+    /// the ε floor makes a bin the instance lacks cost ln(p̂ᵢ/ε) instead of infinity. (The
+    /// authors' code skipped such bins, which lets unrelated histograms score 0 or below.)
+    /// A zero query gives 0.
     KlDivergence,
     /// Σ |pᵢ − qᵢ| (L1).
     Manhattan,
@@ -41,9 +44,13 @@ pub enum Distance {
     ChiSquared,
     /// Σ |pᵢ − qᵢ| / (|pᵢ| + |qᵢ|) over bins where the denominator is non-zero.
     Canberra,
-    /// Symmetric KL (Jeffreys / 2): ½ Σ (pᵢ − qᵢ) ln(pᵢ / qᵢ) over bins where both are > 0.
+    /// Symmetric KL (Jeffreys / 2): ½ Σ (p̂ᵢ − q̂ᵢ) ln(max(p̂ᵢ, ε) / max(q̂ᵢ, ε)) of the
+    /// normalised vectors, as for [`Distance::KlDivergence`]; every term is ≥ 0.
     SymmetricKl,
 }
+
+/// Floor of a normalised bin in the KL divergences (ε).
+pub const KL_EPSILON: f32 = 1e-6;
 
 impl Distance {
     /// Every distance, the paper's ten first, in the order of the paper's figure.
@@ -137,9 +144,9 @@ impl Distance {
                 let bc = sum(p, q, |a, b| libm::sqrtf((a * b).max(0.0)));
                 if bc > 0.0 { -libm::logf(bc) } else { f32::MAX }
             }
-            Distance::KlDivergence => sum(p, q, |a, b| {
-                if a > 0.0 && b > 0.0 {
-                    a * libm::logf(a / b)
+            Distance::KlDivergence => kl(p, q, |a, b| {
+                if a > 0.0 {
+                    a * libm::logf(a / b.max(KL_EPSILON))
                 } else {
                     0.0
                 }
@@ -156,12 +163,8 @@ impl Distance {
                 let den = a.abs() + b.abs();
                 if den > 0.0 { (a - b).abs() / den } else { 0.0 }
             }),
-            Distance::SymmetricKl => sum(p, q, |a, b| {
-                if a > 0.0 && b > 0.0 {
-                    0.5 * (a - b) * libm::logf(a / b)
-                } else {
-                    0.0
-                }
+            Distance::SymmetricKl => kl(p, q, |a, b| {
+                0.5 * (a - b) * libm::logf(a.max(KL_EPSILON) / b.max(KL_EPSILON))
             }),
         };
         if value.is_nan() {
@@ -183,6 +186,18 @@ fn sums(p: &[f32], q: &[f32], terms: impl Fn(f32, f32) -> (f32, f32)) -> (f32, f
     })
 }
 
+/// Sums `term` over the bins of p and q normalised to distributions (negative entries as
+/// 0); a zero query gives 0, a zero instance counts as all-ε.
+fn kl(p: &[f32], q: &[f32], term: impl Fn(f32, f32) -> f32) -> f32 {
+    let mass = |v: &[f32]| v.iter().map(|x| x.max(0.0)).sum::<f32>();
+    let (sp, sq) = (mass(p), mass(q));
+    if sp <= 0.0 {
+        return 0.0;
+    }
+    let norm_q = |b: f32| if sq > 0.0 { b.max(0.0) / sq } else { 0.0 };
+    sum(p, q, |a, b| term(a.max(0.0) / sp, norm_q(b)))
+}
+
 fn manhattan(p: &[f32], q: &[f32]) -> f32 {
     sum(p, q, |a, b| (a - b).abs())
 }
@@ -201,6 +216,7 @@ fn cosine(p: &[f32], q: &[f32]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::Distance::{self, *};
+    use super::KL_EPSILON;
 
     const P: [f32; 3] = [0.5, 0.25, 0.25];
     const Q: [f32; 3] = [0.25, 0.25, 0.5];
@@ -276,7 +292,13 @@ mod tests {
         close(Sorensen, &Z, &Z, 0.0);
         close(Sorensen, &a, &b, 1.0);
         assert_eq!(Bhattacharyya.eval(&a, &b), f32::MAX);
-        close(KlDivergence, &a, &b, 0.0);
+        // a has all its mass where b has none: ln(1/ε).
+        close(KlDivergence, &a, &b, (1.0f32 / KL_EPSILON).ln());
+        close(KlDivergence, &a, &Z, (1.0f32 / KL_EPSILON).ln());
+        close(KlDivergence, &Z, &a, 0.0);
+        // Un-normalised copies of the same distribution are at distance 0, never below.
+        close(KlDivergence, &[3.0, 1.5, 1.5], &P, 0.0);
+        close(SymmetricKl, &[3.0, 1.5, 1.5], &P, 0.0);
         close(PearsonChi2, &a, &Z, 0.0);
         close(NeymanChi2, &a, &Z, 1.0);
         close(ChiSquared, &a, &b, 2.0);
