@@ -229,10 +229,10 @@ impl DeepRepresentation {
             );
             CacheKey::new(self.model.sha256(), &settings, cloud)
         });
-        if let (Some(cache), Some(key)) = (&self.cache, &key) {
-            if let Some(hit) = cache.get(key, len)? {
-                return Ok(hit);
-            }
+        if let (Some(cache), Some(key)) = (&self.cache, &key)
+            && let Some(hit) = cache.get(key, len)?
+        {
+            return Ok(hit);
         }
         let images = RenderedViews::render(cloud, &self.views)?.images();
         let embeddings: Vec<f32> = self.model.embed(&images)?.concat();

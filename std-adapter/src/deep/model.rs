@@ -51,14 +51,14 @@ impl Model {
             error: source,
         })?;
         let sha256 = hex(&Sha256::digest(&bytes));
-        if let Some(expected) = &config.sha256 {
-            if !expected.eq_ignore_ascii_case(&sha256) {
-                return Err(DeepError::Checksum {
-                    path,
-                    expected: expected.clone(),
-                    actual: sha256,
-                });
-            }
+        if let Some(expected) = &config.sha256
+            && !expected.eq_ignore_ascii_case(&sha256)
+        {
+            return Err(DeepError::Checksum {
+                path,
+                expected: expected.clone(),
+                actual: sha256,
+            });
         }
         let fail = |e: TractError| DeepError::Model {
             path: path.clone(),
@@ -110,9 +110,7 @@ impl Model {
         let plan = self.plan(head, images.len())?;
         let input = self.input_tensor(images)?;
         let outputs = plan.run(tvec!(input.into())).map_err(|e| self.error(e))?;
-        let first = outputs
-            .first()
-            .ok_or_else(|| self.error(format!("no output")))?;
+        let first = outputs.first().ok_or_else(|| self.error("no output"))?;
         let view = first
             .to_plain_array_view::<f32>()
             .map_err(|e| self.error(e))?;
