@@ -6,14 +6,14 @@
 
 pub use lense_core as core;
 pub mod agent_file;
+pub mod dataset;
+pub mod deep;
 pub mod demo;
+pub mod eval;
+pub mod io;
 pub mod memory;
 pub mod memory_file;
-pub mod representation;
-pub mod deep;
-pub mod eval;
-pub mod dataset;
-pub mod io;
 pub mod perturb;
+pub mod representation;
 pub mod surface;
 pub mod synth;

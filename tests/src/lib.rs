@@ -8,9 +8,14 @@ use std::path::PathBuf;
 /// `--include-ignored`; there a missing folder must fail the test, so this panics with a
 /// message naming the path it looked for.
 pub fn shared_dir() -> PathBuf {
-    let dir = std::env::var_os("LENSE_SHARED").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("..").join("shared")
-    });
+    let dir = std::env::var_os("LENSE_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join("..")
+                .join("shared")
+        });
     assert!(
         dir.join("README.md").is_file(),
         "shared data not found at {} (set LENSE_SHARED)",

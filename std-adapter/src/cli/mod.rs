@@ -5,16 +5,16 @@ use clap::{Parser, Subcommand};
 
 mod agent;
 mod bench;
-mod bench_recognition;
-mod describe;
-mod demo;
-mod dataset;
-mod eval;
-mod perturb;
-mod memory;
-mod synth;
 mod bench_deep;
+mod bench_recognition;
+mod dataset;
+mod demo;
+mod describe;
 mod embed;
+mod eval;
+mod memory;
+mod perturb;
+mod synth;
 mod views;
 
 /// lense — lifelong ensemble learning for few-shot 3D object recognition.
