@@ -4,6 +4,7 @@
 //!
 //! `cargo bench -p lense --bench load [-- DATASET_PATH]` (default `../shared/datasets/restaurant`,
 //! or `$LENSE_SHARED/datasets/restaurant`). Prints the median of 5 runs of each.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

@@ -1,4 +1,5 @@
 //! `lense teach / recognize / correct / memory show` end to end on PCD files.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
 use lense::core::Point;
 use lense::io::{PointCloud, pcd};

@@ -1,4 +1,5 @@
 //! `lense perturb` and `lense dataset info` end to end on files written to a temporary folder.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
 use std::path::Path;
 use std::process::Command;

@@ -1,5 +1,6 @@
 //! `lense eval open-ended` and `lense eval offline` end to end on a small dataset of PCD
 //! views written here (three shapes × 10 views), checking the tables and the output folder.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
 use lense::core::Point;
 use lense::io::{PointCloud, pcd};

@@ -121,7 +121,7 @@ fn sweep_subsets_classifiers_and_report() {
     let methods = vec!["f:manhattan:3".parse::<Method>().unwrap()];
     let config = OfflineConfig { folds: 5, seed: 2 };
     let bar = ProgressBar::hidden();
-    let sweep = offline::distance_sweep(&s, &methods, &Distance::PAPER, &config, &bar).unwrap();
+    let sweep = offline::distance_sweep(&s, &methods, Distance::PAPER, &config, &bar).unwrap();
     assert_eq!(sweep.len(), 10);
     assert_eq!(sweep[2].distance, "motyka");
     assert_eq!(sweep[2].result.method, "f:motyka:3");

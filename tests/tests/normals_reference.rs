@@ -62,11 +62,7 @@ fn pcl_grsd_unit_test_normal_103() {
     let pc = fixture("bun0");
     let ours = our_normals(&Cloud::new(&pc.points).unwrap(), 0.02);
     let expected = [0.694f32, -0.562, -0.448];
-    for a in 0..3 {
-        assert!(
-            (ours[103].n[a] - expected[a]).abs() < 0.1,
-            "{:?}",
-            ours[103]
-        );
+    for (got, want) in ours[103].n.iter().zip(expected) {
+        assert!((got - want).abs() < 0.1, "{:?}", ours[103]);
     }
 }

@@ -2,6 +2,7 @@
 //! `VoxelGrid<PointXYZRGBA>` (numbers printed once by a small program over Debian's PCL:
 //! output size, Σx Σy Σz, Σr Σg Σb, and the first three points), and Gaussian noise's
 //! statistics on a real view.
+#![allow(clippy::excessive_precision)] // reference values exactly as PCL printed them
 
 use lense::io::{PointCloud, read_cloud};
 use lense::perturb::{gaussian_noise, voxel_downsample};

@@ -176,10 +176,10 @@ pub(super) fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow:
         .load_all()
         .with_context(|| format!("loading {}", data.dataset.display()))?;
     for (view, cloud) in dataset.views().iter().zip(all) {
-        if let Some(c) = categories.iter().position(|n| n == &view.category) {
-            if clouds[c].len() < limit {
-                clouds[c].push(cloud);
-            }
+        if let Some(c) = categories.iter().position(|n| n == &view.category)
+            && clouds[c].len() < limit
+        {
+            clouds[c].push(cloud);
         }
     }
     Ok(Loaded {
@@ -274,7 +274,7 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
     report.methods = offline::run(set, &loaded.methods, &config, &progress)?;
     if args.distance_sweep {
         report.distance_sweep =
-            offline::distance_sweep(set, &loaded.methods, &Distance::PAPER, &config, &progress)?;
+            offline::distance_sweep(set, &loaded.methods, Distance::PAPER, &config, &progress)?;
     }
     if !args.category_subsets.is_empty() {
         report.scalability = offline::scalability(
