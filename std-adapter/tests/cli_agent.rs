@@ -1,19 +1,12 @@
 //! `lense teach / recognize / correct / memory show` end to end on PCD files.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
+mod common;
+use common::lense;
+
 use lense::core::Point;
 use lense::io::{PointCloud, pcd};
-use std::{path::Path, process::Command};
-
-fn lense(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_lense"))
-        .args(args)
-        .output()
-        .unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.success(), text)
-}
+use std::path::Path;
 
 /// The visible half of a cylinder of `radius` and `height` (metres), 0.8 m in front of the
 /// sensor, sampled on a 40 × 20 grid.

@@ -1,23 +1,14 @@
 //! `lense perturb` and `lense dataset info` end to end on files written to a temporary folder.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
+mod common;
+use common::lense;
+
 use std::path::Path;
-use std::process::Command;
 
 use lense::core::Point;
 use lense::io::{PointCloud, pcd, read_cloud};
 use lense::perturb::voxel_downsample;
-
-/// Runs `lense` with `args`; returns success and stdout + stderr.
-fn lense(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_lense"))
-        .args(args)
-        .output()
-        .expect("run lense");
-    let text =
-        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.success(), text)
-}
 
 /// A 20 × 20 × 5 lattice with 2 mm spacing, as a binary PCD of `path`.
 fn write_lattice(path: &Path) -> PointCloud {

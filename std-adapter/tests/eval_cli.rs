@@ -2,19 +2,12 @@
 //! views written here (three shapes × 10 views), checking the tables and the output folder.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
+mod common;
+use common::lense;
+
 use lense::core::Point;
 use lense::io::{PointCloud, pcd};
-use std::{path::Path, process::Command};
-
-fn lense(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_lense"))
-        .args(args)
-        .output()
-        .unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.success(), text)
-}
+use std::path::Path;
 
 /// A `<cat>/<cat>_<i>.pcd` dataset: boxes, half cylinders and tilted planes of varying size.
 fn dataset(root: &Path) {
