@@ -134,15 +134,7 @@ impl Moments {
         for (acc, v) in self.sum.iter_mut().zip(d) {
             *acc += v;
         }
-        let outer = [
-            d[0] * d[0],
-            d[0] * d[1],
-            d[0] * d[2],
-            d[1] * d[1],
-            d[1] * d[2],
-            d[2] * d[2],
-        ];
-        for (acc, v) in self.sq.iter_mut().zip(outer) {
+        for (acc, v) in self.sq.iter_mut().zip(crate::spatial::upper_outer(d)) {
             *acc += v;
         }
     }

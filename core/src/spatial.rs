@@ -468,15 +468,7 @@ fn fill_cells(slots: &[Slot], cells: &mut [Cell]) {
                 c.hi[a] = c.hi[a].max(s.pos[a]);
                 c.sum[a] += da;
             }
-            let outer = [
-                d[0] * d[0],
-                d[0] * d[1],
-                d[0] * d[2],
-                d[1] * d[1],
-                d[1] * d[2],
-                d[2] * d[2],
-            ];
-            for (acc, v) in c.sq.iter_mut().zip(outer) {
+            for (acc, v) in c.sq.iter_mut().zip(upper_outer(d)) {
                 *acc += v;
             }
         }
@@ -501,6 +493,19 @@ fn box_sq_dists(q: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> (f64, f64) {
         far += f * f;
     }
     (near, far)
+}
+
+/// The six distinct products of d·dᵀ (xx, xy, xz, yy, yz, zz), the order the moment sums
+/// of the grid cells and of normal estimation keep.
+pub(crate) fn upper_outer(d: [f64; 3]) -> [f64; 6] {
+    [
+        d[0] * d[0],
+        d[0] * d[1],
+        d[0] * d[2],
+        d[1] * d[1],
+        d[1] * d[2],
+        d[2] * d[2],
+    ]
 }
 
 #[cfg(test)]
