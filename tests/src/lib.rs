@@ -23,3 +23,15 @@ pub fn shared_dir() -> PathBuf {
     );
     dir
 }
+
+/// The bin where `got` and `want` differ most, and by how much (`(0, 0.0)` when equal).
+pub fn worst_bin(got: &[f32], want: &[f32]) -> (usize, f32) {
+    got.iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).abs())
+        .enumerate()
+        .fold(
+            (0, 0.0f32),
+            |acc, (i, d)| if d > acc.1 { (i, d) } else { acc },
+        )
+}

@@ -46,15 +46,7 @@ fn matches_pcl_with_the_frozen_seed_on_every_fixture() {
         let mut out = [0.0f32; esf::LEN];
         esf::describe(&pc.cloud().unwrap(), REFERENCE_SEED, &mut scratch, &mut out).unwrap();
         assert_eq!(want.len(), esf::LEN);
-        let (bin, worst) = out
-            .iter()
-            .zip(want)
-            .map(|(a, b)| (a - b).abs())
-            .enumerate()
-            .fold(
-                (0, 0.0f32),
-                |acc, (i, d)| if d > acc.1 { (i, d) } else { acc },
-            );
+        let (bin, worst) = lense_tests::worst_bin(&out[..], &want[..]);
         assert!(
             worst <= 1e-6,
             "{name}: bin {bin} differs by {worst} ({} vs {})",

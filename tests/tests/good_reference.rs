@@ -86,15 +86,7 @@ fn check_variant(variant: &str, use_line: impl Fn(&Reference) -> bool) -> usize 
         assert_eq!(out.len(), r.values.len(), "{} n={}", r.cloud, r.bins);
         assert_eq!(summary.sign, r.sign, "{} n={}: sign", r.cloud, r.bins);
         assert_eq!(summary.order, r.order, "{} n={}: order", r.cloud, r.bins);
-        let (worst_bin, worst) = out
-            .iter()
-            .zip(&r.values)
-            .map(|(a, b)| (a - b).abs())
-            .enumerate()
-            .fold(
-                (0, 0.0f32),
-                |acc, (i, d)| if d > acc.1 { (i, d) } else { acc },
-            );
+        let (worst_bin, worst) = lense_tests::worst_bin(&out[..], &r.values[..]);
         assert!(
             worst <= 1e-5,
             "{} {variant} n={}: bin {worst_bin} differs by {worst}",
