@@ -13,15 +13,25 @@
 //! * Blocks A3-in/out/mix, D3-in/out/mix, D2-in/out/mix, D2-ratio with weights 0.5, 0.5, 0.5,
 //!   0.5, 0.5, 1, 0.5, 2, 2, 1, then divided by their sum (§2.4).
 //!
-//! Working memory is a caller-provided bit-packed grid of [`SCRATCH_LEN`] words (32 KiB).
-//! PCL keeps all 60 000 side lengths to scale the D2/D3 histograms by their maxima; this
-//! implementation instead replays the same random sequence twice (maxima first, histograms
-//! second), which needs no per-sample memory. Clouds on which PCL would loop forever or keep
-//! only rounding artefacts (fewer than 3 distinct points, all collinear) are refused up front,
-//! and any cloud that still yields too few valid triangles fails after [`MAX_DRAWS`] draws.
+//! Working memory is caller-provided, in one of two sizes (a memory/speed trade-off, same
+//! output bit for bit):
+//! * [`SCRATCH_LEN`] words (32 KiB), the bit-packed grid alone. PCL keeps all 60 000 side
+//!   lengths to scale the D2/D3 histograms by their maxima; this size instead replays the same
+//!   random sequence twice (maxima first, histograms second) and needs no per-sample memory.
+//! * [`FAST_SCRATCH_LEN`] words (≈ 423 KiB), the grid plus a record per triangle (its three
+//!   side lengths, √area and classes, [`RECORD`] words): one pass draws, traces and bins
+//!   everything but D2/D3, and a short second loop over the records bins those.
+//!
+//! Clouds on which PCL would loop forever or keep only rounding artefacts (fewer than 3
+//! distinct points, all collinear) are refused up front, and any cloud that still yields too
+//! few valid triangles fails after [`MAX_DRAWS`] draws.
+
+mod angle;
+mod walk;
 
 use crate::glibc_rand::{GlibcRand, Modulus};
 use crate::{Cloud, Error, Point};
+use walk::{Class, Grid, dilate, trace_sides};
 
 /// Length of the descriptor: 10 blocks × 64 bins.
 pub const LEN: usize = 640;
@@ -33,14 +43,22 @@ pub const SAMPLES: usize = 20_000;
 const GRID: i32 = 64;
 /// Half the grid side: the radius of the scaled cloud in voxels (PCL's `GRIDSIZE_H`).
 const GRID_HALF: i32 = 32;
-/// u32 words of scratch [`describe`] needs: one bit per voxel of the 64³ grid (32 KiB).
+/// u32 words of scratch [`describe`] needs at least: one bit per voxel of the 64³ grid
+/// (32 KiB).
 pub const SCRATCH_LEN: usize = (GRID * GRID * GRID / 32) as usize;
+/// u32 words per triangle record of the single-pass path: side lengths 1–2, 1–3, 2–3 and √area
+/// (f32 bits), then the packed classes of its three lines and of the triangle.
+pub const RECORD: usize = 5;
+/// u32 words of scratch with which [`describe`] takes the single-pass path: the grid plus
+/// [`SAMPLES`] records (108 192 words, ≈ 423 KiB).
+pub const FAST_SCRATCH_LEN: usize = SCRATCH_LEN + RECORD * SAMPLES;
 /// Draws (accepted or rejected) after which [`describe`] gives up with
 /// [`Error::DegenerateCloud`]: 50 per sample, far more than any cloud with area needs (a
 /// cloud of 3 points accepts 2 draws in 9).
 pub const MAX_DRAWS: usize = 50 * SAMPLES;
 
-/// Scratch words [`describe`] needs (same as [`SCRATCH_LEN`]).
+/// Scratch words [`describe`] needs at least (same as [`SCRATCH_LEN`]; give it
+/// [`FAST_SCRATCH_LEN`] for the single-pass path).
 pub const fn scratch_len() -> usize {
     SCRATCH_LEN
 }
@@ -49,6 +67,10 @@ pub const fn scratch_len() -> usize {
 pub const REFERENCE_SEED: u32 = 1_704_067_200;
 
 /// ESF of `cloud` into `out`, drawing triangles from glibc's `rand()` seeded with `seed`.
+///
+/// With at least [`FAST_SCRATCH_LEN`] words of `scratch` the triangles are drawn once and
+/// their D2/D3 data kept in the scratch; with [`SCRATCH_LEN`] up to that they are drawn twice
+/// (see the module docs). Both give the same output.
 ///
 /// Errors: [`Error::BufferTooSmall`] if `scratch` has fewer than [`SCRATCH_LEN`] words;
 /// [`Error::TooFewPoints`] below 3 points; [`Error::DegenerateCloud`] if all points coincide,
@@ -62,12 +84,17 @@ pub fn describe(
     out: &mut [f32; LEN],
 ) -> Result<(), Error> {
     let got = scratch.len();
-    let grid = scratch
-        .get_mut(..SCRATCH_LEN)
-        .ok_or(Error::BufferTooSmall {
-            needed: SCRATCH_LEN,
-            got,
-        })?;
+    let (grid, records) =
+        scratch
+            .split_at_mut_checked(SCRATCH_LEN)
+            .ok_or(Error::BufferTooSmall {
+                needed: SCRATCH_LEN,
+                got,
+            })?;
+    let grid: &mut Grid = grid.try_into().map_err(|_| Error::BufferTooSmall {
+        needed: SCRATCH_LEN,
+        got,
+    })?;
     let points = cloud.points();
     if points.len() < 3 {
         return Err(Error::TooFewPoints {
@@ -79,41 +106,136 @@ pub fn describe(
     if unit.collinear(points) {
         return Err(Error::DegenerateCloud);
     }
-
-    // Pass 1: the maxima of the side lengths (D2) and of √area (D3) over the samples.
-    let mut max_d2 = 0.0f32;
-    let mut max_d3 = 0.0f32;
-    let mut sampler = Sampler::new(points, &unit, seed)?;
-    for _ in 0..SAMPLES {
-        let t = sampler.next_triangle()?;
-        for d in t.sides {
-            if d > max_d2 {
-                max_d2 = d;
-            }
-        }
-        if t.d3 > max_d3 {
-            max_d3 = t.d3;
-        }
-    }
-
-    // Pass 2: replay the same triangles against the occupancy grid.
     grid.fill(0);
     for p in points {
         dilate(grid, unit.voxel(p));
     }
     let mut h = Histograms::default();
-    let mut sampler = Sampler::new(points, &unit, seed)?;
-    // Fetch each triangle before classifying the previous one, so that its memory accesses
-    // overlap that work; the histograms still see the triangles in order.
+    let mut max = Maxima::default();
+    match records.get_mut(..RECORD * SAMPLES) {
+        Some(records) => {
+            // One pass: everything but D2/D3, whose bins need the maxima, and a record for them.
+            let mut slots = records.chunks_exact_mut(RECORD);
+            each_triangle(points, &unit, seed, |t| {
+                let shape = h.add_shape(grid, t);
+                max.add(t);
+                if let Some(r) = slots.next() {
+                    Record::of(t, shape).store(r);
+                }
+            })?;
+            for r in records.chunks_exact(RECORD) {
+                h.add_scaled(&Record::load(r), &max);
+            }
+        }
+        None => {
+            // Pass 1: the maxima; pass 2: replay the same triangles against the grid.
+            each_triangle(points, &unit, seed, |t| max.add(t))?;
+            each_triangle(points, &unit, seed, |t| {
+                let shape = h.add_shape(grid, t);
+                h.add_scaled(&Record::of(t, shape), &max);
+            })?;
+        }
+    }
+    h.write(out);
+    Ok(())
+}
+
+/// Calls `f` on PCL's [`SAMPLES`] triangles in order. Each triangle is drawn before `f` runs on
+/// the previous one, so that its random point fetches overlap that work.
+fn each_triangle(
+    points: &[Point],
+    unit: &UnitSphere,
+    seed: u32,
+    mut f: impl FnMut(&Triangle),
+) -> Result<(), Error> {
+    let mut sampler = Sampler::new(points, unit, seed)?;
     let mut pending = sampler.next_triangle()?;
     for _ in 1..SAMPLES {
         let next = sampler.next_triangle()?;
-        h.add(grid, &pending, max_d2, max_d3);
+        f(&pending);
         pending = next;
     }
-    h.add(grid, &pending, max_d2, max_d3);
-    h.write(out);
+    f(&pending);
     Ok(())
+}
+
+/// The maxima of the side lengths (D2) and of √area (D3) over the samples, which scale the
+/// D2/D3 histograms (§2.3).
+#[derive(Default)]
+struct Maxima {
+    d2: f32,
+    d3: f32,
+}
+
+impl Maxima {
+    fn add(&mut self, t: &Triangle) {
+        for d in t.sides {
+            if d > self.d2 {
+                self.d2 = d;
+            }
+        }
+        if t.d3 > self.d3 {
+            self.d3 = t.d3;
+        }
+    }
+}
+
+/// The classes of a triangle's three lines (1→2, 1→3, 2→3) and of the triangle itself.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Shape {
+    lines: [Class; 3],
+    triangle: Class,
+}
+
+/// What the D2/D3 histograms need of a triangle once the maxima are known.
+#[derive(Clone, Copy, PartialEq, Debug)]
+struct Record {
+    sides: [f32; 3],
+    d3: f32,
+    shape: Shape,
+}
+
+impl Record {
+    fn of(t: &Triangle, shape: Shape) -> Self {
+        Record {
+            sides: t.sides,
+            d3: t.d3,
+            shape,
+        }
+    }
+
+    /// Into `RECORD` words: four f32 bit patterns, then the classes two bits each.
+    fn store(&self, r: &mut [u32]) {
+        let [a, b, c] = self.sides;
+        let classes = self.shape.lines.iter().chain([&self.shape.triangle]);
+        let packed = classes
+            .enumerate()
+            .fold(0u32, |acc, (k, &c)| acc | (c.slot() as u32) << (2 * k));
+        for (w, v) in r.iter_mut().zip([
+            a.to_bits(),
+            b.to_bits(),
+            c.to_bits(),
+            self.d3.to_bits(),
+            packed,
+        ]) {
+            *w = v;
+        }
+    }
+
+    /// Back from [`store`](Self::store)'s words (missing words read as 0).
+    fn load(r: &[u32]) -> Self {
+        let w = |k: usize| r.get(k).copied().unwrap_or(0);
+        let f = |k: usize| f32::from_bits(w(k));
+        let class = |k: u32| Class::from_slot(((w(4) >> (2 * k)) & 3) as usize);
+        Record {
+            sides: [f(0), f(1), f(2)],
+            d3: f(3),
+            shape: Shape {
+                lines: [class(0), class(1), class(2)],
+                triangle: class(3),
+            },
+        }
+    }
 }
 
 /// The centring and scaling into the 32-voxel sphere (PCL `scale_points_unit_sphere`).
@@ -257,40 +379,6 @@ fn bin_of(x: f32) -> Option<usize> {
     }
 }
 
-/// Marks the voxel `v` and its 26 neighbours (clipped to the grid) in the bit grid.
-/// Bit index = (x·64 + y)·64 + z, so each (x, y) row of 64 z-voxels is two words.
-fn dilate(grid: &mut [u32], v: [i32; 3]) {
-    let z_lo = (v[2] - 1).max(0);
-    let z_hi = (v[2] + 1).min(GRID - 1);
-    if z_lo > z_hi {
-        return;
-    }
-    let run: u64 = ((1u64 << (z_hi - z_lo + 1)) - 1) << z_lo;
-    for x in (v[0] - 1).max(0)..=(v[0] + 1).min(GRID - 1) {
-        for y in (v[1] - 1).max(0)..=(v[1] + 1).min(GRID - 1) {
-            let row = ((x * GRID + y) * 2) as usize;
-            if let Some(words) = grid.get_mut(row..row + 2) {
-                words[0] |= run as u32;
-                words[1] |= (run >> 32) as u32;
-            }
-        }
-    }
-}
-
-/// Bit-index strides of x, y, z in the grid: bit = x·4096 + y·64 + z.
-const STRIDE: [i32; 3] = [GRID * GRID, GRID, 1];
-
-/// Whether voxel `v` lies in the 64³ grid (one test: negative numbers have high bits set).
-fn in_grid(v: [i32; 3]) -> bool {
-    ((v[0] | v[1] | v[2]) as u32) < GRID as u32
-}
-
-/// 1 if bit `bit` (x·4096 + y·64 + z) of the grid is set, 0 otherwise or out of range.
-fn bit_at(grid: &[u32], bit: i32) -> u32 {
-    let bit = bit as usize;
-    grid.get(bit >> 5).map_or(0, |w| (w >> (bit & 31)) & 1)
-}
-
 /// One accepted triangle: what both passes need.
 struct Triangle {
     /// Scaled vertices p1, p2, p3.
@@ -426,166 +514,6 @@ fn well_shaped(v21: [f32; 3], v31: [f32; 3], sq: [f32; 3]) -> bool {
     norm2_3(n) >= 1e-4 * largest
 }
 
-/// Class of a traced line or a triangle.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Class {
-    In,
-    Out,
-    Mixed,
-}
-
-/// PCL's `lci` for the three sides 1→2, 1→3, 2→3 of a triangle with vertex voxels `vox`:
-/// each side is walked with 3-D Bresenham from its first voxel towards its second (the start
-/// voxel and L − 1 more, where L is the largest |Δ|; the end voxel itself is not visited),
-/// giving (class, occupied voxels, visited voxels). The three walks are interleaved so that
-/// their dependency chains overlap; this loop is most of ESF's cost.
-fn trace_sides(grid: &[u32], vox: [[i32; 3]; 3]) -> [(Class, u32, u32); 3] {
-    let lines = [
-        Line::new(vox[0], vox[1]),
-        Line::new(vox[0], vox[2]),
-        Line::new(vox[1], vox[2]),
-    ];
-    // All vertex voxels in the grid ⇒ every walked voxel is (a walk stays in its ends' box).
-    let inside = if vox.iter().all(|&v| in_grid(v)) {
-        walk_all::<false>(grid, &lines)
-    } else {
-        walk_all::<true>(grid, &lines)
-    };
-    let side = |k: usize| {
-        let visited = lines[k].steps.max(1) as u32;
-        (classify(inside[k], visited), inside[k], visited)
-    };
-    [side(0), side(1), side(2)]
-}
-
-/// PCL's line class from occupied and visited voxel counts.
-fn classify(inside: u32, visited: u32) -> Class {
-    if inside + 1 >= visited {
-        Class::In
-    } else if inside <= 7 {
-        Class::Out
-    } else {
-        Class::Mixed
-    }
-}
-
-/// Occupied-voxel counts of three walks, stepped in lockstep while all are running.
-fn walk_all<const CHECKED: bool>(grid: &[u32], lines: &[Line; 3]) -> [u32; 3] {
-    let mut w = [
-        Walk::<CHECKED>::new(&lines[0]),
-        Walk::new(&lines[1]),
-        Walk::new(&lines[2]),
-    ];
-    // Each walk looks at `steps − 1` voxels in its loop and one more at the end.
-    let common = lines.iter().map(|l| l.steps).min().unwrap_or(0) - 1;
-    let [a, b, c] = &mut w;
-    for _ in 0..common.max(0) {
-        a.step(grid);
-        b.step(grid);
-        c.step(grid);
-    }
-    let mut inside = [0u32; 3];
-    for ((walk, line), out) in w.iter_mut().zip(lines.iter()).zip(inside.iter_mut()) {
-        for _ in common.max(0)..line.steps - 1 {
-            walk.step(grid);
-        }
-        *out = walk.finish(grid);
-    }
-    inside
-}
-
-/// A Bresenham line in (major, minor 1, minor 2) coordinates.
-struct Line {
-    start: [i32; 3],
-    inc: [i32; 3],
-    /// Bit-index weight of each walk coordinate (a permutation of [`STRIDE`]).
-    stride: [i32; 3],
-    twice: [i32; 3],
-    steps: i32,
-}
-
-impl Line {
-    fn new(s: [i32; 3], t: [i32; 3]) -> Self {
-        let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
-        let len = [d[0].abs(), d[1].abs(), d[2].abs()];
-        // The major axis and the two minor ones, in PCL's order of tests and updates.
-        let [major, m1, m2] = if len[0] >= len[1] && len[0] >= len[2] {
-            [0, 1, 2]
-        } else if len[1] >= len[0] && len[1] >= len[2] {
-            [1, 0, 2]
-        } else {
-            [2, 1, 0]
-        };
-        let inc = |axis: usize| if d[axis] < 0 { -1 } else { 1 };
-        Line {
-            start: [s[major], s[m1], s[m2]],
-            inc: [inc(major), inc(m1), inc(m2)],
-            stride: [STRIDE[major], STRIDE[m1], STRIDE[m2]],
-            twice: [2 * len[major], 2 * len[m1], 2 * len[m2]],
-            steps: len[major],
-        }
-    }
-}
-
-/// The running state of one Bresenham walk. `CHECKED` tracks the coordinates and tests each
-/// voxel against the grid bounds (needed only when a vertex voxel is outside the grid). The
-/// minor steps are branch-free selects: Bresenham's error tests are unpredictable.
-struct Walk<const CHECKED: bool> {
-    v: [i32; 3],
-    bit: i32,
-    e: [i32; 2],
-    inside: u32,
-    step_bit: [i32; 3],
-    inc: [i32; 3],
-    /// Error increments without and with a minor step, per minor axis.
-    de: [[i32; 2]; 2],
-}
-
-impl<const CHECKED: bool> Walk<CHECKED> {
-    fn new(l: &Line) -> Self {
-        let [s0, s1, s2] = l.stride;
-        let [t0, t1, t2] = l.twice;
-        Walk {
-            v: l.start,
-            bit: l.start[0] * s0 + l.start[1] * s1 + l.start[2] * s2,
-            e: [t1 - l.steps, t2 - l.steps],
-            inside: 0,
-            step_bit: [l.inc[0] * s0, l.inc[1] * s1, l.inc[2] * s2],
-            inc: l.inc,
-            de: [[t1, t1 - t0], [t2, t2 - t0]],
-        }
-    }
-
-    #[inline(always)]
-    fn look(&self, grid: &[u32]) -> u32 {
-        if !CHECKED || in_grid(self.v) {
-            bit_at(grid, self.bit)
-        } else {
-            0
-        }
-    }
-
-    #[inline(always)]
-    fn step(&mut self, grid: &[u32]) {
-        self.inside += self.look(grid);
-        let up = [self.e[0] > 0, self.e[1] > 0];
-        self.bit += self.step_bit[0]
-            + if up[0] { self.step_bit[1] } else { 0 }
-            + if up[1] { self.step_bit[2] } else { 0 };
-        self.e[0] += self.de[0][usize::from(up[0])];
-        self.e[1] += self.de[1][usize::from(up[1])];
-        if CHECKED {
-            self.v[0] += self.inc[0];
-            self.v[1] += if up[0] { self.inc[1] } else { 0 };
-            self.v[2] += if up[1] { self.inc[2] } else { 0 };
-        }
-    }
-
-    fn finish(&self, grid: &[u32]) -> u32 {
-        self.inside + self.look(grid)
-    }
-}
-
 /// The ten 64-bin histograms of PCL's `computeESF`, as integers: the A3 blocks in units of
 /// 1/32 voxel, the others in counts. PCL accumulates the same values in f32, where every
 /// partial sum is exact (below 2²⁴ units), so converting at the end gives identical floats.
@@ -607,15 +535,6 @@ impl Default for Histograms {
     }
 }
 
-/// Index of a class in the in/out/mixed histogram triples.
-fn slot(c: Class) -> usize {
-    match c {
-        Class::In => 0,
-        Class::Out => 1,
-        Class::Mixed => 2,
-    }
-}
-
 fn bump(h: &mut [u32; BINS], bin: Option<usize>, by: u32) {
     if let Some(cell) = bin.and_then(|b| h.get_mut(b)) {
         *cell = cell.saturating_add(by);
@@ -623,18 +542,18 @@ fn bump(h: &mut [u32; BINS], bin: Option<usize>, by: u32) {
 }
 
 impl Histograms {
-    fn add(&mut self, grid: &[u32], t: &Triangle, max_d2: f32, max_d3: f32) {
-        let half_pi = core::f32::consts::PI / 2.0;
+    /// Traces `t` through the grid and adds what does not depend on the D2/D3 maxima: its
+    /// three angles (A3) and its MIXED lines' occupancy ratios. Returns its classes.
+    fn add_shape(&mut self, grid: &Grid, t: &Triangle) -> Shape {
         let top = (BINS - 1) as f32;
-        let angle_bin = |x: f32| bin_of(libm::acosf(x) / half_pi * top);
         let cos = t.abs_cos();
-        let th = [angle_bin(cos[0]), angle_bin(cos[1]), angle_bin(cos[2])];
+        let th = [angle::bin(cos[0]), angle::bin(cos[1]), angle::bin(cos[2])];
         let vox = [voxel_of(t.p[0]), voxel_of(t.p[1]), voxel_of(t.p[2])];
         // Sides 1→2, 1→3, 2→3, as PCL traces them.
         let lines = trace_sides(grid, vox);
         let mut in_sum = 0u32;
         let mut count_sum = 0u32;
-        for (&(class, inside, visited), &d) in lines.iter().zip(t.sides.iter()) {
+        for &(class, inside, visited) in &lines {
             if class == Class::Mixed {
                 bump(
                     &mut self.ratio,
@@ -642,11 +561,10 @@ impl Histograms {
                     1,
                 );
             }
-            bump(&mut self.d2[slot(class)], bin_of(d / max_d2 * top), 1);
             in_sum += inside;
             count_sum += visited;
         }
-        let class = if in_sum <= 21 {
+        let triangle = if in_sum <= 21 {
             Class::Out
         } else if count_sum - in_sum < 4 {
             Class::In
@@ -655,11 +573,28 @@ impl Histograms {
         };
         // Each angle is weighted by the voxel length of its opposite side: th1 (at p1) by
         // line 2→3, th2 (at p3) by line 1→2, th3 (at p2) by line 1→3.
-        let a3 = &mut self.a3[slot(class)];
+        let a3 = &mut self.a3[triangle.slot()];
         bump(a3, th[0], lines[2].2);
         bump(a3, th[1], lines[0].2);
         bump(a3, th[2], lines[1].2);
-        bump(&mut self.d3[slot(class)], bin_of(t.d3 / max_d3 * top), 1);
+        Shape {
+            lines: lines.map(|l| l.0),
+            triangle,
+        }
+    }
+
+    /// Adds a triangle's side lengths (D2, by line class) and √area (D3, by triangle class),
+    /// binned relative to the maxima over all samples.
+    fn add_scaled(&mut self, r: &Record, max: &Maxima) {
+        let top = (BINS - 1) as f32;
+        for (&class, &d) in r.shape.lines.iter().zip(r.sides.iter()) {
+            bump(&mut self.d2[class.slot()], bin_of(d / max.d2 * top), 1);
+        }
+        bump(
+            &mut self.d3[r.shape.triangle.slot()],
+            bin_of(r.d3 / max.d3 * top),
+            1,
+        );
     }
 
     /// Weights, concatenation and normalisation to sum 1 (PCL's order of summation). The
@@ -698,15 +633,6 @@ impl Histograms {
 mod tests {
     use super::*;
 
-    /// 1 if voxel `v` is occupied, 0 if not or outside the grid.
-    fn occupancy(grid: &[u32], v: [i32; 3]) -> u32 {
-        if in_grid(v) {
-            bit_at(grid, v[0] * STRIDE[0] + v[1] * STRIDE[1] + v[2] * STRIDE[2])
-        } else {
-            0
-        }
-    }
-
     #[test]
     fn voxel_indexing_matches_pcl() {
         assert_eq!(voxel_of([0.0, 0.5, 1.0]), [31, 32, 32]);
@@ -726,103 +652,6 @@ mod tests {
         assert_eq!(bin_of(63.5), None);
         assert_eq!(bin_of(f32::NAN), None);
         assert_eq!(bin_of(f32::INFINITY), None);
-    }
-
-    #[test]
-    fn dilation_marks_the_clipped_block() {
-        let mut grid = [0u32; SCRATCH_LEN];
-        dilate(&mut grid, [0, 31, 63]);
-        let count: u32 = grid.iter().map(|w| w.count_ones()).sum();
-        assert_eq!(count, 2 * 3 * 2);
-        let occupied = |x, y, z| occupancy(&grid, [x, y, z]) == 1;
-        assert!(occupied(0, 30, 62) && occupied(1, 32, 63));
-        assert!(!occupied(2, 31, 63) && !occupied(0, 31, 61));
-        assert!(!occupied(-1, 31, 63) && !occupied(0, 31, 64));
-        // A run straddling the two words of a row.
-        dilate(&mut grid, [10, 10, 31]);
-        let occupied = |x, y, z| occupancy(&grid, [x, y, z]) == 1;
-        assert!(occupied(10, 10, 30) && occupied(10, 10, 32));
-    }
-
-    /// One side: the first of the three sides of the triangle (s, t, t).
-    fn trace(grid: &[u32], s: [i32; 3], t: [i32; 3]) -> (Class, u32, u32) {
-        trace_sides(grid, [s, t, t])[0]
-    }
-
-    /// PCL's `lci` written plainly (branches, per-voxel bounds checks), to check the
-    /// interleaved branch-free walk against.
-    fn lci_plain(grid: &[u32], s: [i32; 3], t: [i32; 3]) -> (u32, u32) {
-        let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
-        let inc = d.map(|v| if v < 0 { -1 } else { 1 });
-        let (l, m, n) = (d[0].abs(), d[1].abs(), d[2].abs());
-        let mut v = s;
-        let (mut visited, mut inside) = (0u32, 0u32);
-        let (major, a, b) = if l >= m && l >= n {
-            (0, 1, 2)
-        } else if m >= l && m >= n {
-            (1, 0, 2)
-        } else {
-            (2, 1, 0)
-        };
-        let len = [l, m, n];
-        let (mut e1, mut e2) = (2 * len[a] - len[major], 2 * len[b] - len[major]);
-        for _ in 1..len[major] {
-            visited += 1;
-            inside += occupancy(grid, v);
-            if e1 > 0 {
-                v[a] += inc[a];
-                e1 -= 2 * len[major];
-            }
-            if e2 > 0 {
-                v[b] += inc[b];
-                e2 -= 2 * len[major];
-            }
-            e1 += 2 * len[a];
-            e2 += 2 * len[b];
-            v[major] += inc[major];
-        }
-        (visited + 1, inside + occupancy(grid, v))
-    }
-
-    #[test]
-    fn interleaved_walks_equal_plain_lci() {
-        let mut grid = [0u32; SCRATCH_LEN];
-        let mut rng = GlibcRand::new(11);
-        let mut coord = |lo: i32, hi: i32| lo + (rng.rand() % (hi - lo + 1) as u32) as i32;
-        for _ in 0..400 {
-            let v = [coord(0, 63), coord(0, 63), coord(0, 63)];
-            dilate(&mut grid, v);
-        }
-        for _ in 0..3000 {
-            // Mostly in-grid vertices, some one voxel outside (the unchecked and checked paths).
-            let vox: [[i32; 3]; 3] =
-                core::array::from_fn(|_| core::array::from_fn(|_| coord(-1, 64)));
-            let got = trace_sides(&grid, vox);
-            for (k, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
-                let (visited, inside) = lci_plain(&grid, vox[i], vox[j]);
-                assert!(
-                    got[k] == (classify(inside, visited), inside, visited),
-                    "{vox:?} side {k}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn traces_like_pcl() {
-        let mut grid = [0u32; SCRATCH_LEN];
-        // Empty grid: a line of major length 10 visits 10 voxels, none occupied → OUT.
-        assert!(trace(&grid, [0, 0, 0], [10, 3, -2]) == (Class::Out, 0, 10));
-        // Zero-length line visits its one voxel.
-        dilate(&mut grid, [5, 5, 5]);
-        assert!(trace(&grid, [5, 5, 5], [5, 5, 5]) == (Class::In, 1, 1));
-        // Along x through the dilated block (x = 4..6): voxels 0..9 visited, 3 occupied.
-        assert!(trace(&grid, [0, 5, 5], [10, 5, 5]) == (Class::Out, 3, 10));
-        for x in 0..20 {
-            dilate(&mut grid, [x, 5, 5]);
-        }
-        assert!(trace(&grid, [0, 5, 5], [20, 5, 5]) == (Class::In, 20, 20));
-        assert!(trace(&grid, [0, 5, 5], [40, 5, 5]) == (Class::Mixed, 21, 40));
     }
 
     fn cube_cloud() -> [Point; 216] {
@@ -846,6 +675,58 @@ mod tests {
         let sum: f32 = a.iter().sum();
         assert!((sum - 1.0).abs() < 1e-5);
         assert!(a.iter().all(|v| *v >= 0.0));
+    }
+
+    /// A bumpy closed surface: points at radius 1 + 0.3·sin(3θ)·cos(2φ) around (0.1, −0.2, 1).
+    fn blob_cloud() -> [Point; 900] {
+        core::array::from_fn(|i| {
+            let (t, f) = ((i % 30) as f32 * 0.105, (i / 30) as f32 * 0.209);
+            let r = 1.0 + 0.3 * libm::sinf(3.0 * t) * libm::cosf(2.0 * f);
+            let (st, ct) = (libm::sinf(t), libm::cosf(t));
+            Point::xyz(
+                0.1 + r * st * libm::cosf(f),
+                -0.2 + r * st * libm::sinf(f),
+                1.0 + r * ct,
+            )
+        })
+    }
+
+    #[test]
+    fn the_single_pass_equals_the_replay() {
+        let (cube, blob) = (cube_cloud(), blob_cloud());
+        let mut compact = [0u32; SCRATCH_LEN];
+        // One word short of the fast size still replays; the fast size and more do not.
+        let mut short = [0u32; FAST_SCRATCH_LEN - 1];
+        let mut fast = [0u32; FAST_SCRATCH_LEN + 7];
+        for (points, seed) in [(&cube[..], 7), (&blob[..], 1), (&blob[..], REFERENCE_SEED)] {
+            let cloud = Cloud::new(points).unwrap();
+            let (mut a, mut b, mut c) = ([0.0f32; LEN], [0.0f32; LEN], [0.0f32; LEN]);
+            describe(&cloud, seed, &mut compact, &mut a).unwrap();
+            describe(&cloud, seed, &mut short, &mut b).unwrap();
+            describe(&cloud, seed, &mut fast, &mut c).unwrap();
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
+            assert_eq!(a.map(f32::to_bits), c.map(f32::to_bits));
+            // The records were written: the last triangle's √area is a positive float.
+            assert!(f32::from_bits(fast[SCRATCH_LEN + RECORD * SAMPLES - 2]) > 0.0);
+        }
+    }
+
+    #[test]
+    fn records_round_trip() {
+        let classes = [Class::In, Class::Out, Class::Mixed];
+        for (k, &triangle) in classes.iter().enumerate() {
+            let r = Record {
+                sides: [1.5, 30.25, f32::MIN_POSITIVE],
+                d3: 7.0 + k as f32,
+                shape: Shape {
+                    lines: [classes[(k + 1) % 3], classes[(k + 2) % 3], triangle],
+                    triangle,
+                },
+            };
+            let mut words = [0u32; RECORD];
+            r.store(&mut words);
+            assert_eq!(Record::load(&words), r);
+        }
     }
 
     #[test]
