@@ -9,6 +9,10 @@
 //! less noisy of the two. PCL's estimators build a kd-tree per call (even ESF, which never
 //! uses it), so the ratio is also printed with the peer's `kdtree_build` time subtracted.
 //!
+//! ESF is timed at both of its scratch sizes: `esf` with `esf::scratch_len()` (one pass)
+//! and `esf-32k` with `esf::SCRATCH_LEN` (the 32 KiB replay); both compare with the peer's ESF.
+//! `--only` restricts the run to the named stages.
+//!
 //! Adding a descriptor: push a [`Stage`] in [`stages`] (its `peer` field names the peer's
 //! `TIME_US` line to compare with, if the peer has one).
 
@@ -54,6 +58,9 @@ struct DescriptorArgs {
     /// GOOD bins per side.
     #[arg(long, default_value_t = 9)]
     bins: usize,
+    /// Time only these stages (comma-separated names from the table, e.g. `esf`); all if empty.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
 }
 
 /// Runs `lense bench ...`.
@@ -80,8 +87,11 @@ fn stages<'a>(args: &'a DescriptorArgs, _view: &'a PointCloud, cloud: Cloud<'a>)
         ..good::GoodParams::default()
     };
     let mut good_out = vec![0.0f32; good::len(args.bins)];
+    // ESF at both scratch sizes (single pass, and the 32 KiB replay), same output.
     let mut esf_scratch = vec![0u32; esf::scratch_len()];
     let mut esf_out = [0.0f32; esf::LEN];
+    let mut compact_scratch = vec![0u32; esf::SCRATCH_LEN];
+    let mut compact_out = [0.0f32; esf::LEN];
     vec![
         Stage {
             name: "good",
@@ -99,6 +109,18 @@ fn stages<'a>(args: &'a DescriptorArgs, _view: &'a PointCloud, cloud: Cloud<'a>)
                     esf::REFERENCE_SEED,
                     &mut esf_scratch,
                     &mut esf_out,
+                )?)
+            }),
+        },
+        Stage {
+            name: "esf-32k",
+            peer: Some("esf"),
+            run: Box::new(move || {
+                Ok(esf::describe(
+                    &cloud,
+                    esf::REFERENCE_SEED,
+                    &mut compact_scratch,
+                    &mut compact_out,
                 )?)
             }),
         },
@@ -295,12 +317,17 @@ fn descriptors(args: DescriptorArgs) -> anyhow::Result<()> {
             .cloud()
             .with_context(|| format!("{}", file.display()))?;
         let mut mine = Vec::new();
-        for mut stage in stages(&args, &view, cloud) {
+        let chosen = stages(&args, &view, cloud)
+            .into_iter()
+            .filter(|s| selected(&args.only, s.name));
+        for mut stage in chosen {
             let t = time(args.reps, stage.run.as_mut())
                 .with_context(|| format!("{} on {}", stage.name, file.display()))?;
             mine.push((stage.name, stage.peer, t));
         }
-        let only: Vec<&str> = mine.iter().filter_map(|(_, p, _)| *p).collect();
+        let mut only: Vec<&str> = mine.iter().filter_map(|(_, p, _)| *p).collect();
+        only.sort_unstable();
+        only.dedup();
         let theirs = match (&peer, only.is_empty()) {
             (Some(p), false) => run_peer(p, file, args.reps, &only)?,
             _ => BTreeMap::new(),
@@ -333,6 +360,11 @@ fn descriptors(args: DescriptorArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Whether `--only` keeps stage `name` (an empty list keeps every stage).
+fn selected(only: &[String], name: &str) -> bool {
+    only.is_empty() || only.iter().any(|o| o == name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -354,6 +386,14 @@ mod tests {
         assert_eq!(t["kdtree_build"].basis(), 1.4);
         assert!(parse_peer_times("TIME_US esf mean=1 min=x cpu_mean=1").is_err());
         assert!(parse_peer_times("TIME_US esf mean=1").is_err());
+    }
+
+    #[test]
+    fn only_keeps_the_named_stages() {
+        let only = ["esf".to_string(), "vfh".to_string()];
+        assert!(selected(&only, "esf") && selected(&only, "vfh"));
+        assert!(!selected(&only, "good") && !selected(&only, "es"));
+        assert!(selected(&[], "good"));
     }
 
     #[test]

@@ -57,10 +57,10 @@ pub const FAST_SCRATCH_LEN: usize = SCRATCH_LEN + RECORD * SAMPLES;
 /// cloud of 3 points accepts 2 draws in 9).
 pub const MAX_DRAWS: usize = 50 * SAMPLES;
 
-/// Scratch words [`describe`] needs at least (same as [`SCRATCH_LEN`]; give it
-/// [`FAST_SCRATCH_LEN`] for the single-pass path).
+/// Scratch words to give [`describe`] where memory is not tight: [`FAST_SCRATCH_LEN`], the
+/// single-pass size. [`SCRATCH_LEN`] is the minimum (same output, about 8–10 % slower).
 pub const fn scratch_len() -> usize {
-    SCRATCH_LEN
+    FAST_SCRATCH_LEN
 }
 
 /// The seed PCL 1.13 used for `shared/reference` (its clock frozen at 2024-01-01 00:00:00 UTC).
