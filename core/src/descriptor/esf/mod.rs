@@ -352,14 +352,42 @@ fn dot4(a: [f32; 3], b: [f32; 3]) -> f32 {
     (a[0] * b[0] + a[2] * b[2]) + (a[1] * b[1] + 0.0)
 }
 
-/// Eigen's `Vector4f::normalize()` (w = 0): divide by the norm if it is positive.
-fn normalize4(v: [f32; 3]) -> [f32; 3] {
-    let z = dot4(v, v);
-    if z > 0.0 {
-        let n = libm::sqrtf(z);
-        [v[0] / n, v[1] / n, v[2] / n]
-    } else {
-        v
+/// The side vectors v21 = p2 − p1, v31 = p3 − p1, v23 = p2 − p3 of a triangle with their
+/// squared norms and norms as Eigen's `Vector4f` computes them (w = 0): the norms serve both
+/// Heron's formula and the normalisation of the angles, as they do in PCL.
+#[derive(Clone, Copy)]
+struct Edges {
+    v: [[f32; 3]; 3],
+    squared: [f32; 3],
+    norm: [f32; 3],
+}
+
+impl Edges {
+    fn of(p: [[f32; 3]; 3]) -> Self {
+        let [p1, p2, p3] = p;
+        let v = [sub3(p2, p1), sub3(p3, p1), sub3(p2, p3)];
+        let squared = v.map(|x| dot4(x, x));
+        Edges {
+            v,
+            squared,
+            norm: squared.map(libm::sqrtf),
+        }
+    }
+
+    /// Eigen's `Vector4f::normalize()` of side `k`: divided by its norm if that is positive.
+    fn unit(&self, k: usize) -> [f32; 3] {
+        let (v, z, n) = (self.v[k], self.squared[k], self.norm[k]);
+        if z > 0.0 { v.map(|x| x / n) } else { v }
+    }
+
+    /// |cos| of the angles at p1, p3 and p2 (PCL's th1, th2, th3 before `acos`).
+    fn abs_cos(&self) -> [f32; 3] {
+        let (v21, v31, v23) = (self.unit(0), self.unit(1), self.unit(2));
+        [
+            dot4(v21, v31).abs(),
+            dot4(v23, v31).abs(),
+            dot4(v23, v21).abs(),
+        ]
     }
 }
 
@@ -387,14 +415,7 @@ struct Triangle {
     sides: [f32; 3],
     /// √area = (Heron's area²)^¼.
     d3: f32,
-}
-
-impl Triangle {
-    /// |cos| of the angles at p1, p3, p2.
-    fn abs_cos(&self) -> [f32; 3] {
-        let [p1, p2, p3] = self.p;
-        abs_cos(sub3(p2, p1), sub3(p3, p1), sub3(p2, p3))
-    }
+    edges: Edges,
 }
 
 /// The random triangle stream of PCL's sampling loop.
@@ -462,11 +483,8 @@ impl<'a> Sampler<'a> {
     /// PCL's geometric rejection tests on scaled vertices; `None` if rejected.
     fn triangle(&self, p: [[f32; 3]; 3]) -> Option<Triangle> {
         let [p1, p2, p3] = p;
-        let v21 = sub3(p2, p1);
-        let v31 = sub3(p3, p1);
-        let v23 = sub3(p2, p3);
-        let (a2, b2, c2) = (dot4(v21, v21), dot4(v31, v31), dot4(v23, v23));
-        let (a, b, c) = (libm::sqrtf(a2), libm::sqrtf(b2), libm::sqrtf(c2));
+        let edges = Edges::of(p);
+        let [a, b, c] = edges.norm;
         let s = (a + b + c) * 0.5;
         let heron = s * (s - a) * (s - b) * (s - c);
         if heron <= 0.001 {
@@ -475,8 +493,8 @@ impl<'a> Sampler<'a> {
         // acos is NaN exactly when |cos| > 1 (or NaN); PCL rejects the NaN bin index. That can
         // only happen for a nearly flat angle, so the normalised dot products are only needed
         // here when the triangle is not clearly well shaped.
-        if !well_shaped(v21, v31, [a2, b2, c2]) && !abs_cos(v21, v31, v23).iter().all(|&x| x <= 1.0)
-        {
+        let [v21, v31, _] = edges.v;
+        if !well_shaped(v21, v31, edges.squared) && !edges.abs_cos().iter().all(|&x| x <= 1.0) {
             return None;
         }
         let side = |x: [f32; 3], y: [f32; 3]| libm::sqrtf(norm2_3(sub3(x, y)));
@@ -484,19 +502,9 @@ impl<'a> Sampler<'a> {
             p,
             sides: [side(p1, p2), side(p1, p3), side(p2, p3)],
             d3: libm::sqrtf(libm::sqrtf(heron)),
+            edges,
         })
     }
-}
-
-/// |cos| of the angles at p1, p3 and p2 (PCL's th1, th2, th3 before `acos`) from the side
-/// vectors v21 = p2 − p1, v31 = p3 − p1, v23 = p2 − p3, normalised as Eigen's `Vector4f` does.
-fn abs_cos(v21: [f32; 3], v31: [f32; 3], v23: [f32; 3]) -> [f32; 3] {
-    let (v21, v31, v23) = (normalize4(v21), normalize4(v31), normalize4(v23));
-    [
-        dot4(v21, v31).abs(),
-        dot4(v23, v31).abs(),
-        dot4(v23, v21).abs(),
-    ]
 }
 
 /// A sufficient condition for all three computed |cos| to be ≤ 1: every angle's sin² is at
@@ -546,7 +554,7 @@ impl Histograms {
     /// three angles (A3) and its MIXED lines' occupancy ratios. Returns its classes.
     fn add_shape(&mut self, grid: &Grid, t: &Triangle) -> Shape {
         let top = (BINS - 1) as f32;
-        let cos = t.abs_cos();
+        let cos = t.edges.abs_cos();
         let th = [angle::bin(cos[0]), angle::bin(cos[1]), angle::bin(cos[2])];
         let vox = [voxel_of(t.p[0]), voxel_of(t.p[1]), voxel_of(t.p[2])];
         // Sides 1→2, 1→3, 2→3, as PCL traces them.
