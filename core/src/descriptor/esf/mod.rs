@@ -10,6 +10,8 @@
 //! * Each side is traced with PCL's 3-D Bresenham walk (start voxel plus L − 1 more, the end
 //!   voxel excluded) and classed IN / OUT / MIXED from its occupied-voxel count; the triangle
 //!   is classed from the sums over its sides (§2.3).
+//! * The A3 bin round(acos(|cos|)/(π/2)·63) is looked up among the formula's 63 exact f32
+//!   thresholds instead of evaluating `acos` (`angle`, §2.2).
 //! * Blocks A3-in/out/mix, D3-in/out/mix, D2-in/out/mix, D2-ratio with weights 0.5, 0.5, 0.5,
 //!   0.5, 0.5, 1, 0.5, 2, 2, 1, then divided by their sum (§2.4).
 //!
