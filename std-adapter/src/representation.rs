@@ -111,7 +111,7 @@ impl Descriptor {
                 good::describe(&cloud, &params, out).map(|_| ())
             }
             Descriptor::Esf { seed } => {
-                let mut scratch = vec![0u32; esf::SCRATCH_LEN];
+                let mut scratch = vec![0u32; esf::scratch_len()];
                 esf::describe(&cloud, seed, &mut scratch, fixed(out)?)
             }
             Descriptor::Vfh { normal_radius_m } => {
