@@ -21,6 +21,7 @@ pub mod distance;
 pub mod eigen;
 pub mod ensemble;
 pub mod error;
+pub mod flann_kdtree;
 pub mod frame;
 pub mod glibc_rand;
 pub mod knn;

@@ -1,10 +1,13 @@
 //! Vec-backed front ends of the core's normal estimation, VFH and GRSD
-//! ([`lense_core::normals`], [`lense_core::descriptor::vfh`], [`lense_core::descriptor::grsd`]):
+//! ([`lense_core::normals`], [`lense_core::descriptor::vfh`], [`lense_core::descriptor::grsd`],
+//! with [`lense_core::flann_kdtree`] for GRSD's stock-PCL neighbour order):
 //! they allocate the scratch the core asks for, so host code (the `describe` and `bench`
 //! commands, tests) need not.
 
 use lense_core::Cloud;
+use lense_core::descriptor::grsd::NeighbourOrder;
 use lense_core::descriptor::{grsd, vfh};
+use lense_core::flann_kdtree::{self, Frame, KdTree, Node};
 use lense_core::normals::{self, Normal, NormalParams};
 use lense_core::spatial::{Cell, Slot};
 
@@ -62,15 +65,40 @@ pub fn vfh(
     Ok(out)
 }
 
-/// GRSD of `cloud` with `normals` (spec §4, nearest-first RSD reference).
+/// GRSD of `cloud` with `normals` (spec §4, nearest-first RSD reference, the default).
 pub fn grsd(
     cloud: &Cloud<'_>,
     normals: &[Normal],
     params: &grsd::GrsdParams,
 ) -> Result<[f32; grsd::LEN], lense_core::Error> {
+    grsd_ordered(cloud, normals, params, NeighbourOrder::NearestFirst)
+}
+
+/// GRSD of `cloud` with `normals` and the RSD reference rule `order` (spec §4.3):
+/// [`NeighbourOrder::PclStock`] builds PCL's FLANN kd-tree over the cloud and reproduces
+/// stock PCL `GRSDEstimation`.
+pub fn grsd_ordered(
+    cloud: &Cloud<'_>,
+    normals: &[Normal],
+    params: &grsd::GrsdParams,
+    order: NeighbourOrder,
+) -> Result<[f32; grsd::LEN], lense_core::Error> {
     let (mut slots, mut cells) = scratch(cloud.len());
     let mut out = [0.0; grsd::LEN];
-    grsd::describe(cloud, normals, params, &mut slots, &mut cells, &mut out)?;
+    match order {
+        NeighbourOrder::NearestFirst => {
+            grsd::describe(cloud, normals, params, &mut slots, &mut cells, &mut out)?;
+        }
+        NeighbourOrder::PclStock => {
+            let mut index = vec![0u32; cloud.len()];
+            let mut nodes = vec![Node::default(); flann_kdtree::node_scratch_len(cloud.len())];
+            let tree = KdTree::build(cloud, &mut index, &mut nodes)?;
+            let mut stack = vec![Frame::default(); tree.depth()];
+            grsd::describe_pcl_stock(
+                &tree, normals, params, &mut slots, &mut cells, &mut stack, &mut out,
+            )?;
+        }
+    }
     Ok(out)
 }
 
