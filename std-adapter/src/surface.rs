@@ -141,6 +141,10 @@ mod tests {
         assert!(n.iter().all(|n| (n.n[2] + 1.0).abs() < 1e-5));
         let h = grsd(&cloud, &n, &grsd::GrsdParams::default()).unwrap();
         assert_eq!((h[6], h[10]), (168.0, 332.0));
+        // Equal normals: the reference does not matter, the stock order agrees.
+        let params = grsd::GrsdParams::default();
+        let stock = grsd_ordered(&cloud, &n, &params, NeighbourOrder::PclStock).unwrap();
+        assert_eq!(stock, h);
         let v = vfh(&cloud, &n, &vfh::VfhParams::default()).unwrap();
         assert!((v[180..].iter().sum::<f32>() - 100.0).abs() < 1e-3);
     }

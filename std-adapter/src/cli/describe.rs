@@ -5,7 +5,9 @@
 //!
 //! VFH and GRSD need normals: estimated with PCL `NormalEstimation` semantics at
 //! `--normal-radius` (viewpoint: `--viewpoint`, else the file's sensor origin), or read
-//! from the file's `normal_x/y/z` with `--normals-from-file`.
+//! from the file's `normal_x/y/z` with `--normals-from-file`. GRSD's RSD reference neighbour
+//! is the point nearest to each voxel centroid unless `--grsd-order pcl-stock` asks for stock
+//! PCL's FLANN order (spec §4.3; [`grsd::NeighbourOrder`]).
 
 use std::path::PathBuf;
 
@@ -37,6 +39,9 @@ pub struct Args {
     /// GRSD: voxel size and RSD radius, metres.
     #[arg(long, default_value_t = 0.05)]
     grsd_radius: f64,
+    /// GRSD: which neighbour's normal is each cell's RSD reference.
+    #[arg(long, value_enum, default_value_t = GrsdOrder::NearestFirst)]
+    grsd_order: GrsdOrder,
     /// VFH/GRSD: use the normals stored in the file instead of estimating them.
     #[arg(long)]
     normals_from_file: bool,
@@ -59,6 +64,24 @@ enum Descriptor {
     Vfh,
     /// GRSD (Marton et al.), 21 transition counts.
     Grsd,
+}
+
+/// The `--grsd-order` values ([`grsd::NeighbourOrder`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum GrsdOrder {
+    /// The surface point nearest to the voxel centroid (the harness's `GRSD_SORTED`).
+    NearestFirst,
+    /// The first point of FLANN's unsorted radius search: stock PCL `GRSDEstimation`.
+    PclStock,
+}
+
+impl From<GrsdOrder> for grsd::NeighbourOrder {
+    fn from(order: GrsdOrder) -> Self {
+        match order {
+            GrsdOrder::NearestFirst => grsd::NeighbourOrder::NearestFirst,
+            GrsdOrder::PclStock => grsd::NeighbourOrder::PclStock,
+        }
+    }
 }
 
 /// Runs `lense describe`.
@@ -111,7 +134,7 @@ fn compute(args: &Args) -> anyhow::Result<(&'static str, Vec<f32>)> {
             };
             (
                 "GRSD",
-                surface::grsd(&cloud, &normals, &params)
+                surface::grsd_ordered(&cloud, &normals, &params, args.grsd_order.into())
                     .with_context(ctx)?
                     .to_vec(),
             )
@@ -215,6 +238,39 @@ mod tests {
         // Viewpoint behind the sheet: normals flip to +z, dv·n > 0 puts the viewpoint block
         // in its upper half.
         assert!(v[180 + 64..].iter().sum::<f32>() > 99.9);
+    }
+
+    #[test]
+    fn grsd_order_flag_picks_the_rsd_reference() {
+        // One voxel: point 0 is 14 mm from the centroid with its normal tilted 1 rad, point 1
+        // is 1 mm away; the rest lie 10–11 mm away. All normals but point 0's are −z.
+        let dir = tempfile::tempdir().unwrap();
+        let xy = [
+            (0.040, 0.025),
+            (0.025, 0.025),
+            (0.015, 0.025),
+            (0.025, 0.015),
+            (0.025, 0.035),
+        ];
+        let mut pc =
+            PointCloud::from_points(xy.iter().map(|&(x, y)| Point::xyz(x, y, 1.0)).collect());
+        let mut normals = vec![[0.0, 0.0, -1.0]; 5];
+        normals[0] = [1.0f32.sin(), 0.0, -1.0f32.cos()];
+        pc.normals = Some(normals);
+        let path = dir.path().join("tilted.pcd");
+        pcd::write(&path, &pc, pcd::Encoding::Ascii).unwrap();
+        let f = path.to_str().unwrap();
+        let base = [f, "--descriptor", "grsd", "--normals-from-file"];
+        // Nearest-first (default): the −z point 1 is the reference → cylinder (class 2).
+        let (_, nearest) = compute(&parse(&base)).unwrap();
+        assert_eq!(nearest[14], 26.0);
+        let explicit = [&base[..], &["--grsd-order", "nearest-first"]].concat();
+        assert_eq!(compute(&parse(&explicit)).unwrap().1, nearest);
+        // Stock PCL: the single FLANN leaf returns point 0 first → noise (class 0).
+        let stock = [&base[..], &["--grsd-order", "pcl-stock"]].concat();
+        let (_, v) = compute(&parse(&stock)).unwrap();
+        assert_eq!(v[5], 26.0);
+        assert_eq!(v.iter().sum::<f32>(), 26.0);
     }
 
     #[test]
