@@ -127,7 +127,7 @@ struct Pending {
 /// A built tree borrowing its cloud and the caller's index and node slices.
 #[derive(Debug, Clone, Copy)]
 pub struct KdTree<'a> {
-    points: &'a [Point],
+    cloud: Cloud<'a>,
     index: &'a [u32],
     nodes: &'a [Node],
     root_bbox: BoundingBox,
@@ -248,7 +248,7 @@ impl<'a> KdTree<'a> {
             }
         }
         Ok(KdTree {
-            points,
+            cloud: *cloud,
             index,
             nodes: nodes.get(..next as usize).unwrap_or(&[]),
             root_bbox,
@@ -257,8 +257,8 @@ impl<'a> KdTree<'a> {
     }
 
     /// The cloud the tree was built over.
-    pub fn points(&self) -> &'a [Point] {
-        self.points
+    pub fn cloud(&self) -> Cloud<'a> {
+        self.cloud
     }
 
     /// FLANN's `vind_`: the point indices in leaf order.
@@ -327,7 +327,7 @@ impl<'a> KdTree<'a> {
             while let Some(node) = self.nodes.get(at) {
                 let Some((c1, c2)) = node.children() else {
                     for &i in self.index.get(node.range()).unwrap_or(&[]) {
-                        if let Some(p) = self.points.get(i as usize) {
+                        if let Some(p) = self.cloud.points().get(i as usize) {
                             let d = sq_dist_f32(q, p.position());
                             if d < radius_sq {
                                 visit(i, d);
@@ -668,6 +668,33 @@ mod tests {
             build(&huge).err(),
             Some(Error::NonFiniteValue("kd-tree split value"))
         );
+    }
+
+    #[test]
+    fn a_degenerate_chain_reaches_both_scratch_bounds() {
+        // x = 3^i: every cut (min + max) / 2 ≈ max / 2 leaves only the largest point above it
+        // (lim1 = lim2 = count − 1 > count/2), so the tree is a chain of 41 − 15 inner nodes.
+        let xs: Vec<f32> = (0..41)
+            .scan(1.0f32 / 3.0, |x, _| {
+                *x *= 3.0;
+                Some(*x)
+            })
+            .collect();
+        let pts = on_x(&xs);
+        let (index, nodes, depth) = build(&pts).unwrap();
+        assert_eq!(index, (0..41).collect::<Vec<u32>>());
+        assert_eq!(
+            (depth, nodes.len()),
+            (stack_len_bound(41), node_scratch_len(41))
+        );
+        // From the low end: the leaf of the 15 smallest, then 3^15 … 3^40 on the way up.
+        let up: Vec<u32> = (0..41).collect();
+        assert_eq!(search(&pts, [1.0, 0.0, 0.0], f32::MAX), up);
+        // From the high end every level takes its singleton first: 3^40 … 3^15, then the
+        // leaf in index order, with 26 pending frames at the deepest point.
+        let mut down: Vec<u32> = (15..41).rev().collect();
+        down.extend(0..15);
+        assert_eq!(search(&pts, [xs[40], 0.0, 0.0], f32::MAX), down);
     }
 
     #[test]

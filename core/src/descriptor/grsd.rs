@@ -24,8 +24,7 @@
 //! RSD means (RSD of a point measures the other normals against the point's own), and it
 //! depends only on the surface, not on kd-tree internals (PCL's leaf size, FLANN's split
 //! rule). The stock order exists to reproduce PCL's own numbers bit for bit (PCL's GRSD unit
-//! test, and GRSD signatures computed with stock PCL, as the authors' experiments were);
-//! the two differ by L1/sum 0.00–0.12 on the object fixtures and 0.32 on bun0.
+//! test, and any GRSD signature computed with stock PCL `GRSDEstimation`); the two differ by L1/sum 0.00–0.12 on the object fixtures and 0.32 on bun0.
 //!
 //! Points with an invalid normal are left out of every neighbourhood (PCL's result would be
 //! NaN-poisoned); they still count in the voxel grid and the kd-tree.
@@ -122,7 +121,7 @@ pub fn describe(
 
 /// Computes the GRSD exactly as stock PCL 1.13 `GRSDEstimation` does, with the
 /// [`NeighbourOrder::PclStock`] reference: every cell's RSD neighbours come from `tree`'s
-/// FLANN-order radius search (the tree must be built over the cloud, see
+/// FLANN-order radius search over the cloud the tree was built on (see
 /// [`crate::flann_kdtree`]), using `stack` (at least [`KdTree::depth`] frames) besides
 /// `slots` and `cells`. Points with an invalid normal are skipped in that order, so the
 /// reference is the first *valid* one. Fails as [`describe`] does, or on a too short stack.
@@ -135,9 +134,8 @@ pub fn describe_pcl_stock(
     stack: &mut [Frame],
     out: &mut [f32; LEN],
 ) -> Result<(), Error> {
-    let cloud = Cloud::new(tree.points())?;
     transitions(
-        &cloud,
+        &tree.cloud(),
         normals,
         params,
         slots,
