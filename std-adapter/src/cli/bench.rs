@@ -132,7 +132,9 @@ fn stages<'a>(args: &'a DescriptorArgs, _view: &'a PointCloud, cloud: Cloud<'a>)
 
 /// Normals (r = 0.03 m, viewpoint at the origin, as the peer runs them), then VFH and GRSD
 /// (r = 0.05 m) on normals estimated once beforehand: each compares with the peer's stage of
-/// the same name (the peer's `grsd` is stock PCL GRSD, slightly cheaper than its sorted variant).
+/// the same name (the peer's `grsd` is stock PCL GRSD, slightly cheaper than its sorted variant;
+/// `grsd-stock`, lense in PCL's FLANN neighbour order with the kd-tree built per call, compares
+/// with it like for like).
 fn surface_stages(cloud: Cloud<'_>) -> Vec<Stage<'_>> {
     let normal_params = NormalParams {
         radius_m: 0.03,
@@ -142,7 +144,8 @@ fn surface_stages(cloud: Cloud<'_>) -> Vec<Stage<'_>> {
     let (mut slots, mut cells) = (vec![Slot::default(); len], vec![Cell::default(); len]);
     let mut out = vec![Normal::INVALID; cloud.len()];
     let estimated = lense::surface::estimate_normals(&cloud, &normal_params).map(|(n, _)| n);
-    let (vfh_normals, grsd_normals) = (estimated.clone(), estimated);
+    let (vfh_normals, grsd_normals, stock_normals) =
+        (estimated.clone(), estimated.clone(), estimated);
     let (mut g_slots, mut g_cells) = (vec![Slot::default(); len], vec![Cell::default(); len]);
     let (mut vfh_out, mut grsd_out) = ([0.0f32; vfh::LEN], [0.0f32; grsd::LEN]);
     vec![
@@ -181,6 +184,19 @@ fn surface_stages(cloud: Cloud<'_>) -> Vec<Stage<'_>> {
                     &mut g_cells,
                     &mut grsd_out,
                 )?;
+                Ok(())
+            }),
+        },
+        Stage {
+            name: "grsd-stock",
+            peer: Some("grsd"),
+            run: Box::new(move || {
+                let n = stock_normals
+                    .as_ref()
+                    .map_err(|e| anyhow::anyhow!("normals: {e}"))?;
+                let params = grsd::GrsdParams::default();
+                // The FLANN kd-tree is built inside, per call, as PCL builds its own.
+                lense::surface::grsd_ordered(&cloud, n, &params, grsd::NeighbourOrder::PclStock)?;
                 Ok(())
             }),
         },
