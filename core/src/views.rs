@@ -22,10 +22,20 @@
 //!   point spacing s = √(box area in pixels / N): r = max(1, ⌈s − ½⌉) (splat side ≥ 2s), capped at n / 10,
 //!   which closes the gaps of a randomly or regularly sampled surface.
 //!
-//! Views are in the fixed order YoZ, XoZ, XoY (the frame orders the axes by variance); GOOD's
-//! entropy ordering (§4.4) is not applied. No heap: the images and the per-pixel scratch
-//! come from the caller, sized by [`ViewParams`].
+//! * Order: the buffers always hold the views in the fixed order YoZ, XoZ, XoY ([`PLANES`]).
+//!   [`projection_stats`] computes, per view, the statistics of its point-count projection
+//!   (one count per point, in the view's own n × n grid) that GOOD's ordering uses (§4.4,
+//!   `descriptors.md` §1.9), and [`ViewOrder::arrange`] turns them into the order a CNN
+//!   input is concatenated in: the largest "entropy" first, then the other two by increasing
+//!   variance of the bin index. The lab's OrthographicNet projection code takes the number
+//!   of occupied cells as the entropy ([`ViewOrder::Occupancy`]), the official GOOD the
+//!   Shannon entropy ([`ViewOrder::Entropy`]); the paper says nothing about an order
+//!   ([`ViewOrder::Axes`]).
+//!
+//! No heap: the images and the per-pixel scratch come from the caller, sized by
+//! [`ViewParams`].
 
+use crate::descriptor::good::{entropy_bits, index_variance, order_projections};
 use crate::frame::LocalFrame;
 use crate::{Cloud, Error};
 
@@ -63,6 +73,61 @@ impl Plane {
     /// camera, which is on the negative side except for XoY's, above the object).
     fn distance(self, w: f32) -> f32 {
         if self == Plane::XoY { -w } else { w }
+    }
+
+    /// Position of the plane in [`PLANES`] (and of its images in the buffers).
+    pub const fn index(self) -> usize {
+        match self {
+            Plane::YoZ => 0,
+            Plane::XoZ => 1,
+            Plane::XoY => 2,
+        }
+    }
+}
+
+/// Statistics of one view's point-count projection: every point counted once in its pixel,
+/// the counts divided by the number of points (spec `protocol.md` §4.4).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ProjectionStats {
+    /// Pixels holding at least one point.
+    pub occupied: usize,
+    /// Shannon entropy −Σ p·log₂ p of the normalised projection, bits.
+    pub entropy_bits: f32,
+    /// Variance of the 1-based flattened pixel index i (row-major) under the normalised
+    /// projection h: μ = Σ i·h_i, σ² = Σ (i − μ)²·h_i.
+    pub variance: f32,
+}
+
+/// The order in which the three views are concatenated (spec `protocol.md` §4.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ViewOrder {
+    /// YoZ, XoZ, XoY: the frame's axis order (the paper names no order).
+    Axes,
+    /// GOOD's order with the lab's OrthographicNet "entropy" (#occupied / n²)·log₂ n², i.e.
+    /// the view with the most occupied pixels first (`protocol.md` §4.4, S5).
+    #[default]
+    Occupancy,
+    /// GOOD's order with the Shannon entropy of the projection (the official GOOD,
+    /// `descriptors.md` §1.9).
+    Entropy,
+}
+
+impl ViewOrder {
+    /// The planes in concatenation order for the per-view statistics `stats` (in [`PLANES`]
+    /// order): the largest entropy first (the earlier plane on ties), then the other two by
+    /// increasing variance (the earlier plane on ties).
+    pub fn arrange(self, stats: &[ProjectionStats; 3]) -> [Plane; 3] {
+        let entropy = match self {
+            ViewOrder::Axes => return PLANES,
+            ViewOrder::Occupancy => stats.map(|s| s.occupied as f32),
+            ViewOrder::Entropy => stats.map(|s| s.entropy_bits),
+        };
+        let variance = stats.map(|s| s.variance);
+        order_projections(&entropy, &variance).map(|i| match i {
+            0 => Plane::YoZ,
+            1 => Plane::XoZ,
+            _ => Plane::XoY,
+        })
     }
 }
 
@@ -213,6 +278,79 @@ pub fn render(
     expect(buffers.grey.len(), params.grey_len())?;
     expect(buffers.rgb.len(), params.rgb_len())?;
     expect(buffers.scratch.len(), params.scratch_len())?;
+    let (mut summary, lo, hi) = layout(cloud, params)?;
+    let pixels = params.pixels();
+    let cell = summary.side_m / summary.resolution as f32;
+    let (depth, count) = buffers.scratch.split_at_mut(pixels);
+    let planes = PLANES.iter().zip(buffers.grey.chunks_exact_mut(pixels));
+    let planes = planes.zip(buffers.rgb.chunks_exact_mut(3 * pixels));
+    for (i, ((&plane, grey), rgb)) in planes.enumerate() {
+        let (au, av, aw) = plane.axes();
+        let extent = |a: usize| (hi[a] - lo[a]) / cell;
+        let (a, b) = (plane.distance(lo[aw]), plane.distance(hi[aw]));
+        let (near, far) = (a.min(b), a.max(b));
+        let radius = splat_radius(params, cloud.len(), extent(au), extent(av));
+        if let Some(r) = summary.splat_radius.get_mut(i) {
+            *r = radius;
+        }
+        draw(cloud, &summary, plane, radius, depth, count, rgb);
+        shade(params.shading, near, far, depth, count, grey);
+    }
+    Ok(summary)
+}
+
+/// The point-count statistics of the three views of `cloud` (in [`PLANES`] order, for
+/// [`ViewOrder::arrange`]), in the frame and grid [`render`] uses, without rendering;
+/// `scratch` is [`ViewParams::scratch_len`] values (as for [`render`]). Errors as [`render`].
+pub fn projection_stats(
+    cloud: &Cloud<'_>,
+    params: &ViewParams,
+    scratch: &mut [f32],
+) -> Result<[ProjectionStats; 3], Error> {
+    params.check()?;
+    if scratch.len() != params.scratch_len() {
+        return Err(Error::DimensionMismatch {
+            expected: params.scratch_len(),
+            got: scratch.len(),
+        });
+    }
+    let (summary, _, _) = layout(cloud, params)?;
+    let count = scratch.get_mut(..params.pixels()).unwrap_or_default();
+    Ok(PLANES.map(|plane| plane_stats(cloud, &summary, plane, count)))
+}
+
+/// Counts every point once in its pixel of `plane` (in `count`, n² values) and returns the
+/// projection's statistics.
+fn plane_stats(
+    cloud: &Cloud<'_>,
+    summary: &ViewSummary,
+    plane: Plane,
+    count: &mut [f32],
+) -> ProjectionStats {
+    count.fill(0.0);
+    let n = summary.resolution;
+    for p in cloud.points() {
+        let (row, col, _) = summary.locate(plane, p.position());
+        if let Some(c) = count.get_mut(row * n + col) {
+            *c += 1.0;
+        }
+    }
+    let occupied = count.iter().filter(|&&c| c > 0.0).count();
+    let total = cloud.len().max(1) as f32;
+    count.iter_mut().for_each(|c| *c /= total);
+    ProjectionStats {
+        occupied,
+        entropy_bits: entropy_bits(count),
+        variance: index_variance(count),
+    }
+}
+
+/// The frame, sign and pixel grid of the views of `cloud`, and the LRF box `(lo, hi)` in
+/// signed coordinates.
+fn layout(
+    cloud: &Cloud<'_>,
+    params: &ViewParams,
+) -> Result<(ViewSummary, [f32; 3], [f32; 3]), Error> {
     let frame = LocalFrame::of(cloud)?;
     let (sign, lo, hi) = sign_and_box(cloud, &frame)?;
     // The box in signed coordinates: a flipped axis maps [lo, hi] to [−hi, −lo].
@@ -230,33 +368,15 @@ pub fn render(
         return Err(Error::NonFiniteValue("view coordinates"));
     }
     let centre = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
-    let n = params.resolution;
-    let pixels = params.pixels();
-    let mut summary = ViewSummary {
+    let summary = ViewSummary {
         frame,
         sign: if sign < 0.0 { -1 } else { 1 },
         side_m: side,
         grid_min: centre.map(|c| c - 0.5 * side),
-        resolution: n,
+        resolution: params.resolution,
         splat_radius: [0; 3],
     };
-    let cell = side / n as f32;
-    let (depth, count) = buffers.scratch.split_at_mut(pixels);
-    let planes = PLANES.iter().zip(buffers.grey.chunks_exact_mut(pixels));
-    let planes = planes.zip(buffers.rgb.chunks_exact_mut(3 * pixels));
-    for (i, ((&plane, grey), rgb)) in planes.enumerate() {
-        let (au, av, aw) = plane.axes();
-        let extent = |a: usize| (hi[a] - lo[a]) / cell;
-        let (a, b) = (plane.distance(lo[aw]), plane.distance(hi[aw]));
-        let (near, far) = (a.min(b), a.max(b));
-        let radius = splat_radius(params, cloud.len(), extent(au), extent(av));
-        if let Some(r) = summary.splat_radius.get_mut(i) {
-            *r = radius;
-        }
-        draw(cloud, &summary, plane, radius, depth, count, rgb);
-        shade(params.shading, near, far, depth, count, grey);
-    }
-    Ok(summary)
+    Ok((summary, lo, hi))
 }
 
 /// GOOD's sign vote and the LRF box `(sign, lo, hi)` of the unsigned local coordinates.
@@ -324,16 +444,19 @@ fn draw(
     for p in cloud.points() {
         let (row, col, d) = summary.locate(plane, p.position());
         let key = [p.r, p.g, p.b];
+        let (j0, j1) = (col.saturating_sub(r), (col + r + 1).min(n));
+        // One splat row at a time, as slices: no per-pixel bounds checks.
         for i in row.saturating_sub(r)..(row + r + 1).min(n) {
-            for j in col.saturating_sub(r)..(col + r + 1).min(n) {
-                let px = i * n + j;
-                let (Some(dz), Some(c)) = (depth.get_mut(px), count.get_mut(px)) else {
-                    continue;
-                };
+            let (a, b) = (i * n + j0, i * n + j1);
+            let (Some(dz), Some(c), Some(colours)) = (
+                depth.get_mut(a..b),
+                count.get_mut(a..b),
+                rgb.get_mut(3 * a..3 * b),
+            ) else {
+                continue;
+            };
+            for ((dz, c), colour) in dz.iter_mut().zip(c).zip(colours.chunks_exact_mut(3)) {
                 *c += 1.0;
-                let Some(colour) = rgb.get_mut(3 * px..3 * px + 3) else {
-                    continue;
-                };
                 if d < *dz || (d == *dz && key < [colour[0], colour[1], colour[2]]) {
                     *dz = d;
                     colour.copy_from_slice(&key);
@@ -437,6 +560,14 @@ mod tests {
         (o, s)
     }
 
+    fn stats50(cloud: &Cloud<'_>) -> [ProjectionStats; 3] {
+        let params = ViewParams {
+            resolution: 50,
+            ..ViewParams::default()
+        };
+        projection_stats(cloud, &params, &mut [0.0; 5000]).unwrap()
+    }
+
     /// (rows, columns) spanned by the non-empty pixels of view `v`.
     fn span(grey: &[u8], v: usize) -> (usize, usize) {
         let img = &grey[v * 2500..(v + 1) * 2500];
@@ -475,6 +606,94 @@ mod tests {
                 "view {v}: {c} columns, expected {cols}"
             );
         }
+    }
+
+    #[test]
+    fn views_are_ordered_by_entropy_then_variance() {
+        // LRF X, Y, Z carry 0.20, 0.10, 0.04 m. The XoY view (0.20 × 0.10) covers the most
+        // pixels; of the other two, YoZ has rows along Y (0.10 m) and XoZ rows along X
+        // (0.20 m), so the flattened row-major index varies less in YoZ.
+        let pts = cuboid(4000, [0.10, 0.20, 0.04], 1);
+        let cloud = Cloud::new(&pts).unwrap();
+        let stats = stats50(&cloud);
+        let [yoz, xoz, xoy] = stats;
+        assert!(
+            xoy.occupied > xoz.occupied && xoz.occupied > yoz.occupied,
+            "{stats:?}"
+        );
+        assert!(xoy.entropy_bits > xoz.entropy_bits && xoz.entropy_bits > yoz.entropy_bits);
+        assert!(yoz.variance < xoz.variance, "{stats:?}");
+        let expected = [Plane::XoY, Plane::YoZ, Plane::XoZ];
+        assert_eq!(ViewOrder::Occupancy.arrange(&stats), expected);
+        assert_eq!(ViewOrder::Entropy.arrange(&stats), expected);
+        assert_eq!(ViewOrder::Axes.arrange(&stats), PLANES);
+        // Every point is counted once: a pixel holds at most all of them.
+        assert!(xoy.occupied <= 4000 && xoy.entropy_bits <= libm::log2f(4000.0));
+        let params = ViewParams {
+            resolution: 50,
+            ..ViewParams::default()
+        };
+        let mut scratch = [0.0f32; 5000];
+        assert_eq!(
+            projection_stats(&cloud, &params, &mut scratch[..4999]),
+            Err(Error::DimensionMismatch {
+                expected: 5000,
+                got: 4999
+            })
+        );
+    }
+
+    #[test]
+    fn projection_stats_of_points_in_known_pixels() {
+        // Three points on the LRF X axis, two of them in one pixel of every view: two
+        // occupied pixels per view with probabilities 2/3 and 1/3.
+        let pts = [
+            Point::xyz(-0.1, 0.0, 0.0),
+            Point::xyz(-0.1, 0.0, 0.0),
+            Point::xyz(0.1, 0.0, 0.0),
+        ];
+        let cloud = Cloud::new(&pts).unwrap();
+        let stats = stats50(&cloud);
+        let h = -(2.0 / 3.0 * libm::log2f(2.0 / 3.0) + 1.0 / 3.0 * libm::log2f(1.0 / 3.0));
+        // YoZ sees all points in one pixel (they differ only in x).
+        assert_eq!(stats[0].occupied, 1);
+        assert_eq!(stats[0].entropy_bits, 0.0);
+        assert_eq!(stats[0].variance, 0.0);
+        for st in &stats[1..] {
+            assert_eq!(st.occupied, 2);
+            assert!((st.entropy_bits - h).abs() < 1e-6, "{st:?}");
+        }
+        // The two pixels of XoZ and of XoY are rows apart (rows along x) in one column:
+        // the same spread, so the tie goes to XoZ.
+        assert!(stats[1].variance > 0.0);
+        assert_eq!(stats[1].variance, stats[2].variance);
+        assert_eq!(ViewOrder::Entropy.arrange(&stats)[0], Plane::XoZ);
+        assert_eq!(ViewOrder::Occupancy.arrange(&stats)[0], Plane::XoZ);
+    }
+
+    #[test]
+    fn view_order_rules_and_ties() {
+        let st = |occupied: usize, entropy_bits: f32, variance: f32| ProjectionStats {
+            occupied,
+            entropy_bits,
+            variance,
+        };
+        // Occupancy and Shannon entropy disagree: YoZ has more pixels, XoY more entropy.
+        let stats = [st(300, 5.0, 9.0), st(200, 4.0, 1.0), st(250, 6.0, 4.0)];
+        assert_eq!(
+            ViewOrder::Occupancy.arrange(&stats),
+            [Plane::YoZ, Plane::XoZ, Plane::XoY]
+        );
+        assert_eq!(
+            ViewOrder::Entropy.arrange(&stats),
+            [Plane::XoY, Plane::XoZ, Plane::YoZ]
+        );
+        // Ties: the earlier plane first, for the entropy and for the variance.
+        let ties = [st(100, 3.0, 2.0), st(100, 3.0, 2.0), st(100, 3.0, 2.0)];
+        for order in [ViewOrder::Occupancy, ViewOrder::Entropy] {
+            assert_eq!(order.arrange(&ties), PLANES);
+        }
+        assert_eq!(PLANES.map(Plane::index), [0, 1, 2]);
     }
 
     #[test]

@@ -190,23 +190,7 @@ pub fn describe_in_frame(
         }
     }
 
-    // Order: largest entropy first (first on ties), the other two by increasing variance.
-    let mut first = 0usize;
-    for (i, e) in entropy.iter().enumerate() {
-        if *e > entropy[first] {
-            first = i;
-        }
-    }
-    let (a, b) = match first {
-        0 => (1, 2),
-        1 => (0, 2),
-        _ => (0, 1),
-    };
-    let order = if variance[a] <= variance[b] {
-        [first, a, b]
-    } else {
-        [first, b, a]
-    };
+    let order = order_projections(&entropy, &variance);
     arrange_blocks(out, cells, order);
     let names = [Projection::YoZ, Projection::XoZ, Projection::XoY];
     Ok(GoodSummary {
@@ -236,8 +220,30 @@ fn check(params: &GoodParams, out: &[f32]) -> Result<(), Error> {
     Ok(())
 }
 
+/// GOOD's projection order (§1.9): the index of the largest `entropy` first (the first one
+/// on ties), then the other two by increasing `variance` (the earlier one on ties). Also the
+/// OrthographicNet view order (`protocol.md` §4.4, [`crate::views::ViewOrder`]).
+pub(crate) fn order_projections(entropy: &[f32; 3], variance: &[f32; 3]) -> [usize; 3] {
+    let mut first = 0usize;
+    for (i, e) in entropy.iter().enumerate() {
+        if *e > entropy[first] {
+            first = i;
+        }
+    }
+    let (a, b) = match first {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    };
+    if variance[a] <= variance[b] {
+        [first, a, b]
+    } else {
+        [first, b, a]
+    }
+}
+
 /// −Σ p·log₂ p over the non-zero bins, accumulated in f32 as the reference does.
-fn entropy_bits(hist: &[f32]) -> f32 {
+pub(crate) fn entropy_bits(hist: &[f32]) -> f32 {
     let mut sum = 0.0f32;
     for &p in hist {
         if p != 0.0 {
@@ -250,7 +256,7 @@ fn entropy_bits(hist: &[f32]) -> f32 {
 /// The standalone variant's "variance": of the distribution of the 1-based bin index i with
 /// probabilities h_i, μ = Σ i·h_i, σ² = Σ (i − μ)²·h_i (terms in f64, running sum in f32, as
 /// the reference's `pow` on floats does).
-fn index_variance(hist: &[f32]) -> f32 {
+pub(crate) fn index_variance(hist: &[f32]) -> f32 {
     let mut mean = 0.0f32;
     for (i, &h) in hist.iter().enumerate() {
         mean += (i + 1) as f32 * h;
