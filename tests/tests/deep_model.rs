@@ -1,10 +1,10 @@
 //! CNN embeddings (`lense::deep`): a tiny ONNX model this test writes itself proves that a
 //! second model works by config alone (layout, channel order, normalisation, outputs), the
-//! cache and the batch path; the real EfficientNet-Lite0 (installed by
+//! cache, the batch path and the view order of the concatenation; the real EfficientNet-Lite0 (installed by
 //! `scripts/setup-model.sh`) is checked against onnxruntime's golden values and on photos.
 
 use image::RgbImage;
-use lense::core::views::ViewParams;
+use lense::core::views::{ViewOrder, ViewParams};
 use lense::core::{Cloud, Point};
 use lense::deep::{DeepError, DeepRepresentation, EmbeddingCache, Model, ModelConfig, Pooling};
 use prost::Message;
@@ -268,6 +268,59 @@ fn deep_representation_pools_batches_and_caches() {
         vec![7.5, 8.5, 9.5],
         "a cache hit must not re-embed"
     );
+}
+
+#[test]
+fn concatenation_follows_the_view_order_and_one_cache_entry_serves_every_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = Arc::new(tiny_model(dir.path()));
+    let views = ViewParams {
+        resolution: 16,
+        ..ViewParams::default()
+    };
+    let points = object(1);
+    let cloud = Cloud::new(&points).unwrap();
+    let cache_dir = dir.path().join("cache");
+    let deep = |order, pooling| {
+        DeepRepresentation::new(model.clone(), views, pooling)
+            .with_order(order)
+            .with_cache(EmbeddingCache::open(&cache_dir).unwrap())
+    };
+    let axes = deep(ViewOrder::Axes, Pooling::Concat);
+    axes.view_embeddings(&cloud).unwrap();
+    let entries: Vec<_> = std::fs::read_dir(&cache_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(entries.len(), 1);
+    // Cached per-view embeddings 0, 1, ..., 17 (grey YoZ, XoZ, XoY, then RGB) make the
+    // permutation visible.
+    let fake: Vec<u8> = (0..18).flat_map(|i| (i as f32).to_le_bytes()).collect();
+    std::fs::write(&entries[0], fake).unwrap();
+    let describe = |order, pooling| {
+        let mut d = deep(order, pooling);
+        let mut out = vec![0.0; d.dim()];
+        d.describe(&cloud, &mut out).unwrap();
+        out
+    };
+    let identity: Vec<f32> = (0..18).map(|i| i as f32).collect();
+    assert_eq!(describe(ViewOrder::Axes, Pooling::Concat), identity);
+    // The object is a 0.10 × 0.06 × 0.03 m box: XoY (0.10 × 0.06) covers the most pixels,
+    // then YoZ, whose rows run along the 0.06 m axis, before XoZ, whose rows run along the
+    // 0.10 m axis (a smaller spread of the row-major pixel index).
+    let xoy_yoz_xoz = [
+        6.0, 7.0, 8.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 15.0, 16.0, 17.0, 9.0, 10.0, 11.0, 12.0, 13.0,
+        14.0,
+    ];
+    assert_eq!(describe(ViewOrder::Occupancy, Pooling::Concat), xoy_yoz_xoz);
+    assert_eq!(describe(ViewOrder::Entropy, Pooling::Concat), xoy_yoz_xoz);
+    // Element-wise pooling does not depend on the order.
+    assert_eq!(
+        describe(ViewOrder::Occupancy, Pooling::Max),
+        describe(ViewOrder::Axes, Pooling::Max)
+    );
+    assert_eq!(describe(ViewOrder::Axes, Pooling::Max), [15.0, 16.0, 17.0]);
+    assert_eq!(std::fs::read_dir(&cache_dir).unwrap().count(), 1);
 }
 
 // ---------------------------------------------------------------- the real model

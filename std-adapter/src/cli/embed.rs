@@ -3,7 +3,7 @@
 //! numbers.
 
 use anyhow::Context;
-use lense::core::views::{DEFAULT_RESOLUTION, Fill, Shading, ViewParams};
+use lense::core::views::{DEFAULT_RESOLUTION, Fill, Shading, ViewOrder, ViewParams};
 use lense::deep::{DeepRepresentation, EmbeddingCache, Pooling};
 use std::path::PathBuf;
 
@@ -28,6 +28,11 @@ pub struct ViewArgs {
     /// Splat radius in pixels (default: from the point spacing).
     #[arg(long)]
     pub splat: Option<u8>,
+    /// Concatenation order of the views: `axes` (YoZ, XoZ, XoY), or GOOD's order by
+    /// `occupancy` (the lab's OrthographicNet code) or Shannon `entropy` (spec protocol.md
+    /// §4.4) [default: occupancy].
+    #[arg(long, value_parser = lense::deep::parse_view_order)]
+    pub view_order: Option<ViewOrder>,
 }
 
 impl ViewArgs {
@@ -42,6 +47,11 @@ impl ViewArgs {
             fill: self.splat.map_or(Fill::Auto, Fill::Radius),
             ..ViewParams::default()
         }
+    }
+
+    /// The view order (default [`ViewOrder::default`]).
+    pub fn order(&self) -> ViewOrder {
+        self.view_order.unwrap_or_default()
     }
 }
 
@@ -77,7 +87,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.input_size = size;
     }
     let model = std::sync::Arc::new(lense::deep::Model::load(config)?);
-    let mut deep = DeepRepresentation::new(model, args.view.params(), args.pooling);
+    let mut deep = DeepRepresentation::new(model, args.view.params(), args.pooling)
+        .with_order(args.view.order());
     if let Some(dir) = &args.cache {
         deep = deep.with_cache(EmbeddingCache::open(dir)?);
     }

@@ -57,6 +57,13 @@ pub(super) struct DataArgs {
     /// Cache the CNN embeddings in this folder.
     #[arg(long)]
     embedding_cache: Option<PathBuf>,
+    /// How the `deep` representation combines its six view embeddings.
+    #[arg(long, value_enum, default_value_t)]
+    pooling: Pooling,
+    /// Concatenation order of the `deep` views: axes, occupancy or entropy
+    /// [default: occupancy].
+    #[arg(long, value_parser = lense::deep::parse_view_order)]
+    view_order: Option<lense_core::views::ViewOrder>,
     /// Seed of every random order (folds, category and view orders, noise).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -155,8 +162,8 @@ pub(super) fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow:
     }
     let deep = match &data.model {
         Some(config) if names.iter().any(|n| n == "deep") => {
-            let mut d =
-                DeepRepresentation::from_config(config, Default::default(), Pooling::default())?;
+            let mut d = DeepRepresentation::from_config(config, Default::default(), data.pooling)?
+                .with_order(data.view_order.unwrap_or_default());
             if let Some(dir) = &data.embedding_cache {
                 d = d.with_cache(EmbeddingCache::open(dir)?);
             }
@@ -376,4 +383,43 @@ fn perturbed_set(
         );
     }
     Ok(computed.set)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use lense_core::views::ViewOrder;
+
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(flatten)]
+        data: DataArgs,
+    }
+
+    fn parse(extra: &[&str]) -> Result<DataArgs, clap::Error> {
+        let args = ["eval", "data", "--method", "deep"].iter().chain(extra);
+        Cli::try_parse_from(args).map(|c| c.data)
+    }
+
+    #[test]
+    fn deep_pooling_and_view_order_are_options_with_the_library_defaults() {
+        let d = parse(&[]).unwrap();
+        assert_eq!(
+            (d.pooling, d.view_order.unwrap_or_default()),
+            (Pooling::default(), ViewOrder::default())
+        );
+        let d = parse(&["--pooling", "max", "--view-order", "entropy"]).unwrap();
+        assert_eq!(
+            (d.pooling, d.view_order),
+            (Pooling::Max, Some(ViewOrder::Entropy))
+        );
+        let d = parse(&["--pooling", "avg", "--view-order", "axes"]).unwrap();
+        assert_eq!(
+            (d.pooling, d.view_order),
+            (Pooling::Avg, Some(ViewOrder::Axes))
+        );
+        assert!(parse(&["--pooling", "sum"]).is_err());
+        assert!(parse(&["--view-order", "variance"]).is_err());
+    }
 }

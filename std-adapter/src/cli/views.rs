@@ -30,6 +30,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("{}", args.file.display()))?;
     let views = RenderedViews::render(&points, &args.view.params())
         .with_context(|| format!("{}", args.file.display()))?;
+    let mut scratch = vec![0.0; args.view.params().scratch_len()];
+    let stats = lense::core::views::projection_stats(&points, &args.view.params(), &mut scratch)
+        .with_context(|| format!("{}", args.file.display()))?;
     let mosaic = views.mosaic(2);
     let zoom = args.zoom.max(1);
     let (w, h) = mosaic.dimensions();
@@ -44,12 +47,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", args.out.display()))?;
     let s = views.summary;
     eprintln!(
-        "{}: {} points, side {:.3} m, sign {}, splat radius {:?} -> {}",
+        "{}: {} points, side {:.3} m, sign {}, splat radius {:?}, order {:?} -> {}",
         args.file.display(),
         points.len(),
         s.side_m,
         s.sign,
         s.splat_radius,
+        args.view.order().arrange(&stats),
         args.out.display()
     );
     Ok(())

@@ -8,7 +8,9 @@
 //!
 //! Pooling: the paper concatenates the embeddings ([`Pooling::Concat`], the default for now);
 //! the OrthographicNet code pools element-wise with max or average. The default is to be
-//! re-chosen by the restaurant-set evaluation.
+//! re-chosen by the restaurant-set evaluation. Concatenation puts the three grey and the three
+//! RGB embeddings each in a [`ViewOrder`] (GOOD's entropy order by default, spec
+//! `protocol.md` §4.4).
 
 pub mod cache;
 pub mod config;
@@ -21,7 +23,7 @@ pub use model::{Head, Model};
 pub use views::RenderedViews;
 
 use lense_core::Cloud;
-use lense_core::views::ViewParams;
+use lense_core::views::{self as core_views, PLANES, Plane, ViewOrder, ViewParams};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -145,6 +147,7 @@ pub struct DeepRepresentation {
     model: Arc<Model>,
     views: ViewParams,
     pooling: Pooling,
+    order: ViewOrder,
     cache: Option<EmbeddingCache>,
 }
 
@@ -155,8 +158,17 @@ impl DeepRepresentation {
             model,
             views,
             pooling,
+            order: ViewOrder::default(),
             cache: None,
         }
+    }
+
+    /// Concatenates the views in `order` (spec `protocol.md` §4.4; default
+    /// [`ViewOrder::default`], GOOD's order as the lab's OrthographicNet code computes it).
+    /// Only [`Pooling::Concat`] depends on it.
+    pub fn with_order(mut self, order: ViewOrder) -> Self {
+        self.order = order;
+        self
     }
 
     /// Loads the model named by the config file `config`.
@@ -217,8 +229,9 @@ impl DeepRepresentation {
             .collect()
     }
 
-    /// The six per-image embeddings of `cloud` (image after image), from the cache when
-    /// possible.
+    /// The six per-image embeddings of `cloud` (image after image) in the fixed order grey
+    /// YoZ, XoZ, XoY, RGB YoZ, XoZ, XoY whatever the [`ViewOrder`] (so one cache entry serves
+    /// every order), from the cache when possible.
     pub fn view_embeddings(&self, cloud: &Cloud<'_>) -> Result<Vec<f32>, DeepError> {
         let len = IMAGES_PER_OBJECT * self.model.dim();
         let key = self.cache.as_ref().map(|_| {
@@ -250,8 +263,45 @@ impl DeepRepresentation {
             });
         }
         let embeddings = self.view_embeddings(cloud)?;
-        self.pooling.pool(&embeddings, self.model.dim(), out);
+        let ordered = arrange_embeddings(&embeddings, self.model.dim(), self.planes(cloud)?);
+        self.pooling.pool(&ordered, self.model.dim(), out);
         Ok(())
+    }
+
+    /// The views of `cloud` in concatenation order.
+    fn planes(&self, cloud: &Cloud<'_>) -> Result<[Plane; 3], DeepError> {
+        if self.order == ViewOrder::Axes {
+            return Ok(PLANES);
+        }
+        let mut scratch = vec![0.0; self.views.scratch_len()];
+        let stats = core_views::projection_stats(cloud, &self.views, &mut scratch)
+            .map_err(DeepError::Views)?;
+        Ok(self.order.arrange(&stats))
+    }
+}
+
+/// The six embeddings (`dim` values each, in [`PLANES`] order, grey then RGB) with each
+/// group of three put in the order `planes`.
+fn arrange_embeddings(embeddings: &[f32], dim: usize, planes: [Plane; 3]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(embeddings.len());
+    for group in [0, PLANES.len()] {
+        for plane in planes {
+            let start = (group + plane.index()) * dim;
+            out.extend_from_slice(embeddings.get(start..start + dim).unwrap_or_default());
+        }
+    }
+    out
+}
+
+/// Parses a [`ViewOrder`] for the command line: `axes`, `occupancy` or `entropy`.
+pub fn parse_view_order(s: &str) -> Result<ViewOrder, String> {
+    match s {
+        "axes" => Ok(ViewOrder::Axes),
+        "occupancy" => Ok(ViewOrder::Occupancy),
+        "entropy" => Ok(ViewOrder::Entropy),
+        _ => Err(format!(
+            "unknown view order `{s}` (axes, occupancy or entropy)"
+        )),
     }
 }
 
@@ -286,6 +336,31 @@ mod tests {
             (Pooling::Concat.len(1280), Pooling::Max.len(1280)),
             (7680, 1280)
         );
+    }
+
+    #[test]
+    fn embeddings_are_arranged_per_group() {
+        // Six one-value embeddings: grey YoZ, XoZ, XoY = 0, 1, 2; RGB = 3, 4, 5.
+        let e = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let planes = [Plane::XoY, Plane::YoZ, Plane::XoZ];
+        assert_eq!(
+            arrange_embeddings(&e, 1, planes),
+            [2.0, 0.0, 1.0, 5.0, 3.0, 4.0]
+        );
+        let e2: Vec<f32> = (0..12).map(|v| v as f32).collect();
+        assert_eq!(
+            arrange_embeddings(&e2, 2, planes),
+            [4.0, 5.0, 0.0, 1.0, 2.0, 3.0, 10.0, 11.0, 6.0, 7.0, 8.0, 9.0]
+        );
+        assert_eq!(arrange_embeddings(&e, 1, PLANES), e);
+    }
+
+    #[test]
+    fn view_orders_parse() {
+        assert_eq!(parse_view_order("axes"), Ok(ViewOrder::Axes));
+        assert_eq!(parse_view_order("occupancy"), Ok(ViewOrder::Occupancy));
+        assert_eq!(parse_view_order("entropy"), Ok(ViewOrder::Entropy));
+        assert!(parse_view_order("variance").is_err());
     }
 
     #[test]
