@@ -2,7 +2,8 @@
 //! by a [`ModelConfig`], checks its sha256, and runs batches of RGB images through it. Each
 //! image is resized to the model's input size (bilinear), put in the configured channel order
 //! and layout and normalised as `(pixel − mean) / std`. One optimised plan is kept per (output,
-//! batch size), since tract optimises for concrete shapes.
+//! batch size), since tract optimises for concrete shapes; its convolutions run channels-last
+//! (tract's `conv_nhwc` rewrite) whatever the model's layout, which is 2.6–3.3 × faster.
 
 use super::DeepError;
 use super::config::{Channels, Layout, ModelConfig};
@@ -107,19 +108,61 @@ impl Model {
         if images.is_empty() {
             return Ok(Vec::new());
         }
-        let plan = self.plan(head, images.len())?;
         let input = self.input_tensor(images)?;
+        self.run_tensor(head, input)
+    }
+
+    /// Runs one batch already preprocessed by [`Model::input_tensor`] (its first dimension is
+    /// the batch size) and splits the chosen output per image.
+    pub fn run_tensor(&self, head: Head, input: Tensor) -> Result<Vec<Vec<f32>>, DeepError> {
+        let n = input.shape().first().copied().unwrap_or(0);
+        if input.shape() != self.input_shape(n) {
+            return Err(self.error(format!(
+                "input tensor of shape {:?}, the model takes {:?}",
+                input.shape(),
+                self.input_shape(n)
+            )));
+        }
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let plan = self.plan(head, n)?;
         let outputs = plan.run(tvec!(input.into())).map_err(|e| self.error(e))?;
         let first = outputs.first().ok_or_else(|| self.error("no output"))?;
         let view = first
             .to_plain_array_view::<f32>()
             .map_err(|e| self.error(e))?;
         let values: Vec<f32> = view.iter().copied().collect();
-        let per = values.len() / images.len();
+        let per = values.len() / n;
         Ok(values
             .chunks_exact(per.max(1))
             .map(<[f32]>::to_vec)
             .collect())
+    }
+
+    /// Runs one preprocessed batch as [`Model::run_tensor`] does and returns the wall time
+    /// spent in each kind of operation of the optimised plan (by tract's op name, the
+    /// largest first): where an inference's time goes.
+    pub fn profile(
+        &self,
+        head: Head,
+        input: Tensor,
+    ) -> Result<Vec<(String, std::time::Duration)>, DeepError> {
+        let n = input.shape().first().copied().unwrap_or(0);
+        let plan = self.plan(head, n)?;
+        let mut state = plan.spawn().map_err(|e| self.error(e))?;
+        let mut spent: HashMap<String, std::time::Duration> = HashMap::new();
+        state
+            .run_plan_with_eval(tvec!(input.into()), |ctx, op_state, node, inputs| {
+                let start = std::time::Instant::now();
+                let out = tract_onnx::tract_core::plan::eval(ctx, op_state, node, inputs);
+                *spent.entry(node.op().name().to_string()).or_default() += start.elapsed();
+                out
+            })
+            .map_err(|e| self.error(e))?;
+        let mut spent: Vec<_> = spent.into_iter().collect();
+        spent.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        Ok(spent)
     }
 
     /// The preprocessed input tensor of `images`.
@@ -211,8 +254,21 @@ impl Model {
         if let Some(plan) = plans.get(&(head, n)) {
             return Ok(plan.clone());
         }
-        let plan = self
+        let mut typed = self
             .shaped(head, n)?
+            .into_typed()
+            .and_then(|m| m.into_decluttered())
+            .map_err(|e| self.error(e))?;
+        // Channels-last convolutions: with the model's NCHW layout tract moves the axes of
+        // the activations around every depthwise convolution (MoveAxis took 25 % of an
+        // inference, `lense bench-deep --profile`); tract's `conv_nhwc` rewrite runs them
+        // channels-last, the moves between layers cancel, and an inference takes 2.6–3.3 ×
+        // less CPU (BENCHMARKS.md, "Deep representation").
+        let nhwc = tract_onnx::tract_core::transform::get_transform("conv_nhwc")
+            .map_err(|e| self.error(e))?
+            .ok_or_else(|| self.error("tract has no conv_nhwc transform"))?;
+        typed.transform(&*nhwc).map_err(|e| self.error(e))?;
+        let plan = typed
             .into_optimized()
             .and_then(|m| m.into_runnable())
             .map_err(|e| self.error(e))?;
