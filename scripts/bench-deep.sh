@@ -9,7 +9,7 @@ shared="${LENSE_SHARED:-$root/../shared}"
 cd "$root"
 cargo build --release -p lense --bin lense
 out="$(mktemp)"
-target/release/lense bench-deep --model models/efficientnet_lite0.toml --json \
+"${CARGO_TARGET_DIR:-target}"/release/lense bench-deep --model models/efficientnet_lite0.toml --json \
     "$shared"/fixtures/clouds/{bun0.pcd,good_bottle.pcd,good_vase.pcd,coffee_cup.ply} | tee "$out"
 .cache/venv/bin/python scripts/bench_ort.py models/efficientnet_lite0.onnx --tract "$out"
 rm -f "$out"

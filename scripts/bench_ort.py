@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """onnxruntime peer for `lense bench-deep`: the same ONNX file, one batch of six images per
-object at each input size, with 1 and 2 intra-op threads. With --tract JSON (the last line of
-`lense bench-deep --json`) prints both side by side with the ratio tract / onnxruntime.
+object at each input size, with 1 and 2 intra-op threads. Reports ms per object as process CPU
+time (all of onnxruntime's threads) and wall time. With --tract JSON (the last line of
+`lense bench-deep --json`) prints tract's inference-only numbers beside them: one thread
+against one thread by CPU time, tract's two objects on two threads against onnxruntime's two
+intra-op threads by wall time.
 
     .cache/venv/bin/python scripts/bench_ort.py models/efficientnet_lite0.onnx \
         --sizes 100,224 --objects 40 [--tract tract.json]
@@ -16,17 +19,19 @@ import onnxruntime as ort
 
 
 def per_object_ms(path, size, threads, objects):
+    """(CPU ms, wall ms) per object of `objects` batches of six size x size images."""
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = threads
     opts.inter_op_num_threads = 1
     sess = ort.InferenceSession(path, opts, providers=["CPUExecutionProvider"])
     rng = np.random.default_rng(0)
-    x = ((rng.integers(0, 256, (6, 3, size, size)).astype(np.float32) - 127.0) / 128.0)
+    x = (rng.integers(0, 256, (6, 3, size, size)).astype(np.float32) - 127.0) / 128.0
     sess.run(["features"], {"input": x})
-    start = time.perf_counter()
+    cpu, wall = time.process_time(), time.perf_counter()
     for _ in range(objects):
         sess.run(["features"], {"input": x})
-    return (time.perf_counter() - start) * 1e3 / objects
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    return cpu * 1e3 / objects, wall * 1e3 / objects
 
 
 def main():
@@ -41,15 +46,19 @@ def main():
         with open(args.tract) as f:
             line = [l for l in f if l.startswith("{")][-1]
         for row in json.loads(line)["embed"]:
-            tract[(row["size"], row["threads"])] = row["ms_per_object"]
-    print(f"onnxruntime {ort.__version__}: ms per object (six images in one batch)")
-    print("size threads  onnxruntime  tract  tract/ort")
+            tract[(row["size"], 1)] = (row["infer_1t_cpu_ms"], row["infer_1t_wall_ms"])
+            tract[(row["size"], 2)] = (row["infer_2t_cpu_ms"], row["infer_2t_wall_ms"])
+    print(f"onnxruntime {ort.__version__}: ms per object (six images in one batch), inference only")
+    print("size threads  ort CPU  ort wall  tract CPU  tract wall  tract/ort (CPU, 1 thread | wall, 2)")
     for size in [int(s) for s in args.sizes.split(",")]:
         for threads in (1, 2):
-            ms = per_object_ms(args.model, size, threads, args.objects)
-            t = tract.get((size, threads))
-            extra = f"{t:6.2f}  {t / ms:8.2f}" if t is not None else ""
-            print(f"{size:4} {threads:7} {ms:12.2f}  {extra}")
+            cpu, wall = per_object_ms(args.model, size, threads, args.objects)
+            line = f"{size:4} {threads:7} {cpu:8.2f} {wall:9.2f}"
+            if (size, threads) in tract:
+                t_cpu, t_wall = tract[(size, threads)]
+                ratio = t_cpu / cpu if threads == 1 else t_wall / wall
+                line += f" {t_cpu:10.2f} {t_wall:11.2f} {ratio:9.2f}"
+            print(line)
 
 
 if __name__ == "__main__":
