@@ -1,4 +1,4 @@
-//! `lense embed FILE --model CONFIG [--resolution N] [--pooling concat|max|avg]`: prints the
+//! `lense embed FILE --model CONFIG [--resolution N] [--pooling avg|max|concat]`: prints the
 //! deep representation ([`lense::deep::DeepRepresentation`]) of one object as one line of
 //! numbers.
 
@@ -64,7 +64,7 @@ pub struct Args {
     #[arg(long)]
     pub model: PathBuf,
     /// How the six view embeddings are combined.
-    #[arg(long, value_enum, default_value = "concat")]
+    #[arg(long, value_enum, default_value_t)]
     pub pooling: Pooling,
     /// Override the model's input size (pixels per side).
     #[arg(long)]

@@ -414,10 +414,10 @@ mod tests {
             (d.pooling, d.view_order),
             (Pooling::Max, Some(ViewOrder::Entropy))
         );
-        let d = parse(&["--pooling", "avg", "--view-order", "axes"]).unwrap();
+        let d = parse(&["--pooling", "concat", "--view-order", "axes"]).unwrap();
         assert_eq!(
             (d.pooling, d.view_order),
-            (Pooling::Avg, Some(ViewOrder::Axes))
+            (Pooling::Concat, Some(ViewOrder::Axes))
         );
         assert!(parse(&["--pooling", "sum"]).is_err());
         assert!(parse(&["--view-order", "variance"]).is_err());

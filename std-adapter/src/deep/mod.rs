@@ -6,9 +6,9 @@
 //! `scripts/setup-model.sh` as `models/efficientnet_lite0.toml` (spec `cnn_model.md`); any
 //! other ONNX image model works through its own [`ModelConfig`].
 //!
-//! Pooling: the paper concatenates the embeddings ([`Pooling::Concat`], the default for now);
-//! the OrthographicNet code pools element-wise with max or average. The default is to be
-//! re-chosen by the restaurant-set evaluation. Concatenation puts the three grey and the three
+//! Pooling: the paper concatenates the embeddings ([`Pooling::Concat`]); the OrthographicNet
+//! code pools element-wise with max or average. The default, average, is the one that scored
+//! best on the Restaurant set ([`Pooling`]). Concatenation puts the three grey and the three
 //! RGB embeddings each in a [`ViewOrder`] (GOOD's entropy order by default, spec
 //! `protocol.md` §4.4).
 
@@ -87,14 +87,19 @@ pub enum DeepError {
 }
 
 /// How the six image embeddings of an object become one vector.
+///
+/// The default, [`Pooling::Avg`], scored best in 10-fold k-NN on the Restaurant set (1 200
+/// views, EfficientNet-Lite0): ACA 0.9150 against 0.9108 for concatenation and 0.9092 for
+/// max with the Motyka distance, and at least as well as either with cosine and Euclidean
+/// (REPRODUCTION.md, "Pooling of the six view embeddings"), on a vector 6 × shorter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Pooling {
     /// Concatenation in view order (the paper): 6 × the model dimension.
-    #[default]
     Concat,
     /// Element-wise maximum (OrthographicNet code).
     Max,
     /// Element-wise average (OrthographicNet code).
+    #[default]
     Avg,
 }
 
@@ -332,6 +337,11 @@ mod tests {
         let mut avg = [0.0; 2];
         Pooling::Avg.pool(&e, 2, &mut avg);
         assert_eq!(avg, [4.0 / 3.0, -4.0 / 3.0]);
+        assert_eq!(
+            Pooling::default(),
+            Pooling::Avg,
+            "the measured best (REPRODUCTION.md)"
+        );
         assert_eq!(
             (Pooling::Concat.len(1280), Pooling::Max.len(1280)),
             (7680, 1280)
