@@ -18,20 +18,22 @@ import numpy as np
 import onnxruntime as ort
 
 
-def per_object_ms(path, size, threads, objects):
-    """(CPU ms, wall ms) per object of `objects` batches of six size x size images."""
+def per_object_ms(path, size, threads, objects, batch):
+    """(CPU ms, wall ms) per object (six images) over runs of `batch` size x size images."""
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = threads
     opts.inter_op_num_threads = 1
     sess = ort.InferenceSession(path, opts, providers=["CPUExecutionProvider"])
     rng = np.random.default_rng(0)
-    x = (rng.integers(0, 256, (6, 3, size, size)).astype(np.float32) - 127.0) / 128.0
+    x = (rng.integers(0, 256, (batch, 3, size, size)).astype(np.float32) - 127.0) / 128.0
     sess.run(["features"], {"input": x})
+    runs = max(1, objects * 6 // batch)
     cpu, wall = time.process_time(), time.perf_counter()
-    for _ in range(objects):
+    for _ in range(runs):
         sess.run(["features"], {"input": x})
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
-    return cpu * 1e3 / objects, wall * 1e3 / objects
+    per_object = 6 / (runs * batch)
+    return cpu * 1e3 * per_object, wall * 1e3 * per_object
 
 
 def main():
@@ -39,6 +41,7 @@ def main():
     ap.add_argument("model")
     ap.add_argument("--sizes", default="100,224")
     ap.add_argument("--objects", type=int, default=40)
+    ap.add_argument("--batch", type=int, default=6, help="images per run (6 = one object)")
     ap.add_argument("--tract", help="JSON line printed by lense bench-deep --json")
     args = ap.parse_args()
     tract = {}
@@ -48,11 +51,11 @@ def main():
         for row in json.loads(line)["embed"]:
             tract[(row["size"], 1)] = (row["infer_1t_cpu_ms"], row["infer_1t_wall_ms"])
             tract[(row["size"], 2)] = (row["infer_2t_cpu_ms"], row["infer_2t_wall_ms"])
-    print(f"onnxruntime {ort.__version__}: ms per object (six images in one batch), inference only")
+    print(f"onnxruntime {ort.__version__}: ms per object (six images), {args.batch} images per run, inference only")
     print("size threads  ort CPU  ort wall  tract CPU  tract wall  tract/ort (CPU, 1 thread | wall, 2)")
     for size in [int(s) for s in args.sizes.split(",")]:
         for threads in (1, 2):
-            cpu, wall = per_object_ms(args.model, size, threads, args.objects)
+            cpu, wall = per_object_ms(args.model, size, threads, args.objects, args.batch)
             line = f"{size:4} {threads:7} {cpu:8.2f} {wall:9.2f}"
             if (size, threads) in tract:
                 t_cpu, t_wall = tract[(size, threads)]

@@ -5,8 +5,8 @@
 //!   statistics ([`lense::core::views::projection_stats`]);
 //! * preprocessing an object's six images into the model's input tensor (resize, channel
 //!   order, normalisation), at each input size;
-//! * inference alone on those tensors, one batch of six images per object: on one thread, and
-//!   with two objects at a time on two threads;
+//! * inference alone on those tensors, in batches of `--batch` images (default six, one
+//!   object's): on one thread, and with two batches at a time on two threads;
 //! * the whole pipeline ([`DeepRepresentation::describe_batch`], two threads across objects).
 //!
 //! CPU times are what this thread (one thread) or this process (two threads) used, so they
@@ -38,6 +38,10 @@ pub struct Args {
     /// Objects embedded per measurement (the files, cycled).
     #[arg(long, default_value_t = 40)]
     pub objects: usize,
+    /// Images per inference for the inference-alone times (6 = one object's views, as the
+    /// deep representation runs them).
+    #[arg(long, default_value_t = lense::deep::IMAGES_PER_OBJECT)]
+    pub batch: usize,
     /// Renders per file for the rendering time.
     #[arg(long, default_value_t = 200)]
     pub renders: usize,
@@ -132,13 +136,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.input_size = size;
         let model = Arc::new(Model::load(config)?);
         let (tensors, _, prep_cpu) = timed(false, || {
-            objects
-                .iter()
-                .map(|c| model.input_tensor(&RenderedViews::render(c, &params)?.images()))
+            let mut images = Vec::new();
+            for c in &objects {
+                images.extend(RenderedViews::render(c, &params)?.images());
+            }
+            images
+                .chunks(args.batch.max(1))
+                .map(|batch| model.input_tensor(batch))
                 .collect::<Result<Vec<Tensor>, _>>()
         });
         let tensors = tensors?;
-        // Warm-up: optimises the batch-6 plan once.
+        // Warm-up: optimises the plan of the batch size once.
         if let Some(t) = tensors.first() {
             model.run_tensor(Head::Features, t.clone())?;
         }
@@ -179,9 +187,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "  {size:>42} {:>15.2} {:>23.2} ({:.2}) {:>15.2} ({:.2}) {:>24.2}",
             row[0], row[1], row[2], row[3], row[4], row[5]
         );
-        embed_rows.push(serde_json::json!({"size": size, "objects": objects.len(),
+        embed_rows.push(
+            serde_json::json!({"size": size, "objects": objects.len(), "batch": args.batch,
             "preprocess_cpu_ms": row[0], "infer_1t_cpu_ms": row[1], "infer_1t_wall_ms": row[2],
-            "infer_2t_wall_ms": row[3], "infer_2t_cpu_ms": row[4], "pipeline_2t_wall_ms": row[5]}));
+            "infer_2t_wall_ms": row[3], "infer_2t_cpu_ms": row[4], "pipeline_2t_wall_ms": row[5]}),
+        );
     }
     if args.json {
         println!(
