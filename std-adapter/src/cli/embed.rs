@@ -1,9 +1,9 @@
-//! `lense embed FILE --model CONFIG [--resolution N] [--pooling concat|max|avg]`: prints the
+//! `lense embed FILE --model CONFIG [--resolution N] [--pooling avg|max|concat]`: prints the
 //! deep representation ([`lense::deep::DeepRepresentation`]) of one object as one line of
 //! numbers.
 
 use anyhow::Context;
-use lense::core::views::{DEFAULT_RESOLUTION, Fill, Shading, ViewParams};
+use lense::core::views::{DEFAULT_RESOLUTION, Fill, Shading, ViewOrder, ViewParams};
 use lense::deep::{DeepRepresentation, EmbeddingCache, Pooling};
 use std::path::PathBuf;
 
@@ -28,6 +28,11 @@ pub struct ViewArgs {
     /// Splat radius in pixels (default: from the point spacing).
     #[arg(long)]
     pub splat: Option<u8>,
+    /// Concatenation order of the views: `axes` (YoZ, XoZ, XoY), or GOOD's order by
+    /// `occupancy` (the lab's OrthographicNet code) or Shannon `entropy` (spec protocol.md
+    /// §4.4) [default: occupancy].
+    #[arg(long, value_parser = lense::deep::parse_view_order)]
+    pub view_order: Option<ViewOrder>,
 }
 
 impl ViewArgs {
@@ -43,6 +48,11 @@ impl ViewArgs {
             ..ViewParams::default()
         }
     }
+
+    /// The view order (default [`ViewOrder::default`]).
+    pub fn order(&self) -> ViewOrder {
+        self.view_order.unwrap_or_default()
+    }
 }
 
 /// Arguments of `lense embed`.
@@ -54,7 +64,7 @@ pub struct Args {
     #[arg(long)]
     pub model: PathBuf,
     /// How the six view embeddings are combined.
-    #[arg(long, value_enum, default_value = "concat")]
+    #[arg(long, value_enum, default_value_t)]
     pub pooling: Pooling,
     /// Override the model's input size (pixels per side).
     #[arg(long)]
@@ -77,7 +87,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.input_size = size;
     }
     let model = std::sync::Arc::new(lense::deep::Model::load(config)?);
-    let mut deep = DeepRepresentation::new(model, args.view.params(), args.pooling);
+    let mut deep = DeepRepresentation::new(model, args.view.params(), args.pooling)
+        .with_order(args.view.order());
     if let Some(dir) = &args.cache {
         deep = deep.with_cache(EmbeddingCache::open(dir)?);
     }
