@@ -133,7 +133,7 @@ fn offline_writes_accuracies_sweep_and_robustness() {
         "--category-subsets",
         "2,3",
         "--classifiers",
-        "knn,gnb",
+        "knn,gnb,qda,mlp",
         "--noise",
         "1,5",
         "--downsample",
@@ -164,6 +164,29 @@ fn offline_writes_accuracies_sweep_and_robustness() {
         m["aca"]
     );
     assert_eq!(json["distance_sweep"].as_array().unwrap().len(), 20);
+    let cells = json["classifiers"].as_array().unwrap();
+    let names: Vec<&str> = cells
+        .iter()
+        .map(|c| c["classifier"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "knn",
+            "gaussian_nb",
+            "qda",
+            "mlp",
+            "knn",
+            "gaussian_nb",
+            "qda",
+            "mlp"
+        ],
+        "every classifier on good, then on esf"
+    );
+    for c in cells {
+        let aca = c["aca"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&aca), "{c}");
+    }
     assert_eq!(
         json["noise"][0]["points"].as_array().unwrap().len(),
         3,

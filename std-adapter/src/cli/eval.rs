@@ -96,9 +96,9 @@ struct OfflineArgs {
     /// Also run on random subsets of this many categories (e.g. 5,10,15,20).
     #[arg(long, value_delimiter = ',')]
     category_subsets: Vec<usize>,
-    /// Also compare classifiers on every representation of the methods (knn, gnb, dt, svm,
-    /// logreg; default all).
-    #[arg(long, num_args = 0..=1, default_missing_value = "knn,gnb,dt,svm,logreg")]
+    /// Also compare classifiers on every representation of the methods (knn, gnb, dt, qda,
+    /// mlp, svm, logreg; default the paper's six).
+    #[arg(long, num_args = 0..=1, default_missing_value = "knn,gnb,dt,qda,mlp,svm")]
     classifiers: Option<String>,
     /// Also test on views with Gaussian noise of these σ, in mm (e.g. 1,2,3,...,10).
     #[arg(long, value_delimiter = ',')]

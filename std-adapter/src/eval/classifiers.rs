@@ -1,16 +1,37 @@
-//! The classifier comparison of paper Table 1 (§4.3.1): k-NN against other classifiers with
-//! their library defaults, each on one representation, in the same stratified k-fold.
+//! The classifier comparison of paper Table 1 (§4.3.1): k-NN against Gaussian naive Bayes, a
+//! decision tree, QDA, an MLP and an SVM, each with its library defaults (the paper used
+//! scikit-learn's), each on one representation, in the same stratified k-fold.
 //!
 //! k-NN is the core's learner driven through the [`Agent`](lense_core::agent::Agent) (see
-//! [`super::offline`]). The others come from maintained Rust machine-learning crates:
-//! Gaussian naive Bayes from `linfa-bayes` (it has scikit-learn's variance smoothing, without
-//! which descriptor bins that are constant within a category make the likelihood NaN;
-//! smartcore's GNB has none), a CART decision tree from `smartcore`, and an RBF support vector
-//! machine from `linfa-svm`, one-vs-all (smartcore's SVC truncates every sample to as many
-//! features as there are samples, which breaks on 640-d ESF). No maintained Rust crate offers QDA or an MLP (neither smartcore nor linfa), so:
-//! *QDA* is not run — its closest relative, a Gaussian classifier with per-class diagonal
-//! covariances, is exactly the GNB row; *MLP* is replaced by smartcore's multinomial logistic
-//! regression, a perceptron without hidden layer trained on the softmax loss.
+//! [`super::offline`]). The others come from Rust machine-learning crates, none hand-written:
+//!
+//! * *GNB*: `linfa-bayes` (it has scikit-learn's variance smoothing, without which descriptor
+//!   bins that are constant within a category make the likelihood NaN; smartcore's GNB has
+//!   none).
+//! * *DT*: `smartcore`'s CART tree (Gini, unlimited depth).
+//! * *QDA*: `anofox-ml-discriminant` (per-class full covariance, Cholesky log-determinant).
+//!   With 54 training views per category in 75–640 dimensions every class covariance is
+//!   singular (rank ≤ 53), so the crate's ridge `Σₖ + λI` is required; we use
+//!   λ = [`QDA_REG_PARAM`] · tr(Σ)/d, Σ the covariance of the whole training fold, i.e. a
+//!   shrinkage toward the identity scaled to the data (scikit-learn's `reg_param` is the same
+//!   idea on an absolute scale; its default 0 leaves the covariances singular, which is why the
+//!   paper's QDA row is low). The crate keeps d × d matrices per class, so QDA refuses
+//!   representations where they would exceed [`QDA_MAX_BYTES`] (the 7 680-d deep one).
+//! * *MLP*: `anofox-ml-neural-networks`' `MlpClassifier`, whose defaults are scikit-learn's
+//!   `MLPClassifier`'s: one hidden layer of 100 ReLU units, softmax output, Adam with learning
+//!   rate 10⁻³, mini-batches of 200, L2 penalty α = 10⁻⁴, at most 200 epochs, stopping when the
+//!   epoch loss changes by less than 10⁻⁴.
+//! * *SVM*: `linfa-svm`, one RBF machine per category against the rest, γ = 1 / (d · var(X))
+//!   as scikit-learn's `gamma="scale"`, C = 1 (smartcore's SVC truncates every sample to as
+//!   many features as there are samples, which breaks on 640-d ESF).
+//! * *logreg*: `smartcore`'s multinomial logistic regression, kept as an extra row (a
+//!   perceptron without hidden layer).
+//!
+//! Crate choice (December 2026): `ferrolearn` ports scikit-learn's QDA and MLP line by line
+//! but its core forces an OpenBLAS source build; `sklears` pulls tokio and the scirs2 stack;
+//! `candle-nn` (≥ 0.10) pulls `tokenizers` and would leave the MLP's training loop to us;
+//! linfa and smartcore have neither QDA nor an MLP. The two anofox-ml crates are MIT/Apache,
+//! mirror scikit-learn's estimators and add only `faer` to the tree.
 
 use super::{
     EvalError, FeatureSet,
@@ -39,19 +60,27 @@ pub enum Classifier {
     GaussianNb,
     /// smartcore CART decision tree (Gini, unlimited depth).
     DecisionTree,
+    /// anofox-ml-discriminant QDA, ridge λ = [`QDA_REG_PARAM`] · tr(Σ)/d.
+    Qda,
+    /// anofox-ml-neural-networks MLP with scikit-learn's `MLPClassifier` defaults (one
+    /// hidden layer of 100 ReLU units, Adam).
+    Mlp,
     /// linfa-svm one-vs-all SVM, RBF kernel with γ = 1 / (d · var(X)) as scikit-learn's
     /// default, C = 1.
     Svm,
-    /// smartcore multinomial logistic regression, standing in for the paper's MLP.
+    /// smartcore multinomial logistic regression (not in the paper; an MLP without hidden
+    /// layer).
     LogisticRegression,
 }
 
 impl Classifier {
-    /// Every classifier, k-NN first.
-    pub const ALL: [Classifier; 5] = [
+    /// Every classifier, k-NN first, then the paper's order.
+    pub const ALL: [Classifier; 7] = [
         Classifier::Knn,
         Classifier::GaussianNb,
         Classifier::DecisionTree,
+        Classifier::Qda,
+        Classifier::Mlp,
         Classifier::Svm,
         Classifier::LogisticRegression,
     ];
@@ -62,6 +91,8 @@ impl Classifier {
             Classifier::Knn => "knn",
             Classifier::GaussianNb => "gnb",
             Classifier::DecisionTree => "dt",
+            Classifier::Qda => "qda",
+            Classifier::Mlp => "mlp",
             Classifier::Svm => "svm",
             Classifier::LogisticRegression => "logreg",
         }
@@ -76,7 +107,7 @@ impl FromStr for Classifier {
             .find(|c| c.name() == s)
             .ok_or_else(|| EvalError::BadMethod {
                 spec: s.to_string(),
-                reason: "classifiers are knn, gnb, dt, svm, logreg".into(),
+                reason: "classifiers are knn, gnb, dt, qda, mlp, svm, logreg".into(),
             })
     }
 }
@@ -205,7 +236,14 @@ fn cross_validate(
     Ok((confusion, seconds))
 }
 
-/// Trains `classifier` with smartcore's defaults on (`x`, `y`) and predicts `test`.
+/// QDA's shrinkage: the ridge added to every class covariance, as a fraction of the mean
+/// per-feature variance of the training fold (see the module documentation).
+pub const QDA_REG_PARAM: f64 = 1e-2;
+
+/// QDA keeps one d × d covariance per category; above this many bytes in total it refuses.
+pub const QDA_MAX_BYTES: usize = 1 << 30;
+
+/// Trains `classifier` with its library's defaults on (`x`, `y`) and predicts `test`.
 fn fit_predict(
     classifier: Classifier,
     x: &[Vec<f64>],
@@ -213,27 +251,97 @@ fn fit_predict(
     test: &[Vec<f64>],
 ) -> Result<Vec<u32>, String> {
     let err = |e: smartcore::error::Failed| e.to_string();
-    let xm = DenseMatrix::from_2d_vec(&x.to_vec()).map_err(err)?;
-    let tm = DenseMatrix::from_2d_vec(&test.to_vec()).map_err(err)?;
-    let y = y.to_vec();
+    let smartcore_input = || -> Result<_, String> {
+        let xm = DenseMatrix::from_2d_vec(&x.to_vec()).map_err(err)?;
+        let tm = DenseMatrix::from_2d_vec(&test.to_vec()).map_err(err)?;
+        Ok((xm, tm))
+    };
     match classifier {
         Classifier::Knn => Err("k-NN runs through the agent".into()),
-        Classifier::GaussianNb => gaussian_nb(x, &y, test),
+        Classifier::GaussianNb => gaussian_nb(x, y, test),
         Classifier::DecisionTree => {
+            let (xm, tm) = smartcore_input()?;
             let params = DecisionTreeClassifierParameters {
                 seed: Some(0),
                 ..Default::default()
             };
-            let model = DecisionTreeClassifier::fit(&xm, &y, params).map_err(err)?;
+            let model = DecisionTreeClassifier::fit(&xm, &y.to_vec(), params).map_err(err)?;
             model.predict(&tm).map_err(err)
+        }
+        Classifier::Qda => qda(x, y, test),
+        Classifier::Mlp => {
+            let model = anofox_ml_neural_networks::MlpClassifier::default();
+            anofox(&model, x, y, test)
         }
         Classifier::LogisticRegression => {
+            let (xm, tm) = smartcore_input()?;
             let params = LogisticRegressionParameters::default();
-            let model = LogisticRegression::fit(&xm, &y, params).map_err(err)?;
+            let model = LogisticRegression::fit(&xm, &y.to_vec(), params).map_err(err)?;
             model.predict(&tm).map_err(err)
         }
-        Classifier::Svm => svm(x, &y, test),
+        Classifier::Svm => svm(x, y, test),
     }
+}
+
+/// anofox-ml-discriminant QDA with the ridge λ = [`QDA_REG_PARAM`] · tr(Σ)/d.
+fn qda(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String> {
+    let d = x.first().map_or(0, Vec::len);
+    let mut classes = y.to_vec();
+    classes.sort_unstable();
+    classes.dedup();
+    let bytes = classes
+        .len()
+        .saturating_mul(d)
+        .saturating_mul(d)
+        .saturating_mul(size_of::<f64>());
+    if bytes > QDA_MAX_BYTES {
+        return Err(format!(
+            "{} class covariances of {d} × {d} need {} MiB (limit {} MiB)",
+            classes.len(),
+            bytes >> 20,
+            QDA_MAX_BYTES >> 20
+        ));
+    }
+    let model = anofox_ml_discriminant::QuadraticDiscriminantAnalysis::new()
+        .with_reg(QDA_REG_PARAM * mean_variance(x));
+    anofox(&model, x, y, test)
+}
+
+/// Fits an anofox-ml estimator (labels as `f64`, its convention) and predicts `test`.
+fn anofox<M>(model: &M, x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String>
+where
+    M: anofox_ml_core::Fit<f64>,
+    M::Fitted: anofox_ml_core::Predict<f64>,
+{
+    use anofox_ml_core::Predict;
+    let labels = ndarray::Array1::from_iter(y.iter().map(|&c| f64::from(c)));
+    let fitted = model.fit(&matrix(x)?, &labels).map_err(|e| e.to_string())?;
+    let predicted = fitted.predict(&matrix(test)?).map_err(|e| e.to_string())?;
+    predicted
+        .iter()
+        .map(|&p| {
+            y.iter()
+                .copied()
+                .find(|&c| f64::from(c) == p)
+                .ok_or_else(|| format!("predicted {p}, which is no training label"))
+        })
+        .collect()
+}
+
+/// Mean over features of the per-feature variance of `x` (tr(Σ)/d).
+fn mean_variance(x: &[Vec<f64>]) -> f64 {
+    let d = x.first().map_or(0, Vec::len);
+    if d == 0 {
+        return 0.0;
+    }
+    let total: f64 = (0..d)
+        .map(|j| {
+            let column: Vec<f64> = x.iter().filter_map(|row| row.get(j).copied()).collect();
+            let (_, std) = super::metrics::mean_std(&column);
+            std * std
+        })
+        .sum();
+    total / d as f64
 }
 
 fn matrix(rows: &[Vec<f64>]) -> Result<ndarray::Array2<f64>, String> {
@@ -319,12 +427,7 @@ mod tests {
             }
         }
         let test = vec![point(2, 0.015), point(0, 0.005), point(1, 0.025)];
-        for c in [
-            Classifier::GaussianNb,
-            Classifier::DecisionTree,
-            Classifier::Svm,
-            Classifier::LogisticRegression,
-        ] {
+        for c in Classifier::ALL.into_iter().skip(1) {
             assert_eq!(
                 fit_predict(c, &x, &y, &test).unwrap(),
                 vec![2, 0, 1],
@@ -332,7 +435,32 @@ mod tests {
             );
         }
         assert!(fit_predict(Classifier::Knn, &x, &y, &test).is_err());
-        assert_eq!("svm".parse::<Classifier>().unwrap(), Classifier::Svm);
-        assert!("qda".parse::<Classifier>().is_err());
+        for c in Classifier::ALL {
+            assert_eq!(c.name().parse::<Classifier>().unwrap(), c);
+        }
+        assert!("lda".parse::<Classifier>().is_err());
+    }
+
+    /// The labels need not be 0..k: every library gets them as given and must hand them back.
+    #[test]
+    fn labels_come_back_as_given() {
+        let x: Vec<Vec<f64>> = (0..8)
+            .map(|i| vec![f64::from(i / 4) * 10.0 + f64::from(i % 4) * 0.1, 1.0])
+            .collect();
+        let y = [7, 7, 7, 7, 3, 3, 3, 3];
+        let test = vec![vec![10.05, 1.0], vec![0.05, 1.0]];
+        for c in [Classifier::Qda, Classifier::Mlp] {
+            assert_eq!(fit_predict(c, &x, &y, &test).unwrap(), vec![3, 7], "{c:?}");
+        }
+    }
+
+    /// QDA's ridge is relative to the data, and it refuses covariances beyond its memory cap.
+    #[test]
+    fn qda_ridge_and_memory_cap() {
+        assert!((mean_variance(&[vec![0.0, 10.0], vec![2.0, 10.0]]) - 0.5).abs() < 1e-12);
+        let d = ((QDA_MAX_BYTES / 16) as f64).sqrt() as usize + 1;
+        let wide = vec![vec![0.0; d], vec![1.0; d]];
+        let message = qda(&wide, &[0, 1], &wide[..1]).unwrap_err();
+        assert!(message.contains("MiB"), "{message}");
     }
 }

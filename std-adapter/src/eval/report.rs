@@ -311,6 +311,23 @@ fn mean_by_key(pairs: impl Iterator<Item = (usize, f64)>) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// One row per classifier-comparison cell (classifier, representation, ACA, instance
+/// accuracy, seconds with `seconds_decimals` decimals), for the text table and the CSV alike.
+fn classifier_rows(results: &[ClassifierResult], seconds_decimals: usize) -> Vec<Vec<String>> {
+    results
+        .iter()
+        .map(|c| {
+            vec![
+                c.classifier.name().into(),
+                c.representation.clone(),
+                f(c.aca),
+                f(c.instance_accuracy),
+                format!("{:.*}", seconds_decimals, c.seconds),
+            ]
+        })
+        .collect()
+}
+
 /// Everything `eval offline` measured; the optional experiments stay empty when not asked.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct OfflineReport {
@@ -373,19 +390,7 @@ impl OfflineReport {
             );
         }
         if !self.classifiers.is_empty() {
-            let rows: Vec<Vec<String>> = self
-                .classifiers
-                .iter()
-                .map(|c| {
-                    vec![
-                        c.classifier.name().into(),
-                        c.representation.clone(),
-                        f(c.aca),
-                        f(c.instance_accuracy),
-                        format!("{:.3}", c.seconds),
-                    ]
-                })
-                .collect();
+            let rows = classifier_rows(&self.classifiers, 3);
             out += &format!(
                 "\nClassifiers\n{}",
                 table(
@@ -486,19 +491,7 @@ impl OfflineReport {
             self.write_scalability(dir)?;
         }
         if !self.classifiers.is_empty() {
-            let rows: Vec<Vec<String>> = self
-                .classifiers
-                .iter()
-                .map(|c| {
-                    vec![
-                        c.classifier.name().into(),
-                        c.representation.clone(),
-                        f(c.aca),
-                        f(c.instance_accuracy),
-                        format!("{:.4}", c.seconds),
-                    ]
-                })
-                .collect();
+            let rows = classifier_rows(&self.classifiers, 4);
             write_csv(
                 &dir.join("classifiers.csv"),
                 &[
@@ -684,5 +677,28 @@ mod tests {
             slug("ensemble:esf:motyka:3+good"),
             "ensemble_esf_motyka_3_good"
         );
+    }
+
+    #[test]
+    fn classifier_rows_serve_table_and_csv() {
+        let cell = ClassifierResult {
+            classifier: crate::eval::classifiers::Classifier::Qda,
+            representation: "esf".into(),
+            aca: 0.5,
+            instance_accuracy: 0.25,
+            seconds: 1.23456,
+        };
+        let report = OfflineReport {
+            classifiers: vec![cell.clone()],
+            ..OfflineReport::default()
+        };
+        assert_eq!(classifier_rows(&[cell.clone()], 3)[0][4], "1.235");
+        assert!(report.tables().contains("qda"), "{}", report.tables());
+        let dir = tempfile::tempdir().unwrap();
+        report.write(dir.path()).unwrap();
+        let csv = std::fs::read_to_string(dir.path().join("classifiers.csv")).unwrap();
+        let fields = classifier_rows(&[cell], 4).remove(0);
+        assert_eq!(fields[4], "1.2346");
+        assert!(csv.ends_with(&format!("{}\n", fields.join(","))), "{csv}");
     }
 }
