@@ -692,7 +692,10 @@ mod tests {
             classifiers: vec![cell.clone()],
             ..OfflineReport::default()
         };
-        assert_eq!(classifier_rows(&[cell.clone()], 3)[0][4], "1.235");
+        assert_eq!(
+            classifier_rows(std::slice::from_ref(&cell), 3)[0][4],
+            "1.235"
+        );
         assert!(report.tables().contains("qda"), "{}", report.tables());
         let dir = tempfile::tempdir().unwrap();
         report.write(dir.path()).unwrap();
