@@ -143,7 +143,7 @@ fn sweep_subsets_classifiers_and_report() {
         &bar,
     )
     .unwrap();
-    assert_eq!(table.len(), 5);
+    assert_eq!(table.len(), Classifier::ALL.len());
     for row in &table {
         assert!(
             row.aca > 0.9,
