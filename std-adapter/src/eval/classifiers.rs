@@ -244,12 +244,19 @@ pub const QDA_REG_PARAM: f64 = 1e-2;
 pub const QDA_MAX_BYTES: usize = 1 << 30;
 
 /// Trains `classifier` with its library's defaults on (`x`, `y`) and predicts `test`.
+/// Non-finite feature values are refused first: some of the libraries compare floats with
+/// `partial_cmp(..).unwrap()` and would panic on a NaN.
 fn fit_predict(
     classifier: Classifier,
     x: &[Vec<f64>],
     y: &[u32],
     test: &[Vec<f64>],
 ) -> Result<Vec<u32>, String> {
+    for (what, rows) in [("training", x), ("test", test)] {
+        if let Some(row) = rows.iter().position(|r| r.iter().any(|v| !v.is_finite())) {
+            return Err(format!("{what} view {row} has a non-finite feature value"));
+        }
+    }
     let err = |e: smartcore::error::Failed| e.to_string();
     let smartcore_input = || -> Result<_, String> {
         let xm = DenseMatrix::from_2d_vec(&x.to_vec()).map_err(err)?;
@@ -442,6 +449,18 @@ mod tests {
     }
 
     /// The labels need not be 0..k: every library gets them as given and must hand them back.
+    #[test]
+    fn non_finite_features_are_refused_not_passed_on() {
+        let x = vec![vec![0.0, 1.0], vec![1.0, 0.0]];
+        let bad = vec![vec![0.0, f64::NAN]];
+        for c in [Classifier::Mlp, Classifier::Qda, Classifier::Svm] {
+            let e = fit_predict(c, &x, &[0, 1], &bad).unwrap_err();
+            assert!(e.contains("test view 0"), "{e}");
+            let e = fit_predict(c, &bad, &[0], &x).unwrap_err();
+            assert!(e.contains("training view 0"), "{e}");
+        }
+    }
+
     #[test]
     fn labels_come_back_as_given() {
         let x: Vec<Vec<f64>> = (0..8)
