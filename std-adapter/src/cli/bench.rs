@@ -161,9 +161,7 @@ fn surface_stages(cloud: Cloud<'_>) -> Vec<Stage<'_>> {
             name: "vfh",
             peer: Some("vfh"),
             run: Box::new(move || {
-                let n = vfh_normals
-                    .as_ref()
-                    .map_err(|e| anyhow::anyhow!("normals: {e}"))?;
+                let n = estimated_normals(&vfh_normals)?;
                 vfh::describe(&cloud, n, &vfh::VfhParams::default(), &mut vfh_out)?;
                 Ok(())
             }),
@@ -172,9 +170,7 @@ fn surface_stages(cloud: Cloud<'_>) -> Vec<Stage<'_>> {
             name: "grsd",
             peer: Some("grsd"),
             run: Box::new(move || {
-                let n = grsd_normals
-                    .as_ref()
-                    .map_err(|e| anyhow::anyhow!("normals: {e}"))?;
+                let n = estimated_normals(&grsd_normals)?;
                 let params = grsd::GrsdParams::default();
                 grsd::describe(
                     &cloud,
@@ -191,9 +187,7 @@ fn surface_stages(cloud: Cloud<'_>) -> Vec<Stage<'_>> {
             name: "grsd-stock",
             peer: Some("grsd"),
             run: Box::new(move || {
-                let n = stock_normals
-                    .as_ref()
-                    .map_err(|e| anyhow::anyhow!("normals: {e}"))?;
+                let n = estimated_normals(&stock_normals)?;
                 let params = grsd::GrsdParams::default();
                 // The FLANN kd-tree is built inside, per call, as PCL builds its own.
                 lense::surface::grsd_ordered(&cloud, n, &params, grsd::NeighbourOrder::PclStock)?;
@@ -201,6 +195,13 @@ fn surface_stages(cloud: Cloud<'_>) -> Vec<Stage<'_>> {
             }),
         },
     ]
+}
+
+/// The normals the surface stages share, or why they could not be estimated.
+fn estimated_normals<E: std::fmt::Display>(
+    r: &Result<Vec<Normal>, E>,
+) -> anyhow::Result<&[Normal]> {
+    r.as_deref().map_err(|e| anyhow::anyhow!("normals: {e}"))
 }
 
 /// Per-call times in milliseconds.
