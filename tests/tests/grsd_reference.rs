@@ -21,13 +21,13 @@ fn grsd(id: &str, normals: Option<f64>, radius: f64, order: NeighbourOrder) -> V
         .to_vec()
 }
 
-#[test]
-#[ignore = "needs ../shared"]
-fn grsd_with_pcl_normals_equals_grsd_sorted() {
+/// Our GRSD (normals from PCL when `normal_radius_m` is `None`, else ours at that radius;
+/// GRSD radius 0.05 m) equals the harness line `line` on every fixture.
+fn every_cloud_equals(normal_radius_m: Option<f64>, order: NeighbourOrder, line: &str) {
     for id in CLOUDS {
         assert_eq!(
-            grsd(id, None, 0.05, NeighbourOrder::NearestFirst),
-            harness(id, "defaults", "GRSD_SORTED"),
+            grsd(id, normal_radius_m, 0.05, order),
+            harness(id, "defaults", line),
             "{id}"
         );
     }
@@ -35,14 +35,14 @@ fn grsd_with_pcl_normals_equals_grsd_sorted() {
 
 #[test]
 #[ignore = "needs ../shared"]
+fn grsd_with_pcl_normals_equals_grsd_sorted() {
+    every_cloud_equals(None, NeighbourOrder::NearestFirst, "GRSD_SORTED");
+}
+
+#[test]
+#[ignore = "needs ../shared"]
 fn grsd_with_our_normals_equals_grsd_sorted() {
-    for id in CLOUDS {
-        assert_eq!(
-            grsd(id, Some(0.03), 0.05, NeighbourOrder::NearestFirst),
-            harness(id, "defaults", "GRSD_SORTED"),
-            "{id}"
-        );
-    }
+    every_cloud_equals(Some(0.03), NeighbourOrder::NearestFirst, "GRSD_SORTED");
 }
 
 #[test]
@@ -56,25 +56,13 @@ fn bun0_with_pcl_unit_test_settings_equals_grsd_sorted() {
 #[test]
 #[ignore = "needs ../shared"]
 fn stock_order_with_pcl_normals_equals_stock_grsd() {
-    for id in CLOUDS {
-        assert_eq!(
-            grsd(id, None, 0.05, NeighbourOrder::PclStock),
-            harness(id, "defaults", "GRSD"),
-            "{id}"
-        );
-    }
+    every_cloud_equals(None, NeighbourOrder::PclStock, "GRSD");
 }
 
 #[test]
 #[ignore = "needs ../shared"]
 fn stock_order_with_our_normals_equals_stock_grsd() {
-    for id in CLOUDS {
-        assert_eq!(
-            grsd(id, Some(0.03), 0.05, NeighbourOrder::PclStock),
-            harness(id, "defaults", "GRSD"),
-            "{id}"
-        );
-    }
+    every_cloud_equals(Some(0.03), NeighbourOrder::PclStock, "GRSD");
 }
 
 #[test]
