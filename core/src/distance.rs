@@ -262,6 +262,51 @@ mod tests {
         close(SymmetricKl, &P, &Q, 0.25 * 2f32.ln());
     }
 
+    // P = (½, ¼, ¼) against R = (0.2, 0.3, 0.5): not a permutation of P, so the functions
+    // that are not symmetric give different values with the arguments swapped.
+    #[test]
+    fn asymmetric_pair_tells_the_arguments_apart() {
+        const R: [f32; 3] = [0.2, 0.3, 0.5];
+        // P − R = (0.3, −0.05, −0.25).
+        // 0.09/0.2 + 0.0025/0.3 + 0.0625/0.5 = 0.45 + 1/120 + 0.125.
+        close(PearsonChi2, &P, &R, 0.45 + 1.0 / 120.0 + 0.125);
+        // 0.09/0.5 + 0.0025/0.25 + 0.0625/0.25.
+        close(NeymanChi2, &P, &R, 0.44);
+        close(PearsonChi2, &R, &P, 0.44);
+        close(NeymanChi2, &R, &P, 0.45 + 1.0 / 120.0 + 0.125);
+        // Both sum to 1, so no normalisation: Σ p ln(p/r).
+        let kl_pr = 0.5 * 2.5f32.ln() + 0.25 * (5.0f32 / 6.0).ln() + 0.25 * 0.5f32.ln();
+        let kl_rp = 0.2 * 0.4f32.ln() + 0.3 * 1.2f32.ln() + 0.5 * 2f32.ln();
+        close(KlDivergence, &P, &R, kl_pr);
+        close(KlDivergence, &R, &P, kl_rp);
+        close(SymmetricKl, &P, &R, 0.5 * (kl_pr + kl_rp));
+        close(SymmetricKl, &R, &P, 0.5 * (kl_pr + kl_rp));
+        // Σmax = 0.5 + 0.3 + 0.5 over Σ(P+R) = 2.
+        close(Motyka, &P, &R, 0.65);
+        close(Canberra, &P, &R, 0.3 / 0.7 + 0.05 / 0.55 + 0.25 / 0.75);
+        close(
+            ChiSquared,
+            &P,
+            &R,
+            0.09 / 0.7 + 0.0025 / 0.55 + 0.0625 / 0.75,
+        );
+        close(Manhattan, &P, &R, 0.6);
+        close(Gower, &P, &R, 0.2);
+        close(Sorensen, &P, &R, 0.3);
+        // Σ(P−R)² = 0.155; ΣP² = 0.375, ΣR² = 0.38.
+        close(Euclidean, &P, &R, 0.155f32.sqrt());
+        close(Dice, &P, &R, 0.155 / 0.755);
+        // P·R = 0.1 + 0.075 + 0.125 = 0.3.
+        close(Cosine, &P, &R, 1.0 - 0.3 / (0.375f32 * 0.38).sqrt());
+        let bc = 0.1f32.sqrt() + 0.075f32.sqrt() + 0.125f32.sqrt();
+        close(Bhattacharyya, &P, &R, -bc.ln());
+        for d in Distance::ALL {
+            if !matches!(d, PearsonChi2 | NeymanChi2 | KlDivergence) {
+                close(d, &R, &P, d.eval(&P, &R));
+            }
+        }
+    }
+
     #[test]
     fn identical_vectors() {
         for d in Distance::ALL {
