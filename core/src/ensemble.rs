@@ -93,6 +93,14 @@ mod tests {
     }
 
     #[test]
+    fn exact_tie_goes_to_the_label_voted_first() {
+        let v = vote(&[answer(Some(7), 0.3), answer(Some(5), 0.3)]);
+        assert_eq!((v.label, v.votes), (Some(CategoryId(7)), 1));
+        let v = vote(&[answer(Some(5), 0.3), answer(Some(7), 0.3)]);
+        assert_eq!(v.label, Some(CategoryId(5)));
+    }
+
+    #[test]
     fn unknown_members_abstain() {
         let v = vote(&[answer(None, 0.0), answer(Some(4), 0.7)]);
         assert_eq!((v.label, v.votes), (Some(CategoryId(4)), 1));
