@@ -170,6 +170,36 @@ mod tests {
         assert_eq!(t.rows[2][3], 3.0);
     }
 
+    /// The eigenvector signs are Eigen's (see [`crate::eigen`]): pinned here on one cloud so
+    /// that a change of the sign rule fails, and identical on every call.
+    #[test]
+    fn sign_rule_is_pinned_and_deterministic() {
+        let pts = [
+            Point::xyz(0.0, 0.0, 0.0),
+            Point::xyz(0.3, 0.1, 0.0),
+            Point::xyz(0.1, 0.2, 0.05),
+            Point::xyz(-0.2, 0.05, 0.02),
+            Point::xyz(0.05, -0.1, -0.03),
+        ];
+        let f = LocalFrame::of(&cloud_of(&pts)).unwrap();
+        let want = [
+            [0.9671893, 0.2540124, 0.004759036],
+            [-0.24596636, 0.93153447, 0.26785102],
+            [0.06360427, -0.26023322, 0.96344864],
+        ];
+        for (got, want) in f.axes.iter().flatten().zip(want.iter().flatten()) {
+            assert!((got - want).abs() < 1e-6, "{:?}", f.axes);
+        }
+        let again = LocalFrame::of(&cloud_of(&pts)).unwrap();
+        assert_eq!(
+            f.axes.map(|a| a.map(f32::to_bits)),
+            again.axes.map(|a| a.map(f32::to_bits))
+        );
+        // The same points, copied elsewhere in memory: the same frame, bit for bit.
+        let copy = pts;
+        assert_eq!(LocalFrame::of(&cloud_of(&copy)).unwrap(), f);
+    }
+
     #[test]
     fn degenerate_clouds_get_a_frame() {
         let one = [Point::xyz(0.5, -0.25, 1.0)];
