@@ -192,8 +192,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         let verdict = ensemble::vote(&answers);
         let mut new_category = None;
         if verdict.label.is_none() && self.config.self_supervised {
-            let mut name: heapless::String<NAME> = heapless::String::new();
-            write!(name, "category {}", self.labels.len() + 1).map_err(|_| Error::InvalidName)?;
+            let name = self.new_category_name()?;
             new_category = Some(self.teach(&name, &[view])?);
         }
         Ok(Recognition {
@@ -201,6 +200,23 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
             answers,
             new_category,
         })
+    }
+
+    /// The name of the category self-supervised mode creates next: "category m+1" for m
+    /// existing categories, or the first "category n" with n > m that no category is called
+    /// yet (after a category was forgotten or a user named one that way), so that an unknown
+    /// object always founds a new category and is never merged into an old one.
+    fn new_category_name(&self) -> Result<heapless::String<NAME>, Error> {
+        // At most C names exist, so among C + 1 candidates one is free.
+        let m = self.labels.len();
+        for n in m.saturating_add(1)..=m.saturating_add(C).saturating_add(1) {
+            let mut name: heapless::String<NAME> = heapless::String::new();
+            write!(name, "category {n}").map_err(|_| Error::InvalidName)?;
+            if self.labels.find(&name).is_none() {
+                return Ok(name);
+            }
+        }
+        Err(Error::CapacityExceeded { capacity: C })
     }
 
     /// Stores `view` under its true category `name` (created when new): the user's correction
@@ -378,6 +394,33 @@ pub(crate) mod tests {
         // A cup is still a cup and creates nothing.
         let r = agent.ask(&[0.0, 0.05]).unwrap();
         assert_eq!((r.verdict.label.is_some(), r.new_category), (true, None));
+    }
+
+    #[test]
+    fn self_supervised_never_merges_into_an_existing_category() {
+        let mut a = learner(Some(1.0));
+        a.params.k = 1;
+        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let config = AgentConfig {
+            self_supervised: true,
+        };
+        let mut agent: Agent<_, _, 4, 16> = Agent::new(members, config).unwrap();
+        let cup = agent.teach("cup", &CUPS.each_ref()).unwrap();
+        let second = agent.ask(&[9.0, 9.0]).unwrap().new_category.unwrap();
+        assert_eq!(agent.labels().name(second), Some("category 2"));
+        // One category left, but "category 2" is taken: the next unknown gets its own.
+        agent.forget_category(cup).unwrap();
+        let r = agent.ask(&[-9.0, -9.0]).unwrap();
+        let third = r.new_category.unwrap();
+        assert_ne!(third, second);
+        assert_eq!(agent.labels().name(third), Some("category 3"));
+        assert_eq!(agent.members().get(0).unwrap().storage().count(second), 1);
+        // A user may call a category "category 3" too; the agent skips that name as well.
+        agent.rename(third, "plate").unwrap();
+        agent.rename(second, "category 3").unwrap();
+        let fourth = agent.ask(&[20.0, -20.0]).unwrap().new_category.unwrap();
+        assert_eq!(agent.labels().name(fourth), Some("category 4"));
+        assert_eq!(agent.labels().len(), 3);
     }
 
     #[test]
