@@ -6,14 +6,14 @@
 //! [`AgentConfig`], the label slots, and per member its representation name, dimension,
 //! k-NN settings, eviction policy and instances (label, then the features as raw f32 LE).
 //!
-//! Loading checks magic, version, length and checksum (distinct errors), then decodes the
-//! whole body and checks that it fits the agent before changing anything: a failed load
-//! leaves the agent as it was.
+//! Loading checks magic, version, the zero reserved field, length and checksum (distinct
+//! errors), then decodes the whole body and checks that it fits the agent before changing
+//! anything: a failed load leaves the agent as it was.
 
 use crate::{
     Error,
     agent::{Agent, AgentConfig, Members},
-    knn::KnnParams,
+    knn::{KnnParams, MAX_K},
     labels::CategoryId,
     learner::Member,
     memory::EvictionPolicy,
@@ -201,6 +201,11 @@ impl<'a> SavedState<'a> {
         if version != VERSION {
             return Err(Error::UnsupportedVersion { found: version });
         }
+        // The reserved field is written as zero and not covered by the checksum: anything
+        // else there is a corrupted header.
+        if header.get(6..8) != Some(&[0u8, 0][..]) {
+            return Err(Error::Malformed("reserved header bytes are not zero"));
+        }
         let body_len = field(8).map(u32::from_le_bytes).ok_or(Error::BadMagic)? as usize;
         let crc = field(12).map(u32::from_le_bytes).ok_or(Error::BadMagic)?;
         let needed = HEADER_LEN.saturating_add(body_len);
@@ -363,6 +368,9 @@ fn check_fits<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     for (i, saved) in state.members().enumerate() {
         let m = members.get(i).ok_or(Error::Malformed("member count"))?;
         let h = saved.header;
+        if h.knn.k == 0 || h.knn.k > MAX_K {
+            return Err(Error::Malformed("saved member has k outside 1..=16"));
+        }
         if h.name != m.name() || h.dim as usize != m.storage().dim() {
             return Err(Error::Malformed(
                 "saved member has another representation or dimension",
@@ -550,11 +558,59 @@ mod tests {
             assert_eq!(load_error(&bad), Error::ChecksumMismatch, "flip at {at}");
         }
 
+        let mut bad = good.to_vec();
+        bad[6] = 1;
+        assert_eq!(
+            load_error(&bad),
+            Error::Malformed("reserved header bytes are not zero")
+        );
+
         // A body with a valid checksum that does not decode.
         let garbage = [0xFFu8; 7];
         let mut bad = header_bytes(garbage.len() as u32, crc32(&garbage)).to_vec();
         bad.extend_from_slice(&garbage);
         assert!(matches!(load_error(&bad), Error::Malformed(_)));
+    }
+
+    /// No single corrupted byte goes unnoticed, wherever it is: header or body.
+    #[test]
+    fn every_single_byte_corruption_is_refused() {
+        let (mut a, mut b) = (learner(None), learner(None));
+        let agent = taught(&mut a, &mut b);
+        let (buf, n) = saved(&agent);
+        for at in 0..n {
+            for x in [0x01u8, 0x80, 0xFF] {
+                let mut bad = buf[..n].to_vec();
+                bad[at] ^= x;
+                let err = load_error(&bad);
+                let expected = match at {
+                    0..4 => matches!(err, Error::BadMagic),
+                    4..6 => matches!(err, Error::UnsupportedVersion { .. }),
+                    6..8 => matches!(err, Error::Malformed(_)),
+                    // A changed length cuts the body short or runs past the end.
+                    8..12 => matches!(err, Error::ChecksumMismatch | Error::Truncated { .. }),
+                    _ => err == Error::ChecksumMismatch,
+                };
+                assert!(expected, "byte {at} ^ {x:#04x}: {err:?}");
+            }
+        }
+    }
+
+    /// A state whose checksum is right but whose k is out of range (written by a buggy
+    /// writer) is refused instead of loading a learner that cannot answer.
+    #[test]
+    fn saved_k_out_of_range_is_refused() {
+        let (mut a, mut b) = (learner(None), learner(None));
+        a.params.k = 0;
+        b.params.k = MAX_K + 1;
+        let mut agent: TestAgent<'_> =
+            Agent::new([&mut a as _, &mut b as _], AgentConfig::default()).unwrap();
+        agent.teach("cup", &[&[0.0, 0.0]]).unwrap();
+        let (buf, n) = saved(&agent);
+        assert_eq!(
+            load_error(&buf[..n]),
+            Error::Malformed("saved member has k outside 1..=16")
+        );
     }
 
     #[test]
