@@ -102,11 +102,14 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
         .enumerate()
         .filter_map(|(i, n)| Some((i, n?)))
         .collect();
+    let plural = |n: usize, one: &'static str, many: &'static str| if n == 1 { one } else { many };
     writeln!(
         out,
-        "{} categories, {} members, self-supervised: {}",
+        "{} {}, {} {}, self-supervised: {}",
         names.len(),
+        plural(names.len(), "category", "categories"),
         members.len(),
+        plural(members.len(), "member", "members"),
         if state.config.self_supervised {
             "yes"
         } else {

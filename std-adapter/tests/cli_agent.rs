@@ -120,3 +120,54 @@ fn corrupt_memory_is_refused_not_overwritten() {
     ]);
     assert!(!ok && text.contains("agent.lense"), "{text}");
 }
+
+#[test]
+fn help_lists_the_agent_commands() {
+    let (ok, text) = lense(&["--help"]);
+    assert!(ok, "{text}");
+    assert!(text.contains("Usage: lense"), "{text}");
+    for command in ["memory", "teach", "recognize", "correct", "demo"] {
+        assert!(
+            text.lines()
+                .any(|l| l.trim_start().starts_with(&format!("{command} "))),
+            "`{command}` missing from --help: {text}"
+        );
+    }
+    let (ok, text) = lense(&["memory", "--help"]);
+    assert!(ok && text.contains("show"), "{text}");
+    let (ok, text) = lense(&["memory", "show", "--help"]);
+    assert!(ok && text.contains("<FILE>"), "{text}");
+    // No subcommand, or an unknown one, is a usage error, not a silent success.
+    let (ok, text) = lense(&[]);
+    assert!(!ok && text.contains("Usage"), "{text}");
+    let (ok, text) = lense(&["nonsense"]);
+    assert!(!ok, "{text}");
+}
+
+/// `memory show` of a memory whose bytes were corrupted after it was written: refused with
+/// the checksum error and the file's name, and the file stays as it is.
+#[test]
+fn memory_show_refuses_a_corrupted_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let memory = d.join("robot.lense");
+    let m = memory.to_string_lossy().into_owned();
+    let view = half_cylinder(d, "v.pcd", 0.03, 0.1);
+    let (ok, text) = lense(&["teach", "--memory", &m, "--label", "can", &view]);
+    assert!(ok, "{text}");
+    let (ok, text) = lense(&["memory", "show", &m]);
+    assert!(ok && text.contains("1 category, 4 members"), "{text}");
+    let mut bytes = std::fs::read(&memory).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 0x10;
+    std::fs::write(&memory, &bytes).unwrap();
+    let (ok, text) = lense(&["memory", "show", &m]);
+    assert!(!ok, "{text}");
+    assert!(
+        text.contains("robot.lense") && text.contains("checksum"),
+        "{text}"
+    );
+    let (ok, text) = lense(&["memory", "show", &d.join("absent.lense").to_string_lossy()]);
+    assert!(!ok && text.contains("absent.lense"), "{text}");
+    assert_eq!(std::fs::read(&memory).unwrap(), bytes);
+}
