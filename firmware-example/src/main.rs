@@ -1,6 +1,6 @@
 //! lense-core on a Cortex-M4F, under QEMU (mps2-an386) with semihosting.
 //!
-//! Real object views (Restaurant dataset, 1500–2600 points each, embedded in flash) are
+//! Real object views (Restaurant dataset, 1300–2600 points each, embedded in flash) are
 //! described on the device with GOOD and ESF, three categories are taught with four views
 //! each, the held-out views are recognised, the agent is saved into a static buffer (as it
 //! would be into flash) and loaded into a fresh agent, which must answer the same. Every
