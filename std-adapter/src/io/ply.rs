@@ -365,7 +365,14 @@ fn parse(bytes: &[u8]) -> Result<Parsed, PlyError> {
             }
         }
         let is_face = element.name == "face";
-        for index in 0..element.count {
+        // An element without properties occupies no bytes: its instances need no reading,
+        // and looping over a header's count of them (up to 2^64) would never end.
+        let instances = if element.properties.is_empty() {
+            0
+        } else {
+            element.count
+        };
+        for index in 0..instances {
             let (mut pos, mut normal, mut rgb) = ([0f32; 3], [0f32; 3], [0u8; 3]);
             for (property, role) in element.properties.iter().zip(&roles) {
                 let Some(count_type) = property.count else {
@@ -555,6 +562,39 @@ mod tests {
             error(absurd),
             "PLY data, element \"vertex\" #0: data ends early"
         );
+    }
+
+    /// Regression: an element with no properties and a count near 2^64 made the reader
+    /// loop for ever (found by the audit of issue 3; `lense perturb` on such a file hung).
+    #[test]
+    fn a_huge_count_of_an_empty_element_does_not_hang() {
+        for format in ["ascii", "binary_little_endian", "binary_big_endian"] {
+            let mut bytes = format!(
+                "ply\nformat {format} 1.0\nelement junk 18000000000000000000\n\
+                 element vertex 1\nproperty float x\nproperty float y\nproperty float z\n\
+                 element junk2 18446744073709551615\nend_header\n"
+            )
+            .into_bytes();
+            if format == "ascii" {
+                bytes.extend(b"1 2 3\n");
+            } else {
+                let big = format == "binary_big_endian";
+                for v in [1.0f32, 2.0, 3.0] {
+                    bytes.extend(if big {
+                        v.to_be_bytes()
+                    } else {
+                        v.to_le_bytes()
+                    });
+                }
+            }
+            // On a thread, so that a regression fails the test instead of hanging it.
+            let (send, receive) = std::sync::mpsc::channel();
+            std::thread::spawn(move || send.send(parse_cloud(&bytes).map(|c| c.points)));
+            let points = receive
+                .recv_timeout(std::time::Duration::from_secs(10))
+                .unwrap_or_else(|_| panic!("{format}: still parsing after 10 s"));
+            assert_eq!(points.unwrap(), vec![Point::xyz(1.0, 2.0, 3.0)], "{format}");
+        }
     }
 
     proptest::proptest! {
