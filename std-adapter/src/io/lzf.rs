@@ -1,7 +1,10 @@
 //! LZF (liblzf's format), the codec of PCD's `DATA binary_compressed` section.
 //!
 //! Written here rather than taken from a crate: the `lzf` crate is deprecated and uses
-//! `unsafe`, and pcd-rs keeps its codec private. The format is liblzf's:
+//! `unsafe`, pcd-rs keeps its codec private, and `lzf-rust` (safe, but a single 0.1
+//! release) decodes into a buffer the caller sizes up front, which for PCD means sizing it
+//! from the file's unverified size word; this decoder grows its output only as the stream
+//! produces bytes. The format is liblzf's:
 //!
 //! * a control byte `c < 32` starts a literal run of `c + 1` bytes that follow it;
 //! * otherwise `len = c >> 5` (7 means "7 + the next byte") and the back reference copies
@@ -46,12 +49,17 @@ const MAX_MATCH: usize = 264;
 /// log2 of the compressor's hash-table size.
 const HASH_LOG: u32 = 14;
 
+/// Output bytes reserved up front per input byte: typical PCD data compresses 2–4×, and the
+/// buffer grows past this only as the stream actually produces bytes.
+const RESERVE_RATIO: usize = 4;
+
 /// Decompresses `input` into exactly `expected_len` bytes.
 ///
-/// The output buffer is allocated once with `expected_len` bytes; callers bound that length
-/// (PCD checks it against the file size) before calling.
+/// `expected_len` only caps the output: the buffer starts at [`RESERVE_RATIO`] × the input
+/// length and grows with what the stream produces, so an announced length the stream does
+/// not back (a corrupt PCD size word) fails without allocating it.
 pub fn decompress(input: &[u8], expected_len: usize) -> Result<Vec<u8>, LzfError> {
-    let mut out = Vec::with_capacity(expected_len);
+    let mut out = Vec::with_capacity(expected_len.min(input.len().saturating_mul(RESERVE_RATIO)));
     let mut pos = 0;
     while let Some(&ctrl) = input.get(pos) {
         let at = pos;
@@ -227,5 +235,17 @@ mod tests {
             })
         );
         assert_eq!(decompress(&[0xe0], 10), Err(LzfError::Truncated { at: 0 }));
+    }
+
+    #[test]
+    fn an_announced_length_the_stream_does_not_back_is_not_allocated() {
+        // Reserving the announced 2^62 bytes up front would abort the test process.
+        assert_eq!(
+            decompress(&[1, b'a', b'b'], 1 << 62),
+            Err(LzfError::WrongLength {
+                expected: 1 << 62,
+                got: 2
+            })
+        );
     }
 }
