@@ -134,6 +134,30 @@ fn reads_a_v05_header_without_type_and_count() {
 }
 
 #[test]
+fn reads_a_header_with_points_but_no_width_and_columns_for_fields() {
+    // Early (v0.5) writers: COLUMNS instead of FIELDS, POINTS without WIDTH or HEIGHT.
+    let bytes = text(
+        "VERSION .5\nCOLUMNS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii",
+        "1 2 3\n4 5 6\n",
+    );
+    let cloud = parse(&bytes).unwrap();
+    assert_eq!(
+        cloud.points,
+        vec![Point::xyz(1.0, 2.0, 3.0), Point::xyz(4.0, 5.0, 6.0)]
+    );
+    // v0.6: no VIEWPOINT line, so the sensor sits at the origin.
+    let bytes = text(
+        "VERSION 0.6\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii",
+        "1 2 3\n",
+    );
+    assert_eq!(parse(&bytes).unwrap().viewpoint, [0.0; 3]);
+    assert_eq!(
+        error(b"FIELDS x y z\nSIZE 4 4 4\nDATA ascii\n"),
+        "PCD header line 3: no WIDTH line"
+    );
+}
+
+#[test]
 fn reads_every_colour_form_in_ascii() {
     let packed = f32::from_bits(0x00_11_22_33);
     for (field, kind, value) in [
@@ -275,6 +299,12 @@ fn malformed_data_says_what_is_wrong() {
     assert_eq!(
         with("WIDTH 2\nDATA ascii", b"1 2 3\n"),
         "PCD header announces 2 points, the ASCII data has 1 lines"
+    );
+    // 10^12 announced ASCII points: reserving them (16 TB) would abort; the reader reserves
+    // what the data can hold and reports the disagreement.
+    assert_eq!(
+        with("WIDTH 1000000\nHEIGHT 1000000\nDATA ascii", b"1 2 3\n"),
+        "PCD header announces 1000000000000 points, the ASCII data has 1 lines"
     );
     assert_eq!(
         with("WIDTH 1\nDATA ascii", b"1 2 3\n4 5 6\n"),
