@@ -27,12 +27,12 @@ pub enum PerturbError {
     Sigma(f32),
     /// The voxel grid cannot be built (empty cloud, leaf not positive, leaf too small for the
     /// cloud's extent).
-    #[error("voxel downsampling with leaf {leaf} m: {source}")]
+    #[error("voxel downsampling with leaf {leaf} m: {cause}")]
     Voxel {
         /// The leaf size asked for.
         leaf: f32,
         /// What the grid said.
-        source: lense_core::Error,
+        cause: lense_core::Error,
     },
 }
 
@@ -77,7 +77,7 @@ pub fn gaussian_noise(
 /// `cloud` reduced to one point per occupied cubic leaf of side `leaf` metres (see the
 /// module docs for how each field is combined).
 pub fn voxel_downsample(cloud: &PointCloud, leaf: f32) -> Result<PointCloud, PerturbError> {
-    let err = |source| PerturbError::Voxel { leaf, source };
+    let err = |cause| PerturbError::Voxel { leaf, cause };
     let n = cloud.points.len();
     let mut slots = vec![Slot::default(); lense_core::spatial::scratch_len(n)];
     let mut cells = vec![Cell::default(); lense_core::spatial::scratch_len(n)];

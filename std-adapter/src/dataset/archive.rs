@@ -23,9 +23,9 @@ fn for_each(
     path: &Path,
     mut visit: impl FnMut(&str, &mut dyn Read) -> std::io::Result<bool>,
 ) -> Result<(), DatasetError> {
-    let err = |source| DatasetError::Archive {
+    let err = |cause| DatasetError::Archive {
         path: path.into(),
-        source,
+        cause,
     };
     let file = File::open(path).map_err(err)?;
     let mut archive = tar::Archive::new(liblzma::read::XzDecoder::new(BufReader::new(file)));

@@ -66,20 +66,20 @@ pub struct ViewRef {
 #[derive(Debug, Error)]
 pub enum DatasetError {
     /// A folder or file could not be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Os {
         /// The path.
         path: PathBuf,
         /// What the OS said.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// An archive is not a readable `.tar.xz`.
-    #[error("{}: not a readable .tar.xz archive: {source}", path.display())]
+    #[error("{}: not a readable .tar.xz archive: {cause}", path.display())]
     Archive {
         /// The archive.
         path: PathBuf,
         /// What the decoder said.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A listed member has gone from its archive.
     #[error("{}: no member {member:?}", archive.display())]
@@ -117,9 +117,9 @@ impl Dataset {
     /// Lists the views under `path`: a folder of view files, a folder of `.tar.xz` archives,
     /// or one archive. `Layout::Auto` picks the layout that matches the most files.
     pub fn open(path: &Path, layout: Layout) -> Result<Dataset, DatasetError> {
-        let os = |source| DatasetError::Os {
+        let os = |cause| DatasetError::Os {
             path: path.into(),
-            source,
+            cause,
         };
         let meta = std::fs::metadata(path).map_err(os)?;
         let archives: Vec<PathBuf> = if meta.is_file() && archive::is_archive(path) {
@@ -260,9 +260,9 @@ impl Dataset {
     /// The bytes of one view's file (for an archive member, decodes the archive up to it).
     pub fn read_bytes(&self, view: &ViewRef) -> Result<Vec<u8>, DatasetError> {
         match &view.source {
-            ViewSource::File(path) => std::fs::read(path).map_err(|source| DatasetError::Os {
+            ViewSource::File(path) => std::fs::read(path).map_err(|cause| DatasetError::Os {
                 path: path.clone(),
-                source,
+                cause,
             }),
             ViewSource::Archive {
                 archive: path,
@@ -356,9 +356,9 @@ fn walk(
     depth: usize,
     out: &mut Vec<(String, PathBuf)>,
 ) -> Result<(), DatasetError> {
-    let os = |source| DatasetError::Os {
+    let os = |cause| DatasetError::Os {
         path: dir.into(),
-        source,
+        cause,
     };
     for entry in std::fs::read_dir(dir).map_err(os)? {
         let entry = entry.map_err(os)?;

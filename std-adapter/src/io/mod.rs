@@ -49,31 +49,34 @@ impl PointCloud {
 }
 
 /// A point-cloud file could not be read or written; each variant names the file.
+///
+/// The message quotes the cause, which is therefore not also chained as `source()`: an
+/// `anyhow` report (`{:#}`, as the CLI prints) states the problem once.
 #[derive(Debug, Error)]
 pub enum IoError {
     /// The operating system refused to read or write the file.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Os {
         /// The file.
         path: PathBuf,
         /// What the OS said.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file is not a valid PCD file.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Pcd {
         /// The file.
         path: PathBuf,
         /// What is wrong with it.
-        source: pcd::PcdError,
+        cause: pcd::PcdError,
     },
     /// The file is not a valid PLY file.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Ply {
         /// The file.
         path: PathBuf,
         /// What is wrong with it.
-        source: ply::PlyError,
+        cause: ply::PlyError,
     },
     /// The file name ends in neither `.pcd` nor `.ply`.
     #[error("{}: unknown point-cloud format (expected a .pcd or .ply file)", path.display())]
@@ -85,9 +88,9 @@ pub enum IoError {
 
 /// Reads a `.pcd` or `.ply` file (by extension, case-insensitive).
 pub fn read_cloud(path: &Path) -> Result<PointCloud, IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Os {
+    let bytes = std::fs::read(path).map_err(|cause| IoError::Os {
         path: path.into(),
-        source,
+        cause,
     })?;
     parse_cloud(path, &bytes)
 }
@@ -100,13 +103,13 @@ pub fn parse_cloud(name: &Path, bytes: &[u8]) -> Result<PointCloud, IoError> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match ext.as_deref() {
-        Some("pcd") => pcd::parse(bytes).map_err(|source| IoError::Pcd {
+        Some("pcd") => pcd::parse(bytes).map_err(|cause| IoError::Pcd {
             path: name.into(),
-            source,
+            cause,
         }),
-        Some("ply") => ply::parse_cloud(bytes).map_err(|source| IoError::Ply {
+        Some("ply") => ply::parse_cloud(bytes).map_err(|cause| IoError::Ply {
             path: name.into(),
-            source,
+            cause,
         }),
         _ => Err(IoError::UnknownFormat { path: name.into() }),
     }

@@ -54,13 +54,13 @@ pub enum PlyError {
 
 /// Reads a PLY file as a mesh.
 pub fn read_mesh(path: &Path) -> Result<Mesh, IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Os {
+    let bytes = std::fs::read(path).map_err(|cause| IoError::Os {
         path: path.into(),
-        source,
+        cause,
     })?;
-    parse_mesh(&bytes).map_err(|source| IoError::Ply {
+    parse_mesh(&bytes).map_err(|cause| IoError::Ply {
         path: path.into(),
-        source,
+        cause,
     })
 }
 

@@ -12,9 +12,9 @@ use super::{CategorySpec, InstanceSource, SynthError, obj};
 /// recursively, sorted by path) is a category named after the sub-folder, each file an
 /// instance. The YCB folder `../shared/meshes/ycb/` gives ten one-instance categories.
 pub fn mesh_library(dir: &Path) -> Result<Vec<CategorySpec>, SynthError> {
-    let io = |source| SynthError::Io {
+    let io = |cause| SynthError::Io {
         path: dir.into(),
-        source,
+        cause,
     };
     let mut folders: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(io)?
@@ -42,9 +42,9 @@ pub fn mesh_library(dir: &Path) -> Result<Vec<CategorySpec>, SynthError> {
 }
 
 fn collect_meshes(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), SynthError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| SynthError::Io {
+    let entries = std::fs::read_dir(dir).map_err(|cause| SynthError::Io {
         path: dir.into(),
-        source,
+        cause,
     })?;
     for path in entries.filter_map(|e| e.ok().map(|e| e.path())) {
         if path.is_dir() {
@@ -80,9 +80,9 @@ pub fn load_model(path: &Path) -> Result<Model, SynthError> {
                     colouring,
                 }],
             };
-            model.validate().map_err(|source| SynthError::Mesh {
+            model.validate().map_err(|cause| SynthError::Mesh {
                 path: path.into(),
-                source,
+                cause,
             })?;
             Ok(model)
         }

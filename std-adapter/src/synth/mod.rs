@@ -119,12 +119,12 @@ pub struct SynthView {
 #[derive(Debug, thiserror::Error)]
 pub enum SynthError {
     /// A folder or file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The path.
         path: PathBuf,
         /// What the OS said.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A mesh folder has no category sub-folder with a mesh file.
     #[error("{}: no category folders with .obj or .ply meshes", path.display())]
@@ -136,12 +136,12 @@ pub enum SynthError {
     #[error(transparent)]
     Obj(#[from] obj::ObjError),
     /// A PLY mesh is inconsistent.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Mesh {
         /// The mesh file.
         path: PathBuf,
         /// What is wrong.
-        source: mesh::MeshError,
+        cause: mesh::MeshError,
     },
     /// A mesh file is neither OBJ nor PLY.
     #[error("{}: unknown mesh format (expected .obj or .ply)", path.display())]
@@ -150,20 +150,20 @@ pub enum SynthError {
         path: PathBuf,
     },
     /// A procedural recipe produced an invalid mesh (a bug in the library).
-    #[error("procedural {category}: {source}")]
+    #[error("procedural {category}: {cause}")]
     Recipe {
         /// The category.
         category: String,
         /// What is wrong.
-        source: mesh::MeshError,
+        cause: mesh::MeshError,
     },
     /// A preview image could not be written.
-    #[error("{}: cannot write image: {source}", path.display())]
+    #[error("{}: cannot write image: {cause}", path.display())]
     Image {
         /// The image file.
         path: PathBuf,
         /// What the encoder said.
-        source: image::ImageError,
+        cause: image::ImageError,
     },
     /// A view could not be written, or a PLY mesh read.
     #[error(transparent)]
@@ -197,9 +197,9 @@ impl Job<'_> {
         match &self.category.source {
             InstanceSource::Procedural(recipe) => {
                 let model = recipe(rng);
-                model.validate().map_err(|source| SynthError::Recipe {
+                model.validate().map_err(|cause| SynthError::Recipe {
                     category: self.category.name.clone(),
-                    source,
+                    cause,
                 })?;
                 Ok(model)
             }
@@ -311,9 +311,9 @@ pub fn generate_to_dir_with_progress(
         .map(|job| {
             let name = &job.category.name;
             let folder = out.join(name);
-            std::fs::create_dir_all(&folder).map_err(|source| SynthError::Io {
+            std::fs::create_dir_all(&folder).map_err(|cause| SynthError::Io {
                 path: folder.clone(),
-                source,
+                cause,
             })?;
             let mut rows = Vec::with_capacity(config.views);
             render_object(config, job, |view, cloud, _, _| {
@@ -339,7 +339,7 @@ pub fn generate_to_dir_with_progress(
         manifest.push('\n');
     }
     let path = out.join(MANIFEST);
-    std::fs::write(&path, manifest).map_err(|source| SynthError::Io { path, source })?;
+    std::fs::write(&path, manifest).map_err(|cause| SynthError::Io { path, cause })?;
     progress.finish();
     Ok(rows.iter().map(Vec::len).sum())
 }

@@ -12,28 +12,28 @@ use super::mesh::{Colouring, DEFAULT_GREY, Mesh, MeshError, Model};
 #[derive(Debug, thiserror::Error)]
 pub enum ObjError {
     /// The OBJ file could not be read or parsed.
-    #[error("{}: cannot load OBJ mesh: {source}", path.display())]
+    #[error("{}: cannot load OBJ mesh: {cause}", path.display())]
     Load {
         /// The OBJ file.
         path: PathBuf,
         /// What the parser said.
-        source: tobj::LoadError,
+        cause: tobj::LoadError,
     },
     /// A texture the material names exists but is not a readable PNG.
-    #[error("{}: cannot read texture: {source}", path.display())]
+    #[error("{}: cannot read texture: {cause}", path.display())]
     Texture {
         /// The texture file.
         path: PathBuf,
         /// What the decoder said.
-        source: image::ImageError,
+        cause: image::ImageError,
     },
     /// The mesh data is inconsistent.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Mesh {
         /// The OBJ file.
         path: PathBuf,
         /// What is wrong.
-        source: MeshError,
+        cause: MeshError,
     },
 }
 
@@ -41,9 +41,9 @@ pub enum ObjError {
 pub fn load_obj(path: &Path) -> Result<Model, ObjError> {
     // Single-indexed triangles without points or lines: what a rasteriser draws.
     let options = tobj::GPU_LOAD_OPTIONS;
-    let (objects, materials) = tobj::load_obj(path, &options).map_err(|source| ObjError::Load {
+    let (objects, materials) = tobj::load_obj(path, &options).map_err(|cause| ObjError::Load {
         path: path.into(),
-        source,
+        cause,
     })?;
     // A missing or broken MTL file leaves the meshes uncoloured rather than unusable.
     let materials = materials.unwrap_or_default();
@@ -98,9 +98,9 @@ pub fn load_obj(path: &Path) -> Result<Model, ObjError> {
         });
     }
     let model = Model { parts };
-    model.validate().map_err(|source| ObjError::Mesh {
+    model.validate().map_err(|cause| ObjError::Mesh {
         path: path.into(),
-        source,
+        cause,
     })?;
     Ok(model)
 }
@@ -118,7 +118,7 @@ fn load_texture(
     if !path.is_file() {
         return Ok(None);
     }
-    let image = image::open(&path).map_err(|source| ObjError::Texture { path, source })?;
+    let image = image::open(&path).map_err(|cause| ObjError::Texture { path, cause })?;
     Ok(Some(Arc::new(image.into_rgb8())))
 }
 

@@ -60,13 +60,13 @@ pub fn preview_image(config: &SynthConfig, columns: usize) -> Result<RgbImage, S
 /// committed next to the documentation).
 pub fn write_preview(config: &SynthConfig, path: &Path, columns: usize) -> Result<(), SynthError> {
     let image = preview_image(config, columns)?;
-    let fail = |source| SynthError::Image {
+    let fail = |cause| SynthError::Image {
         path: path.into(),
-        source,
+        cause,
     };
-    let file = std::fs::File::create(path).map_err(|source| SynthError::Io {
+    let file = std::fs::File::create(path).map_err(|cause| SynthError::Io {
         path: path.into(),
-        source,
+        cause,
     })?;
     let encoder = PngEncoder::new_with_quality(
         std::io::BufWriter::new(file),

@@ -162,7 +162,11 @@ pub fn decode(header: &Header, bytes: &[u8], start: usize) -> Result<PointCloud,
                     "{compressed} compressed bytes cannot hold {raw} bytes"
                 )));
             }
-            packed(header, &lzf::decompress(stream, raw)?, true)
+            packed(
+                header,
+                &lzf::decompress(stream, raw).map_err(PcdError::Lzf)?,
+                true,
+            )
         }
     }
 }

@@ -92,9 +92,9 @@ pub enum PcdError {
     /// The sizes before `binary_compressed` data are impossible for this header or file.
     #[error("PCD compressed data: {0}")]
     CompressedSizes(String),
-    /// The LZF stream is corrupt.
+    /// The LZF stream is corrupt (quoted in the message, not chained as a source).
     #[error("PCD compressed data: {0}")]
-    Lzf(#[from] LzfError),
+    Lzf(LzfError),
     /// The cloud to write has attribute vectors of another length than its points.
     #[error("cannot write PCD: {what} has {len} entries for {points} points")]
     Misaligned {
@@ -115,24 +115,24 @@ pub fn parse(bytes: &[u8]) -> Result<PointCloud, PcdError> {
 
 /// Reads a PCD file.
 pub fn read(path: &Path) -> Result<PointCloud, IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Os {
+    let bytes = std::fs::read(path).map_err(|cause| IoError::Os {
         path: path.into(),
-        source,
+        cause,
     })?;
-    parse(&bytes).map_err(|source| IoError::Pcd {
+    parse(&bytes).map_err(|cause| IoError::Pcd {
         path: path.into(),
-        source,
+        cause,
     })
 }
 
 /// Writes `cloud` to a PCD file in `encoding`.
 pub fn write(path: &Path, cloud: &PointCloud, encoding: Encoding) -> Result<(), IoError> {
-    let bytes = to_bytes(cloud, encoding).map_err(|source| IoError::Pcd {
+    let bytes = to_bytes(cloud, encoding).map_err(|cause| IoError::Pcd {
         path: path.into(),
-        source,
+        cause,
     })?;
-    std::fs::write(path, bytes).map_err(|source| IoError::Os {
+    std::fs::write(path, bytes).map_err(|cause| IoError::Os {
         path: path.into(),
-        source,
+        cause,
     })
 }
