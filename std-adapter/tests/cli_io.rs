@@ -136,3 +136,199 @@ fn dataset_info_reports_layout_views_and_points() {
         "{text}"
     );
 }
+
+/// Runs `lense args`, failing the test if it has not finished within `secs` seconds (a hung
+/// reader must fail, not stall the suite); returns success, the exit code and the output.
+fn lense_within(secs: u64, args: &[&str]) -> (bool, Option<i32>, String) {
+    use std::io::Read as _;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_lense"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the lense binary starts");
+    let started = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for lense") {
+            break status;
+        }
+        if started.elapsed().as_secs() >= secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("lense {args:?} still running after {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut text = String::new();
+    for stream in [
+        child
+            .stdout
+            .take()
+            .map(|s| Box::new(s) as Box<dyn std::io::Read>),
+        child
+            .stderr
+            .take()
+            .map(|s| Box::new(s) as Box<dyn std::io::Read>),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        let mut stream = stream;
+        stream.read_to_string(&mut text).expect("read lense output");
+    }
+    (status.success(), status.code(), text)
+}
+
+/// Issue 3's malformed inputs, end to end: each file is refused with exit code 1 (an error,
+/// not a panic's 101) and a message naming the file and stating the problem once, quickly
+/// and without reserving what the header announces.
+#[test]
+fn malformed_point_clouds_are_refused_naming_the_file_and_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    const XYZ: &str = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+    let sizes = |c: u32, u: u32| [c.to_le_bytes(), u.to_le_bytes()].concat();
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        (
+            "truncated.pcd",
+            [format!("{XYZ}WIDTH 10\nDATA binary\n").as_bytes(), &[0; 50]].concat(),
+            "PCD data truncated: 10 points × 12 bytes need 120 bytes, 50 present",
+        ),
+        (
+            "points_vs_width.pcd",
+            format!("{XYZ}WIDTH 3\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n").into_bytes(),
+            "PCD header line 9: POINTS 2 disagrees with WIDTH × HEIGHT = 3 × 1",
+        ),
+        (
+            "count_vs_lines.pcd",
+            format!("{XYZ}WIDTH 3\nDATA ascii\n1 2 3\n4 5 6\n").into_bytes(),
+            "PCD header announces 3 points, the ASCII data has 2 lines",
+        ),
+        (
+            "unknown_type.pcd",
+            b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F D\nWIDTH 1\nDATA ascii\n1 2 3\n".to_vec(),
+            "PCD header line 3: unknown TYPE \"D\" (expected I, U or F)",
+        ),
+        (
+            "bad_raw_size.pcd",
+            [
+                format!("{XYZ}WIDTH 1\nDATA binary_compressed\n").as_bytes(),
+                &sizes(4, 13),
+                &[0; 4],
+            ]
+            .concat(),
+            "PCD compressed data: uncompressed size 13 differs from 1 points × 12 bytes",
+        ),
+        (
+            "bad_compressed_size.pcd",
+            [
+                format!("{XYZ}WIDTH 1\nDATA binary_compressed\n").as_bytes(),
+                &sizes(400, 12),
+                &[0; 4],
+            ]
+            .concat(),
+            "PCD compressed data: compressed size 400 exceeds the 4 bytes present",
+        ),
+        (
+            "absurd_binary.pcd",
+            [
+                format!("{XYZ}WIDTH 4000000000\nHEIGHT 4000000000\nDATA binary\n").as_bytes(),
+                &[0; 12],
+            ]
+            .concat(),
+            "PCD data truncated: 16000000000000000000 points × 12 bytes need",
+        ),
+        (
+            "absurd_ascii.pcd",
+            format!("{XYZ}WIDTH 1000000\nHEIGHT 1000000\nDATA ascii\n1 2 3\n").into_bytes(),
+            "PCD header announces 1000000000000 points, the ASCII data has 1 lines",
+        ),
+        (
+            "absurd_compressed.pcd",
+            [
+                format!("{XYZ}WIDTH 300000000\nDATA binary_compressed\n").as_bytes(),
+                &sizes(4, 3_600_000_000),
+                &[3, 0, 0, 0],
+            ]
+            .concat(),
+            "PCD compressed data: 4 compressed bytes cannot hold 3600000000 bytes",
+        ),
+        (
+            "truncated.ply",
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0".to_vec(),
+            "PLY data, element \"vertex\" #0: data ends early",
+        ),
+    ];
+    let out = dir.path().join("out.pcd");
+    for (name, bytes, problem) in &cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let (ok, code, text) = lense_within(30, &["perturb", s(&path), s(&out), "--voxel", "0.01"]);
+        assert!(!ok && code == Some(1), "{name}: exit {code:?}\n{text}");
+        let expected = format!("{}: {problem}", path.display());
+        assert!(
+            text.contains(&expected),
+            "{name}: expected {expected:?} in\n{text}"
+        );
+        assert_eq!(
+            text.matches(problem).count(),
+            1,
+            "{name}: said twice\n{text}"
+        );
+        assert!(!out.exists(), "{name}: an output was written");
+    }
+    // A PLY element of 2^64 − 1 empty instances once hung the reader: now it reads.
+    let hang = dir.path().join("empty_elements.ply");
+    std::fs::write(
+        &hang,
+        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+         property float z\nelement junk 18446744073709551615\nend_header\n1 2 3\n",
+    )
+    .unwrap();
+    let (ok, _, text) = lense_within(30, &["perturb", s(&hang), s(&out), "--voxel", "0.01"]);
+    assert!(ok && text.contains("1 points ->"), "{text}");
+}
+
+/// A view's PCD `VIEWPOINT` is the sensor origin VFH's normals are oriented towards and its
+/// viewpoint component measured from: describing the file equals describing the same points
+/// without a VIEWPOINT line at `--viewpoint` that origin, and differs from the default origin.
+#[test]
+fn the_files_viewpoint_is_the_sensor_origin_of_vfh() {
+    let dir = tempfile::tempdir().unwrap();
+    // A bent 20 × 20 sheet (a shallow half cylinder) in front of the origin.
+    let points: Vec<Point> = (0..400)
+        .map(|i| {
+            let (u, v) = ((i % 20) as f32 * 0.01, (i / 20) as f32 * 0.01);
+            let a = u * 10.0;
+            Point::xyz(0.1 * a.cos(), v, 1.0 - 0.1 * a.sin())
+        })
+        .collect();
+    let plain = dir.path().join("plain.pcd");
+    pcd::write(
+        &plain,
+        &PointCloud::from_points(points.clone()),
+        pcd::Encoding::Binary,
+    )
+    .unwrap();
+    let with_viewpoint = dir.path().join("viewpoint.pcd");
+    let cloud = PointCloud {
+        viewpoint: [0.8, 0.05, 1.2],
+        ..PointCloud::from_points(points)
+    };
+    pcd::write(&with_viewpoint, &cloud, pcd::Encoding::Binary).unwrap();
+    assert!(
+        String::from_utf8_lossy(&std::fs::read(&with_viewpoint).unwrap())
+            .contains("\nVIEWPOINT 0.8 0.05 1.2 1 0 0 0\n")
+    );
+    let vfh = |file: &Path, extra: &[&str]| {
+        let args = [&["describe", s(file), "--descriptor", "vfh"][..], extra].concat();
+        let (ok, text) = lense(&args);
+        assert!(ok, "{text}");
+        text
+    };
+    let from_file = vfh(&with_viewpoint, &[]);
+    let from_flag = vfh(&plain, &["--viewpoint", "0.8", "0.05", "1.2"]);
+    let at_origin = vfh(&plain, &[]);
+    assert_eq!(from_file, from_flag);
+    assert_ne!(from_file, at_origin);
+}
