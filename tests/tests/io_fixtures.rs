@@ -235,40 +235,42 @@ fn every_fixture_round_trips_through_the_writer_in_all_encodings() {
     }
 }
 
+/// (file, vertices, triangles, mean vertex colour, has normals).
+const PLY_FIXTURES: &[(&str, usize, usize, [f64; 3], bool)] = &[
+    (
+        "camera.ply",
+        45383,
+        89754,
+        [68.3261, 76.1235, 114.8267],
+        true,
+    ),
+    (
+        "coffee_cup.ply",
+        31521,
+        61766,
+        [141.5730, 139.9333, 142.5994],
+        true,
+    ),
+    (
+        "juice.ply",
+        18056,
+        35935,
+        [77.3818, 76.4177, 154.6037],
+        false,
+    ),
+    (
+        "milk.ply",
+        35960,
+        71396,
+        [174.4693, 181.3670, 209.1951],
+        true,
+    ),
+];
+
 #[test]
 #[ignore = "needs ../shared"]
 fn every_ply_fixture_parses_as_mesh_and_cloud() {
-    // (file, vertices, triangles, mean vertex colour, has normals)
-    for (name, vertices, faces, rgb, has_normals) in [
-        (
-            "camera.ply",
-            45383,
-            89754,
-            [68.3261, 76.1235, 114.8267],
-            true,
-        ),
-        (
-            "coffee_cup.ply",
-            31521,
-            61766,
-            [141.5730, 139.9333, 142.5994],
-            true,
-        ),
-        (
-            "juice.ply",
-            18056,
-            35935,
-            [77.3818, 76.4177, 154.6037],
-            false,
-        ),
-        (
-            "milk.ply",
-            35960,
-            71396,
-            [174.4693, 181.3670, 209.1951],
-            true,
-        ),
-    ] {
+    for &(name, vertices, faces, rgb, has_normals) in PLY_FIXTURES {
         let mesh = ply::read_mesh(&fixture(name)).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(mesh.vertices.len(), vertices, "{name}");
         assert_eq!(mesh.faces.len(), faces, "{name}");
@@ -286,6 +288,41 @@ fn every_ply_fixture_parses_as_mesh_and_cloud() {
             );
         }
     }
+}
+
+/// The tables above name every cloud file of `fixtures/clouds/` (and `kinect_samples/`), so
+/// a fixture added to the folder cannot go unchecked.
+#[test]
+#[ignore = "needs ../shared"]
+fn the_tables_cover_every_fixture_file() {
+    let root = shared_dir().join("fixtures/clouds");
+    let mut found = Vec::new();
+    for dir in [root.clone(), root.join("kinect_samples")] {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let ext = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .unwrap_or_default();
+            if path.is_file() && matches!(ext, "pcd" | "ply") {
+                found.push(
+                    path.strip_prefix(&root)
+                        .unwrap()
+                        .to_string_lossy()
+                        .into_owned(),
+                );
+            }
+        }
+    }
+    found.sort();
+    let mut listed: Vec<String> = PCD_FIXTURES
+        .iter()
+        .map(|f| f.0)
+        .chain(PLY_FIXTURES.iter().map(|f| f.0))
+        .map(str::to_string)
+        .collect();
+    listed.sort();
+    assert_eq!(found, listed);
 }
 
 fn fixture_bytes() -> Vec<Vec<u8>> {
