@@ -299,6 +299,7 @@ fn banana(rng: &mut InstanceRng) -> Model {
 mod tests {
     use rand::SeedableRng;
 
+    use super::super::mesh::Colouring;
     use super::*;
 
     #[test]
@@ -311,6 +312,49 @@ mod tests {
             let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f32::max);
             assert!((0.05..0.35).contains(&extent), "{name}: {extent}");
             assert!(lo[2] > -1e-4, "{name} goes below the table: {lo:?}");
+        }
+    }
+
+    #[test]
+    fn at_least_twelve_distinct_categories() {
+        let mut names: Vec<&str> = CATEGORIES.iter().map(|(name, _)| *name).collect();
+        assert!(names.len() >= 12);
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), CATEGORIES.len());
+    }
+
+    #[test]
+    fn instances_vary_in_colour_and_proportion() {
+        for (name, recipe) in CATEGORIES {
+            let instances: Vec<Model> = (0..6)
+                .map(|seed| recipe(&mut InstanceRng::seed_from_u64(seed)))
+                .collect();
+            let colours: Vec<[u8; 3]> = instances
+                .iter()
+                .map(|m| match m.parts.first().map(|p| &p.colouring) {
+                    Some(Colouring::Uniform(rgb)) => *rgb,
+                    other => panic!("{name}: {other:?}"),
+                })
+                .collect();
+            assert!(
+                colours.iter().any(|c| *c != colours[0]),
+                "{name}: one colour {colours:?}"
+            );
+            // Proportion: the ratio of the largest to the smallest extent (a ball is round).
+            let ratio = |m: &Model| {
+                let (lo, hi) = m.bounds();
+                let e = [0, 1, 2].map(|k| hi[k] - lo[k]);
+                e.iter().copied().fold(0.0, f32::max) / e.iter().copied().fold(f32::MAX, f32::min)
+            };
+            let ratios: Vec<f32> = instances.iter().map(ratio).collect();
+            let spread = ratios.iter().copied().fold(0.0, f32::max)
+                / ratios.iter().copied().fold(f32::MAX, f32::min);
+            if name == "ball" {
+                assert!(spread < 1.01, "{name}: {ratios:?}");
+            } else {
+                assert!(spread > 1.02, "{name}: proportions {ratios:?}");
+            }
         }
     }
 

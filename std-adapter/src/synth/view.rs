@@ -157,6 +157,25 @@ mod tests {
     }
 
     #[test]
+    fn kinect_noise_moves_points_along_the_ray_by_the_model_sigma() {
+        // The cube's −z face 0.95 m straight ahead: rays are within 3° of the z axis, so the
+        // noise shows as the spread of the points' z about the face.
+        let pose = Isometry3::translation(0.0, 0.0, 1.0);
+        let mut r = Renderer::new(Intrinsics::KINECT);
+        let exact = r.render::<Xoshiro256PlusPlus>(&cube_model(), &pose, None);
+        assert!(exact.points.iter().all(|p| (p.z + 0.05).abs() < 1e-5));
+        let mut rng = <Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(9);
+        let noisy = r.render(&cube_model(), &pose, Some(&mut rng));
+        assert_eq!(noisy.points.len(), exact.points.len());
+        let z: Vec<f64> = noisy.points.iter().map(|p| f64::from(p.z)).collect();
+        let mean = z.iter().sum::<f64>() / z.len() as f64;
+        let sd = (z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / z.len() as f64).sqrt();
+        let want = f64::from(super::super::noise::kinect_sigma(0.95));
+        assert!((mean + 0.05).abs() < 2e-4, "mean {mean}");
+        assert!((sd / want - 1.0).abs() < 0.05, "sd {sd}, model {want}");
+    }
+
+    #[test]
     fn surfaces_outside_the_depth_range_are_not_measured() {
         let mut r = Renderer::new(Intrinsics::KINECT);
         let near = Isometry3::translation(0.0, 0.0, 0.3);
