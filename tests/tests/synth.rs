@@ -55,6 +55,13 @@ fn tiny_generation_has_the_layout_and_counts_asked_for() {
         for i in 0..8 {
             let path = dir.path().join(name).join(format!("{name}_{i}.pcd"));
             let cloud = read_cloud(&path).unwrap_or_else(|e| panic!("{e}"));
+            let bytes = std::fs::read(&path).unwrap();
+            let header = String::from_utf8_lossy(&bytes[..bytes.len().min(400)]).into_owned();
+            assert!(
+                header.contains("\nDATA binary\n"),
+                "{}: not binary PCD",
+                path.display()
+            );
             // A Kinect view of a tabletop object at about a metre.
             assert!(
                 (200..20_000).contains(&cloud.points.len()),
@@ -128,6 +135,26 @@ fn files_hold_exactly_the_in_memory_views() {
         assert_eq!(back.points, v.cloud.points);
         assert_eq!(back.viewpoint, v.cloud.viewpoint);
     }
+}
+
+#[test]
+fn kinect_noise_is_on_by_default_and_only_moves_the_points() {
+    let clean = SynthConfig {
+        noise: false,
+        ..tiny(4)
+    };
+    assert!(SynthConfig::default().noise);
+    let (a, b) = (generate(&tiny(4)).unwrap(), generate(&clean).unwrap());
+    assert_eq!(a.len(), b.len());
+    let mut moved = 0;
+    for (noisy, exact) in a.iter().zip(&b) {
+        // The same object at the same pose: only the measured depths differ.
+        assert_eq!(noisy.cloud.viewpoint, exact.cloud.viewpoint);
+        let n = noisy.cloud.points.len() as f32;
+        assert!((n / exact.cloud.points.len() as f32 - 1.0).abs() < 0.05);
+        moved += usize::from(noisy.cloud.points != exact.cloud.points);
+    }
+    assert_eq!(moved, a.len());
 }
 
 #[test]
