@@ -369,7 +369,17 @@ fn walk(
         } else {
             format!("{prefix}/{name}")
         };
-        let kind = entry.file_type().map_err(os)?;
+        // Symbolic links are followed (datasets are often assembled from links to category
+        // folders or views); the depth limit stops link cycles. A dangling link is named.
+        let mut kind = entry.file_type().map_err(os)?;
+        if kind.is_symlink() {
+            kind = std::fs::metadata(&path)
+                .map_err(|cause| DatasetError::Os {
+                    path: path.clone(),
+                    cause,
+                })?
+                .file_type();
+        }
         if kind.is_dir() && depth < MAX_DEPTH {
             walk(&path, &rel, depth + 1, out)?;
         } else if kind.is_file() {

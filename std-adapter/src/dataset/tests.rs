@@ -102,6 +102,42 @@ fn category_folders_in_natural_order_with_strays_ignored() {
     );
 }
 
+/// Regression: links were neither folders nor files to the walk, so a dataset assembled
+/// from symbolic links lost those views without a word.
+#[cfg(unix)]
+#[test]
+fn symbolic_links_to_folders_and_views_are_followed() {
+    let store = tempfile::tempdir().unwrap();
+    write_files(store.path(), &[("bowl/bowl_0.pcd", 1), ("cup_1.pcd", 2)]);
+    let dir = tempfile::tempdir().unwrap();
+    let link = |target: &Path, rel: &str| {
+        let at = dir.path().join(rel);
+        std::fs::create_dir_all(at.parent().unwrap()).unwrap();
+        std::os::unix::fs::symlink(target, at).unwrap();
+    };
+    link(&store.path().join("bowl"), "bowl");
+    link(&store.path().join("cup_1.pcd"), "cup/cup_1.pcd");
+    write_files(dir.path(), &[("cup/cup_0.pcd", 3)]);
+    // A link back to the root does not loop for ever: the walk stops at its depth limit.
+    link(dir.path(), "cup/again");
+    let dataset = Dataset::open(dir.path(), Layout::Auto).unwrap();
+    assert_eq!(
+        summary(&dataset),
+        owned(&[("bowl", None, 1), ("cup", None, 3), ("cup", None, 2)])
+    );
+    // A dangling link is an error naming it, not a silently missing view.
+    std::fs::remove_file(dir.path().join("cup/again")).unwrap();
+    link(&store.path().join("gone.pcd"), "cup/cup_2.pcd");
+    let err = Dataset::open(dir.path(), Layout::Auto)
+        .unwrap_err()
+        .to_string();
+    let dangling = dir.path().join("cup/cup_2.pcd");
+    assert!(
+        err.starts_with(&format!("{}: ", dangling.display())),
+        "{err}"
+    );
+}
+
 #[test]
 fn each_layout_is_detected() {
     let dir = tempfile::tempdir().unwrap();
