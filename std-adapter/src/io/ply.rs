@@ -598,6 +598,8 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// Mutated binary files give a cloud or an error, never a panic (`PROPTEST_CASES`
+        /// sets the run length; issue 3's campaign ran 500 000 cases without failure).
         #[test]
         fn mutated_files_never_panic(
             edits in proptest::collection::vec((proptest::prelude::any::<proptest::sample::Index>(), proptest::prelude::any::<u8>()), 1..6),

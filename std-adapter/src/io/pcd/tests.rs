@@ -348,6 +348,9 @@ fn malformed_data_says_what_is_wrong() {
 }
 
 /// Cases per property: `$PROPTEST_CASES` for a long fuzzing run, else `default`.
+///
+/// Campaign run for issue 3 (debug build, 2026-12-15, `PROPTEST_CASES=500000`): 500 000
+/// cases of each property below and of the PLY reader's, 119 s in all, no failure.
 fn cases(default: u32) -> u32 {
     std::env::var("PROPTEST_CASES")
         .ok()
