@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use lense::io::{PointCloud, pcd, ply, read_cloud};
+use lense::io::{PointCloud, parse_cloud, pcd, ply, read_cloud};
 use lense_tests::shared_dir;
 use proptest::prelude::*;
 
@@ -235,40 +235,42 @@ fn every_fixture_round_trips_through_the_writer_in_all_encodings() {
     }
 }
 
+/// (file, vertices, triangles, mean vertex colour, has normals).
+const PLY_FIXTURES: &[(&str, usize, usize, [f64; 3], bool)] = &[
+    (
+        "camera.ply",
+        45383,
+        89754,
+        [68.3261, 76.1235, 114.8267],
+        true,
+    ),
+    (
+        "coffee_cup.ply",
+        31521,
+        61766,
+        [141.5730, 139.9333, 142.5994],
+        true,
+    ),
+    (
+        "juice.ply",
+        18056,
+        35935,
+        [77.3818, 76.4177, 154.6037],
+        false,
+    ),
+    (
+        "milk.ply",
+        35960,
+        71396,
+        [174.4693, 181.3670, 209.1951],
+        true,
+    ),
+];
+
 #[test]
 #[ignore = "needs ../shared"]
 fn every_ply_fixture_parses_as_mesh_and_cloud() {
-    // (file, vertices, triangles, mean vertex colour, has normals)
-    for (name, vertices, faces, rgb, has_normals) in [
-        (
-            "camera.ply",
-            45383,
-            89754,
-            [68.3261, 76.1235, 114.8267],
-            true,
-        ),
-        (
-            "coffee_cup.ply",
-            31521,
-            61766,
-            [141.5730, 139.9333, 142.5994],
-            true,
-        ),
-        (
-            "juice.ply",
-            18056,
-            35935,
-            [77.3818, 76.4177, 154.6037],
-            false,
-        ),
-        (
-            "milk.ply",
-            35960,
-            71396,
-            [174.4693, 181.3670, 209.1951],
-            true,
-        ),
-    ] {
+    for &(name, vertices, faces, rgb, has_normals) in PLY_FIXTURES {
         let mesh = ply::read_mesh(&fixture(name)).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(mesh.vertices.len(), vertices, "{name}");
         assert_eq!(mesh.faces.len(), faces, "{name}");
@@ -288,31 +290,79 @@ fn every_ply_fixture_parses_as_mesh_and_cloud() {
     }
 }
 
-fn fixture_bytes() -> Vec<Vec<u8>> {
-    [
-        "milk_color.pcd",
-        "bun0.pcd",
-        "kinect_samples/Knife_Object0.pcd",
-        "kinect_samples/obj0.pcd",
-    ]
-    .iter()
-    .map(|name| std::fs::read(fixture(name)).unwrap())
-    .collect()
+/// The tables above name every cloud file of `fixtures/clouds/` (and `kinect_samples/`), so
+/// a fixture added to the folder cannot go unchecked.
+#[test]
+#[ignore = "needs ../shared"]
+fn the_tables_cover_every_fixture_file() {
+    let root = shared_dir().join("fixtures/clouds");
+    let mut found = Vec::new();
+    for dir in [root.clone(), root.join("kinect_samples")] {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let ext = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .unwrap_or_default();
+            if path.is_file() && matches!(ext, "pcd" | "ply") {
+                found.push(
+                    path.strip_prefix(&root)
+                        .unwrap()
+                        .to_string_lossy()
+                        .into_owned(),
+                );
+            }
+        }
+    }
+    found.sort();
+    let mut listed: Vec<String> = PCD_FIXTURES
+        .iter()
+        .map(|f| f.0)
+        .chain(PLY_FIXTURES.iter().map(|f| f.0))
+        .map(str::to_string)
+        .collect();
+    listed.sort();
+    assert_eq!(found, listed);
+}
+
+/// The fuzzer's seeds: PCD in all three encodings (with and without colour and normals)
+/// and a binary PLY mesh with colours and faces.
+const FUZZ_SEEDS: [&str; 5] = [
+    "milk_color.pcd",
+    "bun0.pcd",
+    "kinect_samples/Knife_Object0.pcd",
+    "kinect_samples/obj0.pcd",
+    "juice.ply",
+];
+
+/// The seeds' bytes, read once per test process.
+fn fixture_bytes() -> &'static [Vec<u8>] {
+    static SEEDS: std::sync::OnceLock<Vec<Vec<u8>>> = std::sync::OnceLock::new();
+    SEEDS.get_or_init(|| {
+        FUZZ_SEEDS
+            .iter()
+            .map(|name| std::fs::read(fixture(name)).unwrap())
+            .collect()
+    })
 }
 
 proptest! {
-    /// Fuzzing by mutation: corrupting or cutting a real file (all three encodings among the
-    /// seeds) gives a cloud or an error, never a panic or a huge allocation.
-    /// `PROPTEST_CASES` sets the run length (256 by default).
+    /// Fuzzing by mutation: corrupting or cutting a real file (all three PCD encodings and a
+    /// binary PLY among the seeds) gives a cloud or an error naming the file, never a panic,
+    /// a hang or a huge allocation. `PROPTEST_CASES` sets the run length (256 by default).
+    ///
+    /// Campaign run for issue 3 (debug build, 2026-12-15, `PROPTEST_CASES=200000`): 200 000
+    /// cases in 326 s, no failure.
     #[test]
     #[ignore = "needs ../shared"]
     fn mutated_fixtures_never_panic(
-        seed in 0usize..4,
+        seed in 0..FUZZ_SEEDS.len(),
         edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6),
         header_edit in any::<prop::sample::Index>(),
         cut in prop::option::of(any::<prop::sample::Index>()),
     ) {
-        let mut bytes = fixture_bytes().swap_remove(seed);
+        let name = FUZZ_SEEDS[seed];
+        let mut bytes = fixture_bytes()[seed].clone();
         for (at, byte) in edits {
             let i = at.index(bytes.len());
             bytes[i] = byte;
@@ -323,8 +373,8 @@ proptest! {
         if let Some(cut) = cut {
             bytes.truncate(cut.index(bytes.len()));
         }
-        if let Err(e) = pcd::parse(&bytes) {
-            prop_assert!(!e.to_string().is_empty());
+        if let Err(e) = parse_cloud(Path::new(name), &bytes) {
+            prop_assert!(e.to_string().starts_with(&format!("{name}: ")), "{e}");
         }
     }
 }
