@@ -36,12 +36,12 @@ pub enum AgentFileError {
         name: String,
     },
     /// The agent refused an operation (capacity, dimensions, names).
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Agent {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: lense_core::Error,
+        cause: lense_core::Error,
     },
 }
 
@@ -67,9 +67,9 @@ pub fn new_agent(
 /// Loads the agent saved in `path`, rebuilding its members from their names.
 pub fn load(path: &Path) -> Result<ViewAgent, AgentFileError> {
     let bytes = memory_file::read_verified(path)?;
-    let invalid = |source| MemoryFileError::Invalid {
+    let invalid = |cause| MemoryFileError::Invalid {
         path: path.to_owned(),
-        source,
+        cause,
     };
     let state = SavedState::parse(&bytes).map_err(invalid)?;
     let mut members = Vec::new();
@@ -81,9 +81,9 @@ pub fn load(path: &Path) -> Result<ViewAgent, AgentFileError> {
             })?;
         members.push((descriptor, m.header.knn));
     }
-    let agent_error = |source| AgentFileError::Agent {
+    let agent_error = |cause| AgentFileError::Agent {
         path: path.to_owned(),
-        source,
+        cause,
     };
     let mut agent = new_agent(&members, state.config).map_err(agent_error)?;
     agent.load(&bytes).map_err(invalid)?;
@@ -92,9 +92,9 @@ pub fn load(path: &Path) -> Result<ViewAgent, AgentFileError> {
 
 /// Saves `agent` into `path` atomically.
 pub fn save(path: &Path, agent: &ViewAgent) -> Result<(), AgentFileError> {
-    let agent_error = |source| AgentFileError::Agent {
+    let agent_error = |cause| AgentFileError::Agent {
         path: path.to_owned(),
-        source,
+        cause,
     };
     let mut buf = vec![0u8; agent.saved_len().map_err(agent_error)?];
     let n = agent.save(&mut buf).map_err(agent_error)?;

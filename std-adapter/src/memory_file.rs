@@ -10,41 +10,42 @@ use std::{
     path::{Path, PathBuf},
 };
 
-/// Why a memory file could not be read or written.
+/// Why a memory file could not be read or written. Each message quotes its cause, which is
+/// therefore not also chained as `source()`: the CLI's report states the problem once.
 #[derive(Debug, thiserror::Error)]
 pub enum MemoryFileError {
     /// The file system refused.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The bytes are not a valid agent state (bad magic, version, truncation, checksum...).
-    #[error("{path}: not a valid lense memory: {source}")]
+    #[error("{path}: not a valid lense memory: {cause}")]
     Invalid {
         /// The file.
         path: PathBuf,
         /// What is wrong with it.
-        source: lense_core::Error,
+        cause: lense_core::Error,
     },
 }
 
 /// Reads `path` whole.
 pub fn read(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
-    fs::read(path).map_err(|source| MemoryFileError::Io {
+    fs::read(path).map_err(|cause| MemoryFileError::Io {
         path: path.to_owned(),
-        source,
+        cause,
     })
 }
 
 /// Reads `path` and verifies it is a complete, uncorrupted agent state.
 pub fn read_verified(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
     let bytes = read(path)?;
-    SavedState::parse(&bytes).map_err(|source| MemoryFileError::Invalid {
+    SavedState::parse(&bytes).map_err(|cause| MemoryFileError::Invalid {
         path: path.to_owned(),
-        source,
+        cause,
     })?;
     Ok(bytes)
 }
@@ -52,9 +53,9 @@ pub fn read_verified(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
 /// Replaces `path` by `bytes` atomically: readers see the old file or the new one, never a
 /// mixture, and on any error the old file is untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryFileError> {
-    let io = |source| MemoryFileError::Io {
+    let io = |cause| MemoryFileError::Io {
         path: path.to_owned(),
-        source,
+        cause,
     };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_owned(),

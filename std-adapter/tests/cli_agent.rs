@@ -167,7 +167,17 @@ fn memory_show_refuses_a_corrupted_file() {
         text.contains("robot.lense") && text.contains("checksum"),
         "{text}"
     );
+    assert_eq!(
+        text.matches("checksum").count(),
+        1,
+        "stated more than once: {text}"
+    );
     let (ok, text) = lense(&["memory", "show", &d.join("absent.lense").to_string_lossy()]);
     assert!(!ok && text.contains("absent.lense"), "{text}");
+    assert_eq!(
+        text.matches("No such file").count(),
+        1,
+        "stated more than once: {text}"
+    );
     assert_eq!(std::fs::read(&memory).unwrap(), bytes);
 }

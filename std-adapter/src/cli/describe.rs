@@ -224,20 +224,24 @@ mod tests {
         assert_eq!((v.len(), v[6], v[10]), (21, 168.0, 332.0));
         let (_, v) = compute(&parse(&[f, "--descriptor", "grsd", "--normalize"])).unwrap();
         assert!((v.iter().sum::<f32>() - 1.0).abs() < 1e-6);
-        let (name, v) = compute(&parse(&[
-            f,
-            "--descriptor",
-            "vfh",
-            "--viewpoint",
-            "0",
-            "0",
-            "-1",
-        ]))
-        .unwrap();
-        assert_eq!((name, v.len()), ("VFH", 308));
-        // Viewpoint behind the sheet: normals flip to +z, dv·n > 0 puts the viewpoint block
-        // in its upper half.
-        assert!(v[180 + 64..].iter().sum::<f32>() > 99.9);
+        // The viewpoint block (128 bins after the 4 × 45 angle bins) holds n·dv with PCL's
+        // 4-D direction dv = (vp − c)/√(|vp − c|² + 1) (spec/descriptors.md §3.4), in bin
+        // ⌊(n·dv + 1) · 64⌋; the sheet's centroid is c = (0.1, 0.1, 1). Default viewpoint,
+        // the origin: normals −z, n·dv = 1/√2.02 = 0.7036 → bin 109. A viewpoint beside the
+        // sheet at (2, 0.1, 1.1): normals +z, n·dv = 0.1/√4.62 = 0.0465 → bin 66.
+        let peak = |args: &[&str]| {
+            let (name, v) = compute(&parse(args)).unwrap();
+            assert_eq!((name, v.len()), ("VFH", 308));
+            let block = &v[180..];
+            assert!(block.iter().sum::<f32>() > 99.9);
+            block.iter().position(|&b| b > 99.9).unwrap()
+        };
+        assert_eq!(peak(&[f, "--descriptor", "vfh"]), 109);
+        let beside = ["--viewpoint", "2", "0.1", "1.1"];
+        assert_eq!(
+            peak(&[&[f, "--descriptor", "vfh"][..], &beside].concat()),
+            66
+        );
     }
 
     #[test]

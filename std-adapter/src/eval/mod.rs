@@ -51,12 +51,12 @@ pub enum EvalError {
     #[error("{0}")]
     Data(String),
     /// The learning core refused an operation.
-    #[error("{context}: {source}")]
+    #[error("{context}: {cause}")]
     Core {
         /// What was being done.
         context: String,
         /// The core's error.
-        source: lense_core::Error,
+        cause: lense_core::Error,
     },
     /// A classifier of the comparison failed to train or predict.
     #[error("classifier {classifier} on {representation}: {message}")]
@@ -274,18 +274,18 @@ pub fn build_agent(set: &FeatureSet, method: &Method) -> Result<HostAgent<Featur
             index,
             dim,
         };
-        let core = |source| EvalError::Core {
+        let core = |cause| EvalError::Core {
             context: format!("method {}", method.name()),
-            source,
+            cause,
         };
         let learner: HostLearner<CachedFeatures> =
             HostLearner::new(repr, VecMemory::new(dim), member.knn(), vec![0.0; dim])
                 .map_err(core)?;
         members.push(Box::new(learner));
     }
-    HostAgent::new(HostMembers(members), AgentConfig::default()).map_err(|source| EvalError::Core {
+    HostAgent::new(HostMembers(members), AgentConfig::default()).map_err(|cause| EvalError::Core {
         context: format!("method {}", method.name()),
-        source,
+        cause,
     })
 }
 

@@ -114,9 +114,9 @@ fn fold_confusion(
     fold: usize,
 ) -> Result<(Confusion, f64), EvalError> {
     let start = Instant::now();
-    let core = |source| EvalError::Core {
+    let core = |cause| EvalError::Core {
         context: format!("{method}, fold {fold}"),
-        source,
+        cause,
     };
     let mut agent = build_agent(train, method)?;
     let mut to_category = Vec::new();

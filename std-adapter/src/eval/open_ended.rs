@@ -185,9 +185,9 @@ pub fn simulate(
         ));
     }
     let mut agent = build_agent(set, method)?;
-    let core = |source| EvalError::Core {
+    let core = |cause| EvalError::Core {
         context: format!("open-ended run of {method}"),
-        source,
+        cause,
     };
     let mut cursor = vec![0usize; set.categories().len()];
     let mut take = |c: usize| -> Option<&FeatureView> {
