@@ -133,7 +133,7 @@ fn offline_writes_accuracies_sweep_and_robustness() {
         "--category-subsets",
         "2,3",
         "--classifiers",
-        "knn,gnb,qda,mlp",
+        "knn,gnb,qda,mlp,qda@0.1",
         "--noise",
         "1,5",
         "--downsample",
@@ -172,14 +172,7 @@ fn offline_writes_accuracies_sweep_and_robustness() {
     assert_eq!(
         names,
         [
-            "knn",
-            "gaussian_nb",
-            "qda",
-            "mlp",
-            "knn",
-            "gaussian_nb",
-            "qda",
-            "mlp"
+            "knn", "gnb", "qda", "mlp", "qda@0.1", "knn", "gnb", "qda", "mlp", "qda@0.1"
         ],
         "every classifier on good, then on esf"
     );

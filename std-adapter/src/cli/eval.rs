@@ -104,7 +104,8 @@ struct OfflineArgs {
     #[arg(long, value_delimiter = ',')]
     category_subsets: Vec<usize>,
     /// Also compare classifiers on every representation of the methods (knn, gnb, dt, qda,
-    /// mlp, svm, logreg; default the paper's six).
+    /// mlp, svm, logreg; default the paper's six). `qda@REG` is QDA with another ridge
+    /// (fraction of the mean feature variance, default 0.01); list several to sweep it.
     #[arg(long, num_args = 0..=1, default_missing_value = "knn,gnb,dt,qda,mlp,svm")]
     classifiers: Option<String>,
     /// Also test on views with Gaussian noise of these σ, in mm (e.g. 1,2,3,...,10).

@@ -15,7 +15,7 @@
 //!   λ = [`QDA_REG_PARAM`] · tr(Σ)/d, Σ the covariance of the whole training fold, i.e. a
 //!   shrinkage toward the identity scaled to the data (scikit-learn's `reg_param` is the same
 //!   idea on an absolute scale; its default 0 leaves the covariances singular, which is why the
-//!   paper's QDA row is low). The crate keeps d × d matrices per class, so QDA refuses
+//!   paper's QDA row is low; `qda@REG` sets another fraction, for a sweep). The crate keeps d × d matrices per class, so QDA refuses
 //!   representations where they would exceed [`QDA_MAX_BYTES`] (the 7 680-d deep one).
 //! * *MLP*: `anofox-ml-neural-networks`' `MlpClassifier`, whose defaults are scikit-learn's
 //!   `MLPClassifier`'s: one hidden layer of 100 ReLU units, softmax output, Adam with learning
@@ -50,9 +50,10 @@ use smartcore::{
 };
 use std::{str::FromStr, time::Instant};
 
-/// A classifier of the comparison.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// A classifier of the comparison. It serialises as its command-line name
+/// ([`Classifier::label`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(into = "String")]
 pub enum Classifier {
     /// The core's k-NN (k = 3, the given distance).
     Knn,
@@ -60,8 +61,12 @@ pub enum Classifier {
     GaussianNb,
     /// smartcore CART decision tree (Gini, unlimited depth).
     DecisionTree,
-    /// anofox-ml-discriminant QDA, ridge λ = [`QDA_REG_PARAM`] · tr(Σ)/d.
-    Qda,
+    /// anofox-ml-discriminant QDA with the ridge λ = `reg` · tr(Σ)/d ([`QDA_REG_PARAM`] by
+    /// default; `qda@REG` on the command line sets another, e.g. for a sweep).
+    Qda {
+        /// The ridge as a fraction of the mean per-feature variance; ≥ 0 and finite.
+        reg: f64,
+    },
     /// anofox-ml-neural-networks MLP with scikit-learn's `MLPClassifier` defaults (one
     /// hidden layer of 100 ReLU units, Adam).
     Mlp,
@@ -79,36 +84,58 @@ impl Classifier {
         Classifier::Knn,
         Classifier::GaussianNb,
         Classifier::DecisionTree,
-        Classifier::Qda,
+        Classifier::Qda { reg: QDA_REG_PARAM },
         Classifier::Mlp,
         Classifier::Svm,
         Classifier::LogisticRegression,
     ];
 
-    /// The command-line name.
+    /// The command-line name of the kind, without QDA's ridge.
     pub const fn name(self) -> &'static str {
         match self {
             Classifier::Knn => "knn",
             Classifier::GaussianNb => "gnb",
             Classifier::DecisionTree => "dt",
-            Classifier::Qda => "qda",
+            Classifier::Qda { .. } => "qda",
             Classifier::Mlp => "mlp",
             Classifier::Svm => "svm",
             Classifier::LogisticRegression => "logreg",
         }
+    }
+
+    /// The command-line name that parses back to this classifier: the kind's name, and for a
+    /// QDA with another ridge than the default `qda@REG`.
+    pub fn label(self) -> String {
+        match self {
+            Classifier::Qda { reg } if reg != QDA_REG_PARAM => format!("qda@{reg}"),
+            other => other.name().into(),
+        }
+    }
+}
+
+impl From<Classifier> for String {
+    fn from(c: Classifier) -> String {
+        c.label()
     }
 }
 
 impl FromStr for Classifier {
     type Err = EvalError;
     fn from_str(s: &str) -> Result<Self, EvalError> {
+        let bad = |reason: &str| EvalError::BadMethod {
+            spec: s.to_string(),
+            reason: reason.into(),
+        };
+        if let Some(reg) = s.strip_prefix("qda@") {
+            return match reg.parse::<f64>() {
+                Ok(reg) if reg.is_finite() && reg >= 0.0 => Ok(Classifier::Qda { reg }),
+                _ => Err(bad("QDA's ridge (qda@REG) must be a finite number ≥ 0")),
+            };
+        }
         Classifier::ALL
             .into_iter()
             .find(|c| c.name() == s)
-            .ok_or_else(|| EvalError::BadMethod {
-                spec: s.to_string(),
-                reason: "classifiers are knn, gnb, dt, qda, mlp, svm, logreg".into(),
-            })
+            .ok_or_else(|| bad("classifiers are knn, gnb, dt, qda[@REG], mlp, svm, logreg"))
     }
 }
 
@@ -198,7 +225,7 @@ fn cross_validate(
         .collect();
     let labels: Vec<u32> = items.iter().map(|&(c, _)| c as u32).collect();
     let fail = |message: String| EvalError::Classifier {
-        classifier: classifier.name().into(),
+        classifier: classifier.label(),
         representation: set.representations().get(r).cloned().unwrap_or_default(),
         message,
     };
@@ -275,7 +302,7 @@ fn fit_predict(
             let model = DecisionTreeClassifier::fit(&xm, &y.to_vec(), params).map_err(err)?;
             model.predict(&tm).map_err(err)
         }
-        Classifier::Qda => qda(x, y, test),
+        Classifier::Qda { reg } => qda(x, y, test, reg),
         Classifier::Mlp => {
             let model = anofox_ml_neural_networks::MlpClassifier::default();
             anofox(&model, x, y, test)
@@ -290,8 +317,8 @@ fn fit_predict(
     }
 }
 
-/// anofox-ml-discriminant QDA with the ridge λ = [`QDA_REG_PARAM`] · tr(Σ)/d.
-fn qda(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String> {
+/// anofox-ml-discriminant QDA with the ridge λ = `reg` · tr(Σ)/d.
+fn qda(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>], reg: f64) -> Result<Vec<u32>, String> {
     let d = x.first().map_or(0, Vec::len);
     let mut classes = y.to_vec();
     classes.sort_unstable();
@@ -310,7 +337,7 @@ fn qda(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String>
         ));
     }
     let model = anofox_ml_discriminant::QuadraticDiscriminantAnalysis::new()
-        .with_reg(QDA_REG_PARAM * mean_variance(x));
+        .with_reg(reg * mean_variance(x));
     anofox(&model, x, y, test)
 }
 
@@ -443,9 +470,21 @@ mod tests {
         }
         assert!(fit_predict(Classifier::Knn, &x, &y, &test).is_err());
         for c in Classifier::ALL {
-            assert_eq!(c.name().parse::<Classifier>().unwrap(), c);
+            assert_eq!(c.label().parse::<Classifier>().unwrap(), c);
         }
         assert!("lda".parse::<Classifier>().is_err());
+        let swept = Classifier::Qda { reg: 1e-4 };
+        assert_eq!(swept.label(), "qda@0.0001");
+        assert_eq!("qda@1e-4".parse::<Classifier>().unwrap(), swept);
+        assert_eq!(
+            "qda@0.01".parse::<Classifier>().unwrap().label(),
+            "qda",
+            "the default ridge is plain qda"
+        );
+        for bad in ["qda@", "qda@-1", "qda@nan", "qda@inf", "qda@x"] {
+            let e = bad.parse::<Classifier>().unwrap_err().to_string();
+            assert!(e.contains("ridge"), "{bad}: {e}");
+        }
     }
 
     /// The labels need not be 0..k: every library gets them as given and must hand them back.
@@ -453,7 +492,11 @@ mod tests {
     fn non_finite_features_are_refused_not_passed_on() {
         let x = vec![vec![0.0, 1.0], vec![1.0, 0.0]];
         let bad = vec![vec![0.0, f64::NAN]];
-        for c in [Classifier::Mlp, Classifier::Qda, Classifier::Svm] {
+        for c in [
+            Classifier::Mlp,
+            Classifier::Qda { reg: QDA_REG_PARAM },
+            Classifier::Svm,
+        ] {
             let e = fit_predict(c, &x, &[0, 1], &bad).unwrap_err();
             assert!(e.contains("test view 0"), "{e}");
             let e = fit_predict(c, &bad, &[0], &x).unwrap_err();
@@ -468,9 +511,27 @@ mod tests {
             .collect();
         let y = [7, 7, 7, 7, 3, 3, 3, 3];
         let test = vec![vec![10.05, 1.0], vec![0.05, 1.0]];
-        for c in [Classifier::Qda, Classifier::Mlp] {
+        for c in [Classifier::Qda { reg: QDA_REG_PARAM }, Classifier::Mlp] {
             assert_eq!(fit_predict(c, &x, &y, &test).unwrap(), vec![3, 7], "{c:?}");
         }
+    }
+
+    /// The ridge of `qda@REG` reaches the model: a wide category at (0, 0) and a tight one at
+    /// (3, 0). At the default ridge (1.8, 0) is 0.8 σ from the wide one and ≈ 5.5 σ from the
+    /// tight one, so QDA says wide; a ridge 1 000× the feature variance makes both
+    /// covariances ≈ λI, and QDA says the nearer mean, tight.
+    #[test]
+    fn qda_ridge_reaches_the_model() {
+        let mut x = Vec::new();
+        for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            x.push(vec![2.0 * sx, 2.0 * sy]);
+            x.push(vec![3.0 + 0.1 * sx, 0.1 * sy]);
+        }
+        let y = [0, 1, 0, 1, 0, 1, 0, 1];
+        let test = [vec![1.8, 0.0]];
+        let predict = |reg| fit_predict(Classifier::Qda { reg }, &x, &y, &test).unwrap();
+        assert_eq!(predict(QDA_REG_PARAM), vec![0]);
+        assert_eq!(predict(1000.0), vec![1]);
     }
 
     /// QDA's ridge is relative to the data, and it refuses covariances beyond its memory cap.
@@ -479,7 +540,7 @@ mod tests {
         assert!((mean_variance(&[vec![0.0, 10.0], vec![2.0, 10.0]]) - 0.5).abs() < 1e-12);
         let d = ((QDA_MAX_BYTES / 16) as f64).sqrt() as usize + 1;
         let wide = vec![vec![0.0; d], vec![1.0; d]];
-        let message = qda(&wide, &[0, 1], &wide[..1]).unwrap_err();
+        let message = qda(&wide, &[0, 1], &wide[..1], QDA_REG_PARAM).unwrap_err();
         assert!(message.contains("MiB"), "{message}");
     }
 }

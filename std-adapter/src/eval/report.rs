@@ -318,7 +318,7 @@ fn classifier_rows(results: &[ClassifierResult], seconds_decimals: usize) -> Vec
         .iter()
         .map(|c| {
             vec![
-                c.classifier.name().into(),
+                c.classifier.label(),
                 c.representation.clone(),
                 f(c.aca),
                 f(c.instance_accuracy),
@@ -682,7 +682,7 @@ mod tests {
     #[test]
     fn classifier_rows_serve_table_and_csv() {
         let cell = ClassifierResult {
-            classifier: crate::eval::classifiers::Classifier::Qda,
+            classifier: crate::eval::classifiers::Classifier::Qda { reg: 1e-4 },
             representation: "esf".into(),
             aca: 0.5,
             instance_accuracy: 0.25,
@@ -696,7 +696,11 @@ mod tests {
             classifier_rows(std::slice::from_ref(&cell), 3)[0][4],
             "1.235"
         );
-        assert!(report.tables().contains("qda"), "{}", report.tables());
+        assert!(
+            report.tables().contains("qda@0.0001"),
+            "{}",
+            report.tables()
+        );
         let dir = tempfile::tempdir().unwrap();
         report.write(dir.path()).unwrap();
         let csv = std::fs::read_to_string(dir.path().join("classifiers.csv")).unwrap();
