@@ -123,7 +123,9 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
 
     /// Teaches `views` as instances of the category `name` (created when new). All or
     /// nothing: when any view cannot be described or stored, every member is rolled back and
-    /// a category created by this call is removed again.
+    /// a category created by this call is removed again. With no views the category is only
+    /// declared: it has a name and an id but no instances, so no answer names it until a
+    /// view of it is taught or corrected.
     pub fn teach(&mut self, name: &str, views: &[&V]) -> Result<CategoryId, Error> {
         let existed = self.labels.find(name);
         let id = self.labels.get_or_insert(name)?;
@@ -332,6 +334,19 @@ pub(crate) mod tests {
         assert_eq!(agent.correct(&[3.0, 3.0], "cup").unwrap(), cup);
         assert_eq!(agent.members().get(0).unwrap().storage().count(cup), 4);
         assert_eq!(agent.labels().name(bowl), Some("bowl"));
+    }
+
+    #[test]
+    fn teaching_no_views_declares_the_category_only() {
+        let mut a = learner(None);
+        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
+        let cup = agent.teach("cup", &[]).unwrap();
+        assert_eq!(agent.labels().find("cup"), Some(cup));
+        assert_eq!(agent.members().get(0).unwrap().storage().len(), 0);
+        assert_eq!(agent.ask(&[0.05, 0.05]).unwrap().verdict.label, None);
+        assert_eq!(agent.teach("cup", &CUPS.each_ref()).unwrap(), cup);
+        assert_eq!(agent.ask(&[0.05, 0.05]).unwrap().verdict.label, Some(cup));
     }
 
     #[test]
