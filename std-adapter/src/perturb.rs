@@ -181,8 +181,7 @@ mod tests {
             .zip(&cloud.points)
             .flat_map(|(p, q)| [p.x - q.x, p.y - q.y, p.z - q.z].map(f64::from))
             .collect();
-        let mean = d.iter().sum::<f64>() / d.len() as f64;
-        let sd = (d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
+        let (mean, sd) = crate::eval::metrics::mean_std(&d);
         assert!(
             mean.abs() < 3e-4 && (sd - 0.003).abs() < 2e-4,
             "mean {mean} sd {sd}"

@@ -42,9 +42,7 @@ mod tests {
             .filter(|z| z.is_finite())
             .map(|&z| f64::from(z))
             .collect();
-        let mean = finite.iter().sum::<f64>() / finite.len() as f64;
-        let sd =
-            (finite.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / finite.len() as f64).sqrt();
+        let (mean, sd) = crate::eval::metrics::mean_std(&finite);
         assert!((mean - 1.4).abs() < 1e-4, "{mean}");
         assert!((sd - 0.0031).abs() < 1e-4, "{sd}");
     }

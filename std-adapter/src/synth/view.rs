@@ -168,8 +168,7 @@ mod tests {
         let noisy = r.render(&cube_model(), &pose, Some(&mut rng));
         assert_eq!(noisy.points.len(), exact.points.len());
         let z: Vec<f64> = noisy.points.iter().map(|p| f64::from(p.z)).collect();
-        let mean = z.iter().sum::<f64>() / z.len() as f64;
-        let sd = (z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / z.len() as f64).sqrt();
+        let (mean, sd) = crate::eval::metrics::mean_std(&z);
         let want = f64::from(super::super::noise::kinect_sigma(0.95));
         assert!((mean + 0.05).abs() < 2e-4, "mean {mean}");
         assert!((sd / want - 1.0).abs() < 0.05, "sd {sd}, model {want}");
