@@ -40,15 +40,21 @@ struct View {
     summary: GoodSummary,
 }
 
-fn describe(cloud: &PointCloud, frame: Option<&LocalFrame>) -> Result<(Vec<f32>, GoodSummary)> {
+/// An axis turned by more than 25° has |cos| below this.
+const TURNED_COS: f32 = 0.9063;
+
+/// The cloud's own frame, and GOOD of the cloud in `frame` (its own frame when `None`, which
+/// is what `good::describe` computes).
+fn describe(
+    cloud: &PointCloud,
+    frame: Option<&LocalFrame>,
+) -> Result<(LocalFrame, Vec<f32>, GoodSummary)> {
     let params = GoodParams::default();
     let mut out = vec![0.0; good::len(params.bins)];
     let c = cloud.cloud()?;
-    let summary = match frame {
-        Some(f) => good::describe_in_frame(&c, f, &params, &mut out)?,
-        None => good::describe(&c, &params, &mut out)?,
-    };
-    Ok((out, summary))
+    let own = LocalFrame::of(&c)?;
+    let summary = good::describe_in_frame(&c, frame.unwrap_or(&own), &params, &mut out)?;
+    Ok((own, out, summary))
 }
 
 /// The smallest |cos| between corresponding axes of two frames.
@@ -78,15 +84,13 @@ fn main() -> Result<()> {
     };
     let dataset = Dataset::open(&root, Layout::Auto)?;
     let mut views = Vec::new();
-    for v in dataset.views() {
+    for (v, cloud) in dataset.views().iter().zip(dataset.load_all()?) {
         let category = dataset
             .categories()
             .iter()
             .position(|c| *c == v.category)
             .context("view of an unlisted category")?;
-        let cloud = dataset.load(v)?;
-        let frame = LocalFrame::of(&cloud.cloud()?)?;
-        let (good, summary) = describe(&cloud, None)?;
+        let (frame, good, summary) = describe(&cloud, None)?;
         views.push(View {
             category: u16::try_from(category)?,
             cloud,
@@ -130,12 +134,11 @@ fn main() -> Result<()> {
         let (mut growth, mut l1) = (Vec::new(), Vec::new());
         for (i, v) in views.iter().enumerate() {
             let noisy = gaussian_noise(&v.cloud, sigma_mm / 1000.0, i as u64)?;
-            let (g, s) = describe(&noisy, None)?;
+            let (noisy_frame, g, s) = describe(&noisy, None)?;
             own += usize::from(right(i, v, &g)?);
-            let (g_clean_frame, _) = describe(&noisy, Some(&v.frame))?;
+            let (_, g_clean_frame, _) = describe(&noisy, Some(&v.frame))?;
             clean += usize::from(right(i, v, &g_clean_frame)?);
-            turned +=
-                usize::from(axis_agreement(&LocalFrame::of(&noisy.cloud()?)?, &v.frame) < 0.9063);
+            turned += usize::from(axis_agreement(&noisy_frame, &v.frame) < TURNED_COS);
             sign += usize::from(s.sign != v.summary.sign);
             order += usize::from(s.order != v.summary.order);
             growth.push(s.grid_side_m / v.summary.grid_side_m);

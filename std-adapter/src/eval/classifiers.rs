@@ -15,8 +15,9 @@
 //!   λ = [`QDA_REG_PARAM`] · tr(Σ)/d, Σ the covariance of the whole training fold, i.e. a
 //!   shrinkage toward the identity scaled to the data (scikit-learn's `reg_param` is the same
 //!   idea on an absolute scale; its default 0 leaves the covariances singular, which is why the
-//!   paper's QDA row is low; `qda@REG` sets another fraction, for a sweep). The crate keeps d × d matrices per class, so QDA refuses
-//!   representations where they would exceed [`QDA_MAX_BYTES`] (the 7 680-d deep one).
+//!   paper's QDA row is low; `qda@REG` sets another fraction, for a sweep). The crate keeps
+//!   d × d matrices per class, so QDA refuses representations where they would exceed
+//!   [`QDA_MAX_BYTES`] (the 7 680-d deep one).
 //! * *MLP*: `anofox-ml-neural-networks`' `MlpClassifier`, whose defaults are scikit-learn's
 //!   `MLPClassifier`'s: one hidden layer of 100 ReLU units, softmax output, Adam with learning
 //!   rate 10⁻³, mini-batches of 200, L2 penalty α = 10⁻⁴, at most 200 epochs, stopping when the
