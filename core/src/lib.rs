@@ -14,25 +14,11 @@
 #[cfg(test)]
 extern crate std;
 
-pub mod agent;
-pub mod cloud;
 pub mod descriptor;
-pub mod distance;
-pub mod eigen;
-pub mod ensemble;
 pub mod error;
-pub mod flann_kdtree;
-pub mod frame;
-pub mod glibc_rand;
-pub mod knn;
-pub mod labels;
-pub mod learner;
-pub mod memory;
-pub mod normals;
-pub mod persist;
+pub mod geometry;
+pub mod learning;
 pub mod representation;
-pub mod spatial;
-pub mod views;
 
-pub use cloud::{Cloud, Point};
 pub use error::Error;
+pub use geometry::cloud::{Cloud, Point};

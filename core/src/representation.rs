@@ -8,7 +8,7 @@ use crate::{
         esf,
         good::{self, GoodParams},
     },
-    learner::Representation,
+    learning::learner::Representation,
 };
 
 /// GOOD (spec `descriptors.md` §1) as a representation: 3·n² values, each projection

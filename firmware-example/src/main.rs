@@ -15,12 +15,12 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use lense_core::{
     Error, Point,
-    agent::{Agent, AgentConfig},
+    learning::agent::{Agent, AgentConfig},
     descriptor::{esf, good},
-    distance::Distance,
-    knn::KnnParams,
-    learner::{Learner, Member},
-    memory::FixedMemory,
+    learning::distance::Distance,
+    learning::knn::KnnParams,
+    learning::learner::{Learner, Member},
+    learning::memory::FixedMemory,
     representation::{Esf, Good},
 };
 use panic_semihosting as _;

@@ -10,9 +10,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use lense::core::Point;
 use lense::dataset::{Dataset, Layout};
 use lense::io::pcd;
+use lense_core::Point;
 use rayon::prelude::*;
 
 const RUNS: usize = 5;

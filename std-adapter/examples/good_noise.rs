@@ -21,11 +21,11 @@ use lense::{
 };
 use lense_core::{
     descriptor::good::{self, GoodParams, GoodSummary},
-    distance::Distance,
-    frame::LocalFrame,
-    knn::{self, KnnParams},
-    labels::CategoryId,
-    memory::Storage,
+    geometry::frame::LocalFrame,
+    learning::distance::Distance,
+    learning::knn::{self, KnnParams},
+    learning::labels::CategoryId,
+    learning::memory::Storage,
 };
 use std::path::PathBuf;
 

@@ -1,7 +1,7 @@
 //! The agent behind `lense teach / recognize / correct`: a host ensemble of handcrafted
 //! learners over point-cloud views, kept in a memory file between runs.
 //!
-//! A memory file is the core's saved state ([`lense_core::persist`]); its members' names say
+//! A memory file is the core's saved state ([`lense_core::learning::persist`]); its members' names say
 //! which representation each is (`good`, `esf`, `vfh`, `grsd`, with the defaults of
 //! [`Descriptor`]), so loading rebuilds the same ensemble before reading the memories back.
 //! Views are taken in the sensor frame with the sensor at the origin, as PCD files store them.
@@ -12,7 +12,8 @@ use crate::{
     representation::{Descriptor, HandcraftedRepresentation},
 };
 use lense_core::{
-    Point, agent::AgentConfig, knn::KnnParams, learner::Learner, persist::SavedState,
+    Point, learning::agent::AgentConfig, learning::knn::KnnParams, learning::learner::Learner,
+    learning::persist::SavedState,
 };
 use std::path::{Path, PathBuf};
 
@@ -50,7 +51,7 @@ pub fn new_agent(
     members: &[(Descriptor, KnnParams)],
     config: AgentConfig,
 ) -> Result<ViewAgent, lense_core::Error> {
-    let mut list: Vec<Box<dyn lense_core::learner::Member<[Point]> + Send>> = Vec::new();
+    let mut list: Vec<Box<dyn lense_core::learning::learner::Member<[Point]> + Send>> = Vec::new();
     for &(descriptor, params) in members {
         let representation = HandcraftedRepresentation {
             descriptor,
@@ -105,7 +106,7 @@ pub fn save(path: &Path, agent: &ViewAgent) -> Result<(), AgentFileError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lense_core::distance::Distance;
+    use lense_core::learning::distance::Distance;
 
     fn cylinder(radius: f32, height: f32) -> Vec<Point> {
         let mut pts = Vec::new();

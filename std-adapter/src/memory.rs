@@ -1,13 +1,13 @@
 //! Host-side instance memory and ensemble members: the core's [`Storage`] over a `Vec`, so a
 //! host evaluation can hold thousands of 1000-d vectors without fixing a capacity, and an
-//! owning member list for [`Agent`](lense_core::agent::Agent).
+//! owning member list for [`Agent`](lense_core::learning::agent::Agent).
 
 use lense_core::{
     Error,
-    agent::Members,
-    labels::CategoryId,
-    learner::{Learner, Member},
-    memory::Storage,
+    learning::agent::Members,
+    learning::labels::CategoryId,
+    learning::learner::{Learner, Member},
+    learning::memory::Storage,
 };
 
 /// A Vec-backed [`Storage`] of runtime dimension and unbounded capacity.
@@ -101,7 +101,7 @@ impl Storage for VecMemory {
 /// A host learner: any representation, a [`VecMemory`] and a `Vec` query buffer.
 pub type HostLearner<R> = Learner<R, VecMemory, Vec<f32>>;
 
-/// An owning list of ensemble members for a host [`Agent`](lense_core::agent::Agent).
+/// An owning list of ensemble members for a host [`Agent`](lense_core::learning::agent::Agent).
 pub struct HostMembers<V: ?Sized>(pub Vec<Box<dyn Member<V> + Send>>);
 
 impl<V: ?Sized> Members<V> for HostMembers<V> {
@@ -124,12 +124,12 @@ pub const HOST_NAME_BYTES: usize = 48;
 
 /// The agent a host uses: owned members, up to [`HOST_CATEGORIES`] names.
 pub type HostAgent<V> =
-    lense_core::agent::Agent<V, HostMembers<V>, HOST_CATEGORIES, HOST_NAME_BYTES>;
+    lense_core::learning::agent::Agent<V, HostMembers<V>, HOST_CATEGORIES, HOST_NAME_BYTES>;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lense_core::memory::FixedMemory;
+    use lense_core::learning::memory::FixedMemory;
 
     const A: CategoryId = CategoryId(0);
     const B: CategoryId = CategoryId(1);

@@ -1,9 +1,9 @@
-//! Agent state files on disk: the core's checksummed format ([`lense_core::persist`]),
+//! Agent state files on disk: the core's checksummed format ([`lense_core::learning::persist`]),
 //! written atomically (temporary file in the same folder, fsync, rename, fsync of the
 //! folder) so that a crash or a full disk never leaves a half-written memory behind, and
 //! read back with errors that name the file.
 
-use lense_core::persist::SavedState;
+use lense_core::learning::persist::SavedState;
 use std::{
     fs,
     io::Write,

@@ -4,14 +4,14 @@
 //!   independently to x, y and z of every point (§4.4.1), from a seeded portable generator
 //!   (Xoshiro256++), so a seed always gives the same cloud.
 //! * [`voxel_downsample`]: PCL `VoxelGrid` with `downsample_all_data` (its default) (§4.4.2):
-//!   cell per axis ⌊coord · (1/leaf)⌋ (the core's [`lense_core::spatial::Grid`] indexes
+//!   cell per axis ⌊coord · (1/leaf)⌋ (the core's [`lense_core::geometry::spatial::Grid`] indexes
 //!   exactly so), one output point per occupied cell in PCL's voxel order, at the f32 mean
 //!   of the cell's points; colour is the mean of each channel truncated to an integer,
 //!   normals are summed and re-normalised and curvature averaged, as PCL's `CentroidPoint`
 //!   accumulators do.
 
 use lense_core::Point;
-use lense_core::spatial::{Cell, Grid, Slot};
+use lense_core::geometry::spatial::{Cell, Grid, Slot};
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand_distr::{Distribution, Normal};
@@ -79,8 +79,8 @@ pub fn gaussian_noise(
 pub fn voxel_downsample(cloud: &PointCloud, leaf: f32) -> Result<PointCloud, PerturbError> {
     let err = |cause| PerturbError::Voxel { leaf, cause };
     let n = cloud.points.len();
-    let mut slots = vec![Slot::default(); lense_core::spatial::scratch_len(n)];
-    let mut cells = vec![Cell::default(); lense_core::spatial::scratch_len(n)];
+    let mut slots = vec![Slot::default(); lense_core::geometry::spatial::scratch_len(n)];
+    let mut cells = vec![Cell::default(); lense_core::geometry::spatial::scratch_len(n)];
     let grid = Grid::build(&cloud.points, leaf, &mut slots, &mut cells).map_err(err)?;
     let mut out = PointCloud {
         points: Vec::with_capacity(grid.cells().len()),

@@ -7,8 +7,8 @@ use crate::surface;
 use lense_core::{
     Cloud, Error, Point,
     descriptor::{esf, good, grsd, vfh},
-    learner::Representation,
-    normals::NormalParams,
+    geometry::normals::NormalParams,
+    learning::learner::Representation,
 };
 use serde::{Deserialize, Serialize};
 

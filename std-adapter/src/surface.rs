@@ -1,21 +1,21 @@
 //! Vec-backed front ends of the core's normal estimation, VFH and GRSD
-//! ([`lense_core::normals`], [`lense_core::descriptor::vfh`], [`lense_core::descriptor::grsd`],
-//! with [`lense_core::flann_kdtree`] for GRSD's stock-PCL neighbour order):
+//! ([`lense_core::geometry::normals`], [`lense_core::descriptor::vfh`], [`lense_core::descriptor::grsd`],
+//! with [`lense_core::geometry::flann_kdtree`] for GRSD's stock-PCL neighbour order):
 //! they allocate the scratch the core asks for, so host code (the `describe` and `bench`
 //! commands, tests) need not.
 
 use lense_core::Cloud;
 use lense_core::descriptor::grsd::NeighbourOrder;
 use lense_core::descriptor::{grsd, vfh};
-use lense_core::flann_kdtree::{self, Frame, KdTree, Node};
-use lense_core::normals::{self, Normal, NormalParams};
-use lense_core::spatial::{Cell, Slot};
+use lense_core::geometry::flann_kdtree::{self, Frame, KdTree, Node};
+use lense_core::geometry::normals::{self, Normal, NormalParams};
+use lense_core::geometry::spatial::{Cell, Slot};
 
 use crate::io::PointCloud;
 
 /// Working memory for a grid over `n` points.
 fn scratch(n: usize) -> (Vec<Slot>, Vec<Cell>) {
-    let len = lense_core::spatial::scratch_len(n);
+    let len = lense_core::geometry::spatial::scratch_len(n);
     (vec![Slot::default(); len], vec![Cell::default(); len])
 }
 

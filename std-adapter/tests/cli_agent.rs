@@ -4,8 +4,8 @@
 mod common;
 use common::lense;
 
-use lense::core::Point;
 use lense::io::{PointCloud, pcd};
+use lense_core::Point;
 use std::path::Path;
 
 /// The visible half of a cylinder of `radius` and `height` (metres), 0.8 m in front of the

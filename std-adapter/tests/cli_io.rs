@@ -6,9 +6,9 @@ use common::lense;
 
 use std::path::Path;
 
-use lense::core::Point;
 use lense::io::{PointCloud, pcd, read_cloud};
 use lense::perturb::voxel_downsample;
+use lense_core::Point;
 
 /// A 20 × 20 × 5 lattice with 2 mm spacing, as a binary PCD of `path`.
 fn write_lattice(path: &Path) -> PointCloud {

@@ -5,8 +5,8 @@
 mod common;
 use common::lense;
 
-use lense::core::Point;
 use lense::io::{PointCloud, pcd};
+use lense_core::Point;
 use std::path::Path;
 
 /// A `<cat>/<cat>_<i>.pcd` dataset: boxes, half cylinders and tilted planes of varying size.

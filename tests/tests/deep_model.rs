@@ -4,9 +4,9 @@
 //! `scripts/setup-model.sh`) is checked against onnxruntime's golden values and on photos.
 
 use image::RgbImage;
-use lense::core::views::{ViewOrder, ViewParams};
-use lense::core::{Cloud, Point};
 use lense::deep::{DeepError, DeepRepresentation, EmbeddingCache, Model, ModelConfig, Pooling};
+use lense_core::geometry::views::{ViewOrder, ViewParams};
+use lense_core::{Cloud, Point};
 use prost::Message;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

@@ -9,10 +9,10 @@
 //! across a bin edge (order-dependent f32 sums, rotated coordinates). The properties check
 //! exactly that, allowing two points per projection to change bins.
 
-use lense::core::descriptor::esf;
-use lense::core::descriptor::good::{self, GoodParams};
-use lense::core::frame::LocalFrame;
-use lense::core::{Cloud, Error, Point};
+use lense_core::descriptor::esf;
+use lense_core::descriptor::good::{self, GoodParams};
+use lense_core::geometry::frame::LocalFrame;
+use lense_core::{Cloud, Error, Point};
 use proptest::prelude::*;
 use std::time::{Duration, Instant};
 

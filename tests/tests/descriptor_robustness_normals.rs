@@ -10,11 +10,11 @@
 //! on dense clouds (tens of points per voxel), and on sparse ones only through what cannot
 //! tie: the number of transitions, 26 per occupied voxel.
 
-use lense::core::descriptor::grsd::{self, GrsdParams};
-use lense::core::descriptor::vfh::{self, VfhParams};
-use lense::core::normals::{Normal, NormalParams};
-use lense::core::{Cloud, Error, Point};
 use lense::surface::{estimate_normals, grsd as grsd_of, vfh as vfh_of};
+use lense_core::descriptor::grsd::{self, GrsdParams};
+use lense_core::descriptor::vfh::{self, VfhParams};
+use lense_core::geometry::normals::{Normal, NormalParams};
+use lense_core::{Cloud, Error, Point};
 use proptest::prelude::*;
 
 fn normals(points: &[Point]) -> (Vec<Normal>, usize) {

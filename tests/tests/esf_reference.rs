@@ -4,8 +4,8 @@
 
 use std::collections::BTreeMap;
 
-use lense::core::descriptor::esf::{self, REFERENCE_SEED};
 use lense::io::read_cloud;
+use lense_core::descriptor::esf::{self, REFERENCE_SEED};
 use lense_tests::shared_dir;
 
 /// cloud id → the reference ESF (the file repeats bun0 with other normal settings; ESF does

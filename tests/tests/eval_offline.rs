@@ -10,7 +10,7 @@ use lense::eval::{
     report::OfflineReport,
     robustness,
 };
-use lense_core::distance::Distance;
+use lense_core::learning::distance::Distance;
 
 fn set(categories: &[Vec<f32>]) -> FeatureSet {
     let views = categories

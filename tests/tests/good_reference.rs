@@ -4,10 +4,10 @@
 //! (Eigen-identical) eigenvector signs — no sign alignment. Also the LRF transform and the
 //! sign and projection order the reference reports.
 
-use lense::core::Cloud;
-use lense::core::descriptor::good::{self, GoodParams, Projection};
-use lense::core::frame::LocalFrame;
 use lense::io::{PointCloud, read_cloud};
+use lense_core::Cloud;
+use lense_core::descriptor::good::{self, GoodParams, Projection};
+use lense_core::geometry::frame::LocalFrame;
 use lense_tests::shared_dir;
 
 /// One `GOOD_*` line of the reference file.

@@ -5,8 +5,8 @@
 
 mod surface_support;
 
-use lense::core::Cloud;
-use lense::core::descriptor::grsd::{GrsdParams, NeighbourOrder};
+use lense_core::Cloud;
+use lense_core::descriptor::grsd::{GrsdParams, NeighbourOrder};
 use surface_support::{CLOUDS, fixture, harness, our_normals, reference_normals};
 
 fn grsd(id: &str, normals: Option<f64>, radius: f64, order: NeighbourOrder) -> Vec<f32> {

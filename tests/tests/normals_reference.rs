@@ -4,7 +4,7 @@
 
 mod surface_support;
 
-use lense::core::Cloud;
+use lense_core::Cloud;
 use surface_support::{CLOUDS, fixture, our_normals, reference_normals};
 
 #[test]

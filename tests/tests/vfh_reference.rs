@@ -5,8 +5,8 @@
 
 mod surface_support;
 
-use lense::core::Cloud;
-use lense::core::descriptor::vfh::{self, VfhParams};
+use lense_core::Cloud;
+use lense_core::descriptor::vfh::{self, VfhParams};
 use surface_support::{CLOUDS, fixture, harness, our_normals, reference_normals};
 
 fn l1(a: &[f32], b: &[f32]) -> f32 {

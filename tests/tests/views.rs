@@ -1,10 +1,10 @@
-//! OrthographicNet views (`lense_core::views`) of the real fixture clouds: every point's pixel
+//! OrthographicNet views (`lense_core::geometry::views`) of the real fixture clouds: every point's pixel
 //! is drawn, each view spans the object's extent along the right LRF axes, and the images do
 //! not depend on the order of the points.
 
-use lense::core::views::{PLANES, Plane, ViewParams};
-use lense::core::{Cloud, Point};
 use lense::deep::RenderedViews;
+use lense_core::geometry::views::{PLANES, Plane, ViewParams};
+use lense_core::{Cloud, Point};
 
 const FIXTURES: [&str; 7] = [
     "bun0.pcd",

@@ -15,7 +15,7 @@
 //!    two in [YoZ, XoZ, XoY] order unless the first of them has a larger variance of the bin
 //!    index distribution.
 //!
-//! **Invariance.** The frame takes Eigen's eigenvector signs ([`crate::eigen`]): deterministic
+//! **Invariance.** The frame takes Eigen's eigenvector signs ([`crate::geometry::eigen`]): deterministic
 //! but not covariant, so rotating or reordering a cloud can flip v0 and/or v1, and the sign
 //! vote repairs only a half-turn about Z, and only when exactly one of Sx, Sy is decisive. The
 //! descriptor of a moved or permuted cloud therefore equals the original's computed in one of
@@ -27,7 +27,7 @@
 //! and transform; the grid coordinate u + L/2 computed in f64 and stored as f32, divided by the
 //! f64 bin width. Nothing allocates: the histograms are accumulated in `out` itself.
 
-use crate::frame::LocalFrame;
+use crate::geometry::frame::LocalFrame;
 use crate::{Cloud, Error};
 
 /// GOOD parameters.
@@ -222,7 +222,7 @@ fn check(params: &GoodParams, out: &[f32]) -> Result<(), Error> {
 
 /// GOOD's projection order (§1.9): the index of the largest `entropy` first (the first one
 /// on ties), then the other two by increasing `variance` (the earlier one on ties). Also the
-/// OrthographicNet view order (`protocol.md` §4.4, [`crate::views::ViewOrder`]).
+/// OrthographicNet view order (`protocol.md` §4.4, [`crate::geometry::views::ViewOrder`]).
 pub(crate) fn order_projections(entropy: &[f32; 3], variance: &[f32; 3]) -> [usize; 3] {
     let mut first = 0usize;
     for (i, e) in entropy.iter().enumerate() {

@@ -2,13 +2,13 @@
 //! `GRSDEstimation` computes it (spec `descriptors.md` §4), with a choice of RSD reference
 //! neighbour ([`NeighbourOrder`]).
 //!
-//! 1. Voxel grid of leaf r (PCL `VoxelGrid` indexing, see [`crate::spatial`]); one cell
+//! 1. Voxel grid of leaf r (PCL `VoxelGrid` indexing, see [`crate::geometry::spatial`]); one cell
 //!    centroid per occupied voxel (f32 sums in point order, divided by the count).
 //! 2. RSD of every centroid q against the full cloud within r: one neighbour's normal is the
 //!    reference — by default ([`describe`]) that of the surface point **nearest to q**
 //!    (ties: lowest index), the reference harness's `GRSD_SORTED`; with
 //!    [`describe_pcl_stock`] that of the first point FLANN's unsorted radius search returns,
-//!    as stock PCL (§4.3), through the kd-tree port in [`crate::flann_kdtree`]. Every other
+//!    as stock PCL (§4.3), through the kd-tree port in [`crate::geometry::flann_kdtree`]. Every other
 //!    neighbour contributes the angle between its normal and the reference normal (folded to
 //!    [0, π/2]) at its distance to q, in 5 distance bins keeping min and max angle; the fits
 //!    dist = radius·angle through the origin of the per-bin minima and maxima, clamped to the
@@ -30,9 +30,9 @@
 //! NaN-poisoned); they still count in the voxel grid and the kd-tree.
 
 pub use super::vfh::normalize_l1;
-use crate::flann_kdtree::{Frame, KdTree};
-use crate::normals::{Normal, radius_sq_f32};
-use crate::spatial::{Cell, Grid, Hit, Slot};
+use crate::geometry::flann_kdtree::{Frame, KdTree};
+use crate::geometry::normals::{Normal, radius_sq_f32};
+use crate::geometry::spatial::{Cell, Grid, Hit, Slot};
 use crate::{Cloud, Error};
 
 /// Length of a GRSD signature.
@@ -62,7 +62,7 @@ impl Default for GrsdParams {
 /// Length of each of the two scratch slices ([`Slot`]s and [`Cell`]s) [`describe`] needs
 /// for a cloud of `n_points` points.
 pub const fn scratch_len(n_points: usize) -> usize {
-    crate::spatial::scratch_len(n_points)
+    crate::geometry::spatial::scratch_len(n_points)
 }
 
 /// Which surface point's normal is each cell's RSD reference (spec `descriptors.md` §4.3).
@@ -122,7 +122,7 @@ pub fn describe(
 /// Computes the GRSD exactly as stock PCL 1.13 `GRSDEstimation` does, with the
 /// [`NeighbourOrder::PclStock`] reference: every cell's RSD neighbours come from `tree`'s
 /// FLANN-order radius search over the cloud the tree was built on (see
-/// [`crate::flann_kdtree`]), using `stack` (at least [`KdTree::depth`] frames) besides
+/// [`crate::geometry::flann_kdtree`]), using `stack` (at least [`KdTree::depth`] frames) besides
 /// `slots` and `cells`. Points with an invalid normal are skipped in that order, so the
 /// reference is the first *valid* one. Fails as [`describe`] does, or on a too short stack.
 pub fn describe_pcl_stock(
@@ -424,7 +424,7 @@ mod tests {
     }
 
     fn run_stock(pts: &[Point], nrm: &[Normal], r: f64, stack: usize) -> Result<[f32; LEN], Error> {
-        use crate::flann_kdtree::{Node, node_scratch_len};
+        use crate::geometry::flann_kdtree::{Node, node_scratch_len};
         let cloud = Cloud::new(pts)?;
         let mut index = [0u32; 400];
         let mut nodes = [Node::default(); node_scratch_len(400)];

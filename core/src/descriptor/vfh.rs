@@ -21,7 +21,7 @@
 //! The raw output sums to ≈ 400 (three angle blocks of ≈ 100·N/(N−1), viewpoint 100); for
 //! k-NN use normalise it with [`normalize_l1`].
 
-use crate::normals::Normal;
+use crate::geometry::normals::Normal;
 use crate::{Cloud, Error};
 
 /// Length of a VFH signature.

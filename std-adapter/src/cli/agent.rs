@@ -62,7 +62,7 @@ pub struct CorrectArgs {
     view: PathBuf,
 }
 
-fn read_view(path: &Path) -> anyhow::Result<Vec<lense::core::Point>> {
+fn read_view(path: &Path) -> anyhow::Result<Vec<lense_core::Point>> {
     Ok(io::read_cloud(path)?.points)
 }
 
@@ -131,8 +131,8 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
             .iter()
             .enumerate()
             .map(|(i, a)| {
-                let member =
-                    lense::core::agent::Members::get(agent.members(), i).map_or("?", |m| m.name());
+                let member = lense_core::learning::agent::Members::get(agent.members(), i)
+                    .map_or("?", |m| m.name());
                 let label = a
                     .label
                     .and_then(|id| agent.labels().name(id))

@@ -18,11 +18,11 @@
 
 use anyhow::{Context, bail};
 use clap::Subcommand;
-use lense::core::Cloud;
-use lense::core::descriptor::{esf, good, grsd, vfh};
-use lense::core::normals::{self, Normal, NormalParams};
-use lense::core::spatial::{self, Cell, Slot};
 use lense::io::{PointCloud, read_cloud};
+use lense_core::Cloud;
+use lense_core::descriptor::{esf, good, grsd, vfh};
+use lense_core::geometry::normals::{self, Normal, NormalParams};
+use lense_core::geometry::spatial::{self, Cell, Slot};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -2,7 +2,7 @@
 //! (issue 5, spec `cnn_model.md` §3.2) so that each can be compared on its own:
 //!
 //! * rendering the six views of an object (core renderer, reused buffers), and the view-order
-//!   statistics ([`lense::core::views::projection_stats`]);
+//!   statistics ([`lense_core::geometry::views::projection_stats`]);
 //! * preprocessing an object's six images into the model's input tensor (resize, channel
 //!   order, normalisation), at each input size;
 //! * inference alone on those tensors, in batches of `--batch` images (default six, one
@@ -15,9 +15,9 @@
 
 use anyhow::Context;
 use cpu_time::{ProcessTime, ThreadTime};
-use lense::core::Cloud;
-use lense::core::views::{self, ViewBuffers, ViewParams};
 use lense::deep::{DeepRepresentation, Head, Model, ModelConfig, Pooling, RenderedViews};
+use lense_core::Cloud;
+use lense_core::geometry::views::{self, ViewBuffers, ViewParams};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;

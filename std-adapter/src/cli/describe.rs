@@ -14,10 +14,10 @@ use std::path::PathBuf;
 use anyhow::{Context, bail};
 use clap::{Args as ClapArgs, ValueEnum};
 
-use lense::core::descriptor::{esf, good, grsd, vfh};
-use lense::core::normals::{Normal, NormalParams};
 use lense::io::{self, PointCloud};
 use lense::surface;
+use lense_core::descriptor::{esf, good, grsd, vfh};
+use lense_core::geometry::normals::{Normal, NormalParams};
 
 /// Print one global descriptor of a point cloud.
 #[derive(Debug, ClapArgs)]
@@ -180,8 +180,8 @@ fn normals_for(args: &Args, pc: &PointCloud) -> anyhow::Result<Vec<Normal>> {
 mod tests {
     use super::*;
     use clap::Parser;
-    use lense::core::Point;
     use lense::io::pcd;
+    use lense_core::Point;
 
     #[derive(Parser)]
     struct Cli {

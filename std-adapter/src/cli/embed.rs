@@ -3,8 +3,8 @@
 //! numbers.
 
 use anyhow::Context;
-use lense::core::views::{DEFAULT_RESOLUTION, Fill, Shading, ViewOrder, ViewParams};
 use lense::deep::{DeepRepresentation, EmbeddingCache, Pooling};
+use lense_core::geometry::views::{DEFAULT_RESOLUTION, Fill, Shading, ViewOrder, ViewParams};
 use std::path::PathBuf;
 
 /// Grey image content, for the command line.

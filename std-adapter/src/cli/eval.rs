@@ -20,7 +20,7 @@ use lense::{
     io::PointCloud,
     perturb,
 };
-use lense_core::distance::Distance;
+use lense_core::learning::distance::Distance;
 use std::path::PathBuf;
 
 /// Arguments of `lense eval`.
@@ -63,7 +63,7 @@ pub(super) struct DataArgs {
     /// Concatenation order of the `deep` views: axes, occupancy or entropy
     /// [default: occupancy].
     #[arg(long, value_parser = lense::deep::parse_view_order)]
-    view_order: Option<lense_core::views::ViewOrder>,
+    view_order: Option<lense_core::geometry::views::ViewOrder>,
     /// Seed of every random order (folds, category and view orders, noise).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -390,7 +390,7 @@ fn perturbed_set(
 mod tests {
     use super::*;
     use clap::Parser;
-    use lense_core::views::ViewOrder;
+    use lense_core::geometry::views::ViewOrder;
 
     #[derive(Debug, Parser)]
     struct Cli {

@@ -25,7 +25,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.action {
         Action::Show { file } => {
             let bytes = memory_file::read_verified(&file)?;
-            let state = lense::core::persist::SavedState::parse(&bytes)?;
+            let state = lense_core::learning::persist::SavedState::parse(&bytes)?;
             println!("{}: {} bytes", file.display(), bytes.len());
             print!("{}", memory_file::summary_table(&state));
             Ok(())

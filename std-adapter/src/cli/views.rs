@@ -1,5 +1,5 @@
 //! `lense views FILE --out views.png`: renders an object's OrthographicNet views
-//! ([`lense_core::views`]) and writes them side by side (grey views above RGB views) as a
+//! ([`lense_core::geometry::views`]) and writes them side by side (grey views above RGB views) as a
 //! PNG for a person to look at.
 
 use super::embed::ViewArgs;
@@ -31,8 +31,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let views = RenderedViews::render(&points, &args.view.params())
         .with_context(|| format!("{}", args.file.display()))?;
     let mut scratch = vec![0.0; args.view.params().scratch_len()];
-    let stats = lense::core::views::projection_stats(&points, &args.view.params(), &mut scratch)
-        .with_context(|| format!("{}", args.file.display()))?;
+    let stats =
+        lense_core::geometry::views::projection_stats(&points, &args.view.params(), &mut scratch)
+            .with_context(|| format!("{}", args.file.display()))?;
     let mosaic = views.mosaic(2);
     let zoom = args.zoom.max(1);
     let (w, h) = mosaic.dimensions();

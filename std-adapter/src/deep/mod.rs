@@ -1,5 +1,5 @@
 //! Deep representations (paper §3.1, OrthographicNet): an object's three orthographic views
-//! ([`lense_core::views`]: a depth or density image and an RGB image each) are embedded by a
+//! ([`lense_core::geometry::views`]: a depth or density image and an RGB image each) are embedded by a
 //! pre-trained CNN run with tract-onnx, and the six embeddings are pooled into one vector.
 //!
 //! The default model is EfficientNet-Lite0 with ImageNet weights, installed by
@@ -23,7 +23,7 @@ pub use model::{Head, Model};
 pub use views::RenderedViews;
 
 use lense_core::Cloud;
-use lense_core::views::{self as core_views, PLANES, Plane, ViewOrder, ViewParams};
+use lense_core::geometry::views::{self as core_views, PLANES, Plane, ViewOrder, ViewParams};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -1,10 +1,10 @@
-//! Owned OrthographicNet views: [`lense_core::views::render`] into heap buffers, the six
+//! Owned OrthographicNet views: [`lense_core::geometry::views::render`] into heap buffers, the six
 //! images (three grey, three RGB) as [`RgbImage`]s for a CNN, and a mosaic for people.
 
 use super::DeepError;
 use image::RgbImage;
 use lense_core::Cloud;
-use lense_core::views::{self, ViewBuffers, ViewParams, ViewSummary};
+use lense_core::geometry::views::{self, ViewBuffers, ViewParams, ViewSummary};
 
 /// The rendered views of one object.
 #[derive(Debug, Clone)]

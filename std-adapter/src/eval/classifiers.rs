@@ -2,7 +2,7 @@
 //! decision tree, QDA, an MLP and an SVM, each with its library defaults (the paper used
 //! scikit-learn's), each on one representation, in the same stratified k-fold.
 //!
-//! k-NN is the core's learner driven through the [`Agent`](lense_core::agent::Agent) (see
+//! k-NN is the core's learner driven through the [`Agent`](lense_core::learning::agent::Agent) (see
 //! [`super::offline`]). The others come from Rust machine-learning crates, none hand-written:
 //!
 //! * *GNB*: `linfa-bayes` (it has scikit-learn's variance smoothing, without which descriptor
@@ -41,7 +41,7 @@ use super::{
     offline::{self, OfflineConfig, stratified_folds},
 };
 use indicatif::ProgressBar;
-use lense_core::distance::Distance;
+use lense_core::learning::distance::Distance;
 use rayon::prelude::*;
 use serde::Serialize;
 use smartcore::{

@@ -5,7 +5,7 @@
 //! paper's choices (§4.3.2).
 
 use super::EvalError;
-use lense_core::{distance::Distance, knn::KnnParams};
+use lense_core::{learning::distance::Distance, learning::knn::KnnParams};
 use std::{fmt, str::FromStr};
 
 /// The paper's k for every learner (§4.3.2).
@@ -121,11 +121,11 @@ fn parse_member(spec: &str, whole: &str) -> Result<MemberSpec, EvalError> {
     let k = match parts.next() {
         None => DEFAULT_K,
         Some(k) => match k.trim().parse::<usize>() {
-            Ok(k) if (1..=lense_core::knn::MAX_K).contains(&k) => k,
+            Ok(k) if (1..=lense_core::learning::knn::MAX_K).contains(&k) => k,
             _ => {
                 return Err(bad(format!(
                     "k must be 1..={}, got `{k}`",
-                    lense_core::knn::MAX_K
+                    lense_core::learning::knn::MAX_K
                 )));
             }
         },
@@ -158,10 +158,13 @@ impl FromStr for Method {
             }
             None => vec![parse_member(s, s)?],
         };
-        if members.len() > lense_core::agent::MAX_MEMBERS {
+        if members.len() > lense_core::learning::agent::MAX_MEMBERS {
             return Err(EvalError::BadMethod {
                 spec: s.to_string(),
-                reason: format!("at most {} members", lense_core::agent::MAX_MEMBERS),
+                reason: format!(
+                    "at most {} members",
+                    lense_core::learning::agent::MAX_MEMBERS
+                ),
             });
         }
         Ok(Method { members })

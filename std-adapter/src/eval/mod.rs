@@ -4,7 +4,7 @@
 //! open-ended simulated-user protocol with QCI/ALC/AIC/GCA/APA (§4.6, spec `protocol.md` §1).
 //!
 //! Every evaluation works on views whose features were computed once ([`FeatureSet`]); the
-//! learners are the core's [`Agent`](lense_core::agent::Agent) with the host's
+//! learners are the core's [`Agent`](lense_core::learning::agent::Agent) with the host's
 //! [`VecMemory`], so the k-NN and the ensemble vote evaluated here are exactly the code the
 //! firmware runs.
 
@@ -21,7 +21,7 @@ pub mod robustness;
 pub use indicatif::ProgressBar;
 
 use crate::memory::{HostAgent, HostLearner, HostMembers, VecMemory};
-use lense_core::{agent::AgentConfig, learner::Representation};
+use lense_core::{learning::agent::AgentConfig, learning::learner::Representation};
 use method::Method;
 
 /// Why an evaluation could not run.
@@ -259,7 +259,8 @@ impl Representation<FeatureView> for CachedFeatures {
 /// An empty agent for `method` over the representations of `set`: one learner per member,
 /// each with its own distance and k.
 pub fn build_agent(set: &FeatureSet, method: &Method) -> Result<HostAgent<FeatureView>, EvalError> {
-    let mut members: Vec<Box<dyn lense_core::learner::Member<FeatureView> + Send>> = Vec::new();
+    let mut members: Vec<Box<dyn lense_core::learning::learner::Member<FeatureView> + Send>> =
+        Vec::new();
     for member in &method.members {
         let index = set
             .representation_index(&member.representation)

@@ -5,7 +5,7 @@
 
 use super::{EvalError, FeatureSet, build_agent, method::Method, metrics::Confusion};
 use indicatif::ProgressBar;
-use lense_core::distance::Distance;
+use lense_core::learning::distance::Distance;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::Serialize;

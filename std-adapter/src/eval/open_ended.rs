@@ -277,8 +277,10 @@ pub fn simulate(
         else {
             continue;
         };
-        log.instances
-            .push((*category, storage.count(lense_core::labels::CategoryId(id))));
+        log.instances.push((
+            *category,
+            storage.count(lense_core::learning::labels::CategoryId(id)),
+        ));
     }
     let stored: usize = log.instances.iter().map(|&(_, c)| c).sum();
     let qci = log.iterations.len() as f64;

@@ -3,9 +3,9 @@
 //! (`shared/reference/pcl113_harness_outputs.txt`).
 #![allow(dead_code)] // each test crate uses a different part
 
-use lense::core::Cloud;
-use lense::core::normals::{Normal, NormalParams};
 use lense::io::PointCloud;
+use lense_core::Cloud;
+use lense_core::geometry::normals::{Normal, NormalParams};
 
 /// The fixture clouds with PCL reference outputs.
 pub const CLOUDS: [&str; 6] = [

@@ -29,9 +29,10 @@
 //! few valid triangles fails after [`MAX_DRAWS`] draws.
 
 mod angle;
+pub mod glibc_rand;
 mod walk;
 
-use crate::glibc_rand::{GlibcRand, Modulus};
+use crate::descriptor::esf::glibc_rand::{GlibcRand, Modulus};
 use crate::{Cloud, Error, Point};
 use walk::{Class, Grid, dilate, trace_sides};
 

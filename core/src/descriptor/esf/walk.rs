@@ -247,7 +247,7 @@ impl<const CHECKED: bool> Walk<CHECKED> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::glibc_rand::GlibcRand;
+    use crate::descriptor::esf::glibc_rand::GlibcRand;
 
     /// 1 if voxel `v` is occupied, 0 if not or outside the grid.
     fn occupancy(grid: &Grid, v: [i32; 3]) -> u32 {

@@ -2,7 +2,9 @@
 //! §3.3–3.4): global top-k, majority vote, ties to the label whose nearest neighbour is
 //! closer, and *unknown* when nothing is close enough.
 
-use crate::{Error, distance::Distance, labels::CategoryId, memory::Storage};
+use crate::{
+    Error, learning::distance::Distance, learning::labels::CategoryId, learning::memory::Storage,
+};
 use serde::{Deserialize, Serialize};
 
 /// Largest k supported (neighbour lists live on the stack).
@@ -149,7 +151,7 @@ pub fn classify<S: Storage + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::memory::FixedMemory;
+    use crate::learning::memory::FixedMemory;
 
     const A: CategoryId = CategoryId(0);
     const B: CategoryId = CategoryId(1);

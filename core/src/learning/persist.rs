@@ -12,11 +12,11 @@
 
 use crate::{
     Error,
-    agent::{Agent, AgentConfig, Members},
-    knn::{KnnParams, MAX_K},
-    labels::CategoryId,
-    learner::Member,
-    memory::EvictionPolicy,
+    learning::agent::{Agent, AgentConfig, Members},
+    learning::knn::{KnnParams, MAX_K},
+    learning::labels::CategoryId,
+    learning::learner::Member,
+    learning::memory::EvictionPolicy,
 };
 use serde::{Deserialize, Serialize};
 
@@ -424,7 +424,7 @@ pub fn crc32(bytes: &[u8]) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::tests::{TestLearner, learner};
+    use crate::learning::agent::tests::{TestLearner, learner};
 
     type TestAgent<'a> = Agent<[f32; 2], [&'a mut dyn Member<[f32; 2]>; 2], 4, 16>;
 

@@ -36,7 +36,7 @@
 //! [`ViewParams`].
 
 use crate::descriptor::good::{entropy_bits, index_variance, order_projections};
-use crate::frame::LocalFrame;
+use crate::geometry::frame::LocalFrame;
 use crate::{Cloud, Error};
 
 /// The paper's best view resolution, pixels per side.

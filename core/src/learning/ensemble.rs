@@ -1,7 +1,7 @@
 //! Combining the learners' answers (paper §3.2, Fig. "ensemble overview"): a majority vote
 //! over the members' labels; a tie goes to the candidate with the smallest distance.
 
-use crate::{knn::Answer, labels::CategoryId};
+use crate::{learning::knn::Answer, learning::labels::CategoryId};
 
 /// The ensemble's verdict.
 #[derive(Debug, Clone, Copy, PartialEq)]

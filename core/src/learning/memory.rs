@@ -5,7 +5,7 @@
 //! [`FixedMemory`] is the heap-free implementation with const-generic capacity `N` and
 //! dimension `D`, for firmware; the std adapter adds a Vec-backed one for hosts.
 
-use crate::{Error, labels::CategoryId};
+use crate::{Error, learning::labels::CategoryId};
 
 /// A store of (category, feature vector) instances, all of dimension [`Storage::dim`], in
 /// insertion order.

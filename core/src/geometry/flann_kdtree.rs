@@ -2,7 +2,7 @@
 //! it (`KDTreeSingleIndexParams(15)`: at most 15 points per leaf, reordered data), without a
 //! heap and without recursion. Its only purpose is to reproduce the order in which an
 //! *unsorted* PCL radius search returns neighbours, which stock PCL GRSD depends on (spec
-//! `descriptors.md` §4.3); for plain neighbour queries use [`crate::spatial`].
+//! `descriptors.md` §4.3); for plain neighbour queries use [`crate::geometry::spatial`].
 //!
 //! **Build** (FLANN `buildIndexImpl` → `divideTree`): the index array starts as 0..n and the
 //! root box is the exact bounding box (`computeBoundingBox`). A node with at most 15 points
@@ -25,7 +25,7 @@
 //! first; the other child follows with `mindist + cut_dist − dists[axis]` (f32, left to
 //! right), where `cut_dist` is the squared distance to the far child's bound, and only if
 //! that is `<=` the squared radius. A leaf reports its points in index-array order whose
-//! `L2_Simple` squared distance (see [`crate::spatial::sq_dist_f32`]) is strictly below the
+//! `L2_Simple` squared distance (see [`crate::geometry::spatial::sq_dist_f32`]) is strictly below the
 //! squared radius. An unsorted PCL search returns neighbours in exactly this order.
 //!
 //! The recursion is replaced by explicit stacks: the build keeps its pending nodes on a
@@ -33,7 +33,7 @@
 //! so it never needs more than log₂ n + 2), and a search keeps one pending far child per
 //! inner level in a caller slice of [`KdTree::depth`] frames.
 
-use crate::spatial::sq_dist_f32;
+use crate::geometry::spatial::sq_dist_f32;
 use crate::{Cloud, Error, Point};
 
 /// Most points in a leaf (PCL `KdTreeFLANN::setInputCloud`: `KDTreeSingleIndexParams (15)`).

@@ -2,14 +2,14 @@
 //! (spec `descriptors.md` §1.2): origin at the f32 centroid, axes X = v0 × v1, Y = v1,
 //! Z = X × Y (= −v0) from the covariance eigenvectors v0, v1, v2 (eigenvalues ascending).
 //!
-//! The eigenvectors come from [`crate::eigen`], a port of Eigen's 3×3 solver, so their signs
+//! The eigenvectors come from [`crate::geometry::eigen`], a port of Eigen's 3×3 solver, so their signs
 //! are Eigen's and the frame equals the one the GOOD reference code builds (§1.4). The frame
 //! is a deterministic function of the points in their given order; it is not covariant under
 //! rotations of the cloud because each eigenvector's sign is whatever the solver returns
-//! (see [`crate::eigen`] for that rule). [`LocalFrame::from_eigenvectors`] builds the frame
+//! (see [`crate::geometry::eigen`] for that rule). [`LocalFrame::from_eigenvectors`] builds the frame
 //! for any other choice of signs.
 
-use crate::eigen::symmetric_eigen3;
+use crate::geometry::eigen::symmetric_eigen3;
 use crate::{Cloud, Error};
 
 /// A right-handed orthonormal frame: `axes[0..3]` are X, Y, Z as unit vectors in the
@@ -170,7 +170,7 @@ mod tests {
         assert_eq!(t.rows[2][3], 3.0);
     }
 
-    /// The eigenvector signs are Eigen's (see [`crate::eigen`]): pinned here on one cloud so
+    /// The eigenvector signs are Eigen's (see [`crate::geometry::eigen`]): pinned here on one cloud so
     /// that a change of the sign rule fails, and identical on every call.
     #[test]
     fn sign_rule_is_pinned_and_deterministic() {

@@ -11,11 +11,11 @@
 //! A neighbourhood with no defined direction (all neighbours identical) gives an invalid
 //! normal where PCL would produce NaN components.
 //!
-//! The neighbours come from a [`Grid`](crate::spatial::Grid) with cells of side r; cells
+//! The neighbours come from a [`Grid`](crate::geometry::spatial::Grid) with cells of side r; cells
 //! that lie wholly inside the ball contribute their precomputed moments at once, so dense
 //! clusters (many identical points) cost one step per cell rather than per point.
 
-use crate::spatial::{Cell, Grid, Hit, Slot};
+use crate::geometry::spatial::{Cell, Grid, Hit, Slot};
 use crate::{Cloud, Error};
 
 /// Normal-estimation parameters.
@@ -69,7 +69,7 @@ impl Default for Normal {
 /// Length of each of the two scratch slices ([`Slot`]s and [`Cell`]s) [`estimate`] needs
 /// for a cloud of `n_points` points.
 pub const fn scratch_len(n_points: usize) -> usize {
-    crate::spatial::scratch_len(n_points)
+    crate::geometry::spatial::scratch_len(n_points)
 }
 
 /// PCL's squared search radius: r·r in f64, rounded to f32.
@@ -134,7 +134,11 @@ impl Moments {
         for (acc, v) in self.sum.iter_mut().zip(d) {
             *acc += v;
         }
-        for (acc, v) in self.sq.iter_mut().zip(crate::spatial::upper_outer(d)) {
+        for (acc, v) in self
+            .sq
+            .iter_mut()
+            .zip(crate::geometry::spatial::upper_outer(d))
+        {
             *acc += v;
         }
     }
@@ -293,7 +297,7 @@ fn compute_roots2(b: f32, c: f32) -> [f32; 3] {
 mod tests {
     use super::*;
     use crate::Point;
-    use crate::spatial::{Cell, Slot};
+    use crate::geometry::spatial::{Cell, Slot};
 
     fn run(points: &[Point], params: &NormalParams, out: &mut [Normal]) -> Result<usize, Error> {
         let cloud = Cloud::new(points)?;

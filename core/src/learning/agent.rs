@@ -8,11 +8,11 @@
 
 use crate::{
     Error,
-    ensemble::{self, Verdict},
-    knn::Answer,
-    labels::{CategoryId, Labels},
-    learner::Member,
-    memory::EvictionPolicy,
+    learning::ensemble::{self, Verdict},
+    learning::knn::Answer,
+    learning::labels::{CategoryId, Labels},
+    learning::learner::Member,
+    learning::memory::EvictionPolicy,
 };
 use core::fmt::Write;
 use serde::{Deserialize, Serialize};
@@ -254,19 +254,19 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         }
     }
 
-    /// Saves the whole state into `buf` (see [`crate::persist`]); returns the bytes written.
+    /// Saves the whole state into `buf` (see [`crate::learning::persist`]); returns the bytes written.
     pub fn save(&self, buf: &mut [u8]) -> Result<usize, Error> {
-        crate::persist::save(self, buf)
+        crate::learning::persist::save(self, buf)
     }
 
     /// Bytes [`Agent::save`] needs.
     pub fn saved_len(&self) -> Result<usize, Error> {
-        crate::persist::saved_len(self)
+        crate::learning::persist::saved_len(self)
     }
 
     /// Replaces the state by a saved one; on any error the agent is unchanged.
     pub fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        crate::persist::load(self, bytes)
+        crate::learning::persist::load(self, bytes)
     }
 
     pub(crate) fn parts_mut(&mut self) -> (&mut M, &mut Labels<C, NAME>, &mut AgentConfig) {
@@ -278,10 +278,10 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
 pub(crate) mod tests {
     use super::*;
     use crate::{
-        distance::Distance,
-        knn::KnnParams,
-        learner::{Learner, Representation},
-        memory::FixedMemory,
+        learning::distance::Distance,
+        learning::knn::KnnParams,
+        learning::learner::{Learner, Representation},
+        learning::memory::FixedMemory,
     };
 
     /// A representation for tests: the view is its own 2-d feature vector, or fails on NaN.

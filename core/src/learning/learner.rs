@@ -4,9 +4,9 @@
 
 use crate::{
     Error,
-    knn::{self, Answer, KnnParams},
-    labels::CategoryId,
-    memory::{EvictionPolicy, Storage},
+    learning::knn::{self, Answer, KnnParams},
+    learning::labels::CategoryId,
+    learning::memory::{EvictionPolicy, Storage},
 };
 
 /// Turns an object view of type `V` into a feature vector of fixed dimension.
