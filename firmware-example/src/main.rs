@@ -1,8 +1,8 @@
 //! lense-core on a Cortex-M4F, under QEMU (mps2-an386) with semihosting.
 //!
 //! Real object views (Restaurant dataset, 1300–2600 points each, embedded in flash) are
-//! described on the device with GOOD and ESF, three categories are taught with four views
-//! each, the held-out views are recognised, the agent is saved into a static buffer (as it
+//! described on the device with ESF, GOOD and VFH (the paper's handcrafted-only ensemble,
+//! normals estimated on the device too), three categories are taught with four views each, the held-out views are recognised, the agent is saved into a static buffer (as it
 //! would be into flash) and loaded into a fresh agent, which must answer the same. Every
 //! check is printed; the exit code is 0 only if all passed (a panic exits 1, a hang is
 //! killed by the runner's timeout).
@@ -14,14 +14,13 @@ use cortex_m::interrupt::{self, Mutex};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use lense_core::{
-    Error, Point,
-    learning::agent::{Agent, AgentConfig},
-    descriptor::{esf, good},
-    learning::distance::Distance,
-    learning::knn::KnnParams,
-    learning::learner::{Learner, Member},
-    learning::memory::FixedMemory,
-    representation::{Esf, Good},
+    Agent, AgentConfig, Distance, Error, Esf, EsfParams, FixedMemory, Good, GoodParams, KnnParams,
+    Learner, Member, NormalParams, Point, SurfaceScratch, Vfh,
+    descriptor::{esf, good, vfh},
+    geometry::{
+        normals::Normal,
+        spatial::{Cell, Slot},
+    },
 };
 use panic_semihosting as _;
 
@@ -60,6 +59,21 @@ static FLASH: Mutex<RefCell<[u8; 64 * 1024]>> = Mutex::new(RefCell::new([0; 64 *
 
 type GoodLearner = Learner<Good, FixedMemory<CAPACITY, GOOD_DIM>, [f32; GOOD_DIM]>;
 type EsfLearner<'s> = Learner<Esf<'s>, FixedMemory<CAPACITY, { esf::LEN }>, [f32; esf::LEN]>;
+type VfhLearner<'s> = Learner<Vfh<'s>, FixedMemory<CAPACITY, { vfh::LEN }>, [f32; vfh::LEN]>;
+/// The members of this firmware's agent: ESF, GOOD and VFH.
+type Members<'m> = [&'m mut dyn Member<[Point], Error = Error>; 3];
+/// The agent of this firmware: its members, up to 8 categories of 16-byte names.
+type FirmwareAgent<'m> = Agent<[Point], Members<'m>, 8, 16>;
+
+/// Working memory of the descriptors, allocated once and lent to each agent in turn: the
+/// ESF occupancy grid and VFH's normals and neighbour grid for views of up to
+/// [`MAX_POINTS`] points.
+struct Scratch {
+    esf: [u32; esf::SCRATCH_LEN],
+    normals: [Normal; MAX_POINTS],
+    slots: [Slot; MAX_POINTS],
+    cells: [Cell; MAX_POINTS],
+}
 
 #[entry]
 fn main() -> ! {
@@ -110,31 +124,46 @@ fn check(name: &str, passed: bool, all: &mut bool) {
     *all &= passed;
 }
 
-fn new_learners<'s>(scratch: &'s mut [u32]) -> Result<(GoodLearner, EsfLearner<'s>), Error> {
+fn new_learners(s: &mut Scratch) -> Result<(GoodLearner, EsfLearner<'_>, VfhLearner<'_>), Error> {
     let params = KnnParams {
         k: 3,
         distance: Distance::Motyka,
         unknown_threshold: None,
     };
-    let good = Learner::new(Good::default(), FixedMemory::new(), params, [0.0; GOOD_DIM])?;
+    let good = Learner::new(
+        Good::new(GoodParams::default())?,
+        FixedMemory::new(),
+        params,
+        [0.0; GOOD_DIM],
+    )?;
     let esf = Learner::new(
-        Esf::new(1_704_067_200, scratch)?,
+        Esf::new(EsfParams::default(), &mut s.esf)?,
         FixedMemory::new(),
         params,
         [0.0; esf::LEN],
     )?;
-    Ok((good, esf))
+    let surface = SurfaceScratch::new(&mut s.normals, &mut s.slots, &mut s.cells)?;
+    let vfh = Learner::new(
+        Vfh::new(NormalParams::default(), surface)?,
+        FixedMemory::new(),
+        params,
+        [0.0; vfh::LEN],
+    )?;
+    Ok((good, esf, vfh))
 }
 
 fn run() -> Result<bool, Error> {
     let mut all = true;
     let mut points = [Point::default(); MAX_POINTS];
-    let mut scratch = [0u32; esf::SCRATCH_LEN];
-    let (mut g, mut e) = new_learners(&mut scratch)?;
-    let mut agent: Agent<[Point], [&mut dyn Member<[Point]>; 2], 8, 16> = Agent::new(
-        [&mut g as &mut dyn Member<[Point]>, &mut e],
-        AgentConfig::default(),
-    )?;
+    let mut scratch = Scratch {
+        esf: [0; esf::SCRATCH_LEN],
+        normals: [Normal::INVALID; MAX_POINTS],
+        slots: [Slot::default(); MAX_POINTS],
+        cells: [Cell::default(); MAX_POINTS],
+    };
+    let (mut g, mut e, mut v) = new_learners(&mut scratch)?;
+    let members: Members = [&mut e, &mut g, &mut v];
+    let mut agent: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
 
     for (i, (label, _)) in VIEWS.iter().enumerate() {
         if i % PER_CATEGORY < TAUGHT {
@@ -142,7 +171,7 @@ fn run() -> Result<bool, Error> {
         }
     }
     check(
-        "taught 3 categories x 4 views with GOOD and ESF",
+        "taught 3 categories x 4 views with ESF, GOOD and VFH",
         agent.labels().len() == 3,
         &mut all,
     );
@@ -183,12 +212,10 @@ fn run() -> Result<bool, Error> {
     hprintln!("  saved agent: {} bytes", saved);
     drop(agent);
 
-    let mut scratch2 = [0u32; esf::SCRATCH_LEN];
-    let (mut g2, mut e2) = new_learners(&mut scratch2)?;
-    let mut reloaded: Agent<[Point], [&mut dyn Member<[Point]>; 2], 8, 16> = Agent::new(
-        [&mut g2 as &mut dyn Member<[Point]>, &mut e2],
-        AgentConfig::default(),
-    )?;
+    // The first agent is gone: its scratch serves the fresh one.
+    let (mut g2, mut e2, mut v2) = new_learners(&mut scratch)?;
+    let members: Members = [&mut e2, &mut g2, &mut v2];
+    let mut reloaded: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
     interrupt::free(|cs| reloaded.load(&FLASH.borrow(cs).borrow()[..saved]))?;
     check(
         "reloaded agent has the 3 categories",

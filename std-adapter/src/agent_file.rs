@@ -51,7 +51,8 @@ pub fn new_agent(
     members: &[(Descriptor, KnnParams)],
     config: AgentConfig,
 ) -> Result<ViewAgent, lense_core::Error> {
-    let mut list: Vec<Box<dyn lense_core::learning::learner::Member<[Point]> + Send>> = Vec::new();
+    let mut list: Vec<Box<dyn lense_core::Member<[Point], Error = lense_core::Error> + Send>> =
+        Vec::new();
     for &(descriptor, params) in members {
         let representation = HandcraftedRepresentation {
             descriptor,

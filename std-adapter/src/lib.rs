@@ -1,10 +1,8 @@
 //! # lense
 //!
-//! lense on a host: the `no_std` core ([`lense_core`], re-exported as [`core`]) plus
-//! Vec-backed conveniences, point-cloud and dataset I/O, CNN embeddings and the paper's
+//! lense on a host: the `no_std` core ([`lense_core`]) plus Vec-backed conveniences, point-cloud and dataset I/O, CNN embeddings and the paper's
 //! evaluations. The `lense` binary is a thin command line over this library.
 
-pub use lense_core as core;
 pub mod agent_file;
 pub mod dataset;
 pub mod deep;

@@ -1,6 +1,6 @@
 //! Host-side instance memory and ensemble members: the core's [`Storage`] over a `Vec`, so a
 //! host evaluation can hold thousands of 1000-d vectors without fixing a capacity, and an
-//! owning member list for [`Agent`](lense_core::learning::agent::Agent).
+//! owning member list for [`Agent`](lense_core::Agent).
 
 use lense_core::{
     Error,
@@ -101,11 +101,12 @@ impl Storage for VecMemory {
 /// A host learner: any representation, a [`VecMemory`] and a `Vec` query buffer.
 pub type HostLearner<R> = Learner<R, VecMemory, Vec<f32>>;
 
-/// An owning list of ensemble members for a host [`Agent`](lense_core::learning::agent::Agent).
-pub struct HostMembers<V: ?Sized>(pub Vec<Box<dyn Member<V> + Send>>);
+/// An owning list of ensemble members for a host [`Agent`](lense_core::Agent), whose
+/// representations fail with `E`.
+pub struct HostMembers<V: ?Sized, E = Error>(pub Vec<Box<dyn Member<V, Error = E> + Send>>);
 
-impl<V: ?Sized> Members<V> for HostMembers<V> {
-    type Member = dyn Member<V> + Send;
+impl<V: ?Sized, E: From<Error>> Members<V> for HostMembers<V, E> {
+    type Member = dyn Member<V, Error = E> + Send;
     fn count(&self) -> usize {
         self.0.len()
     }
@@ -123,8 +124,8 @@ pub const HOST_CATEGORIES: usize = 1024;
 pub const HOST_NAME_BYTES: usize = 48;
 
 /// The agent a host uses: owned members, up to [`HOST_CATEGORIES`] names.
-pub type HostAgent<V> =
-    lense_core::learning::agent::Agent<V, HostMembers<V>, HOST_CATEGORIES, HOST_NAME_BYTES>;
+pub type HostAgent<V, E = Error> =
+    lense_core::Agent<V, HostMembers<V, E>, HOST_CATEGORIES, HOST_NAME_BYTES>;
 
 #[cfg(test)]
 mod tests {

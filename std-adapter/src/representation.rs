@@ -3,12 +3,14 @@
 //! [`Representation`] member of a host ensemble. The CNN representation lives in
 //! [`crate::deep`].
 
-use crate::surface;
 use lense_core::{
-    Cloud, Error, Point,
+    Error, Esf, EsfParams, Good, GoodParams, Grsd, GrsdParams, NormalParams, Point, Representation,
+    SurfaceScratch, Vfh,
     descriptor::{esf, good, grsd, vfh},
-    geometry::normals::NormalParams,
-    learning::learner::Representation,
+    geometry::{
+        normals::Normal,
+        spatial::{Cell, Slot},
+    },
 };
 use serde::{Deserialize, Serialize};
 
@@ -25,13 +27,13 @@ pub enum Descriptor {
         /// glibc `rand()` seed.
         seed: u32,
     },
-    /// VFH over normals estimated with `normal_radius_m`, L1-normalised (see [`normalise`]).
+    /// VFH over normals estimated with `normal_radius_m`, L1-normalised ([`lense_core::descriptor::normalize_l1`]).
     Vfh {
         /// Normal estimation radius, metres.
         normal_radius_m: f64,
     },
     /// GRSD over normals estimated with `normal_radius_m`, voxel/RSD radius
-    /// `grsd_radius_m`, L1-normalised (see [`normalise`]).
+    /// `grsd_radius_m`, L1-normalised ([`lense_core::descriptor::normalize_l1`]).
     Grsd {
         /// Normal estimation radius, metres.
         normal_radius_m: f64,
@@ -87,54 +89,45 @@ impl Descriptor {
         }
     }
 
-    /// Describes the view `points` (sensor at `viewpoint`, metres) into `out`.
+    /// Describes the view `points` (sensor at `viewpoint`, metres) into `out`, with the
+    /// core's representation of this descriptor ([`lense_core::descriptor`]) over scratch
+    /// sized for the view.
     pub fn describe_into(
         &self,
         points: &[Point],
         viewpoint: [f32; 3],
         out: &mut [f32],
     ) -> Result<(), Error> {
-        let cloud = Cloud::new(points)?;
-        let got = out.len();
-        if got != self.dim() {
-            return Err(Error::DimensionMismatch {
-                expected: self.dim(),
-                got,
-            });
-        }
+        let n = points.len();
+        let surface = |radius_m: f64| NormalParams {
+            radius_m,
+            viewpoint,
+        };
         match *self {
             Descriptor::Good { bins } => {
-                let params = good::GoodParams {
+                let params = GoodParams {
                     bins,
-                    ..good::GoodParams::default()
+                    ..GoodParams::default()
                 };
-                good::describe(&cloud, &params, out).map(|_| ())
+                Good::new(params)?.describe(points, out)
             }
             Descriptor::Esf { seed } => {
-                let mut scratch = vec![0u32; esf::scratch_len()];
-                esf::describe(&cloud, seed, &mut scratch, fixed(out)?)
+                let mut words = vec![0u32; esf::FAST_SCRATCH_LEN];
+                Esf::new(EsfParams { seed }, &mut words)?.describe(points, out)
             }
             Descriptor::Vfh { normal_radius_m } => {
-                let (normals, _) =
-                    surface::estimate_normals(&cloud, &normal_params(normal_radius_m, viewpoint))?;
-                out.copy_from_slice(&surface::vfh(
-                    &cloud,
-                    &normals,
-                    &vfh::VfhParams { viewpoint },
-                )?);
-                normalise(out)
+                let mut s = SurfaceBuffers::new(vfh::scratch_len(n));
+                Vfh::new(surface(normal_radius_m), s.scratch()?)?.describe(points, out)
             }
             Descriptor::Grsd {
                 normal_radius_m,
                 grsd_radius_m,
             } => {
-                let (normals, _) =
-                    surface::estimate_normals(&cloud, &normal_params(normal_radius_m, viewpoint))?;
-                let params = grsd::GrsdParams {
+                let mut s = SurfaceBuffers::new(grsd::scratch_len(n));
+                let params = GrsdParams {
                     radius_m: grsd_radius_m,
                 };
-                out.copy_from_slice(&surface::grsd(&cloud, &normals, &params)?);
-                normalise(out)
+                Grsd::new(surface(normal_radius_m), params, s.scratch()?)?.describe(points, out)
             }
         }
     }
@@ -147,29 +140,26 @@ impl Descriptor {
     }
 }
 
-fn normal_params(radius_m: f64, viewpoint: [f32; 3]) -> NormalParams {
-    NormalParams {
-        radius_m,
-        viewpoint,
-    }
+/// Vec-backed [`SurfaceScratch`] slices for a view of `n` points.
+struct SurfaceBuffers {
+    normals: Vec<Normal>,
+    slots: Vec<Slot>,
+    cells: Vec<Cell>,
 }
 
-/// How VFH and GRSD are made comparable across views for k-NN: each histogram is divided by
-/// its L1 norm, so it sums to 1 whatever the number of points (PCL's raw VFH blocks sum to
-/// 100 each, GRSD's bins count voxel pairs, which grow with the view's size). An all-zero
-/// histogram stays zero.
-pub fn normalise(h: &mut [f32]) -> Result<(), Error> {
-    match vfh::normalize_l1(h) {
-        Ok(()) => Ok(()),
-        Err(_) if h.iter().all(|v| *v == 0.0) => Ok(()),
-        Err(e) => Err(e),
+impl SurfaceBuffers {
+    fn new(n: usize) -> Self {
+        let n = n.max(1);
+        SurfaceBuffers {
+            normals: vec![Normal::INVALID; n],
+            slots: vec![Slot::default(); n],
+            cells: vec![Cell::default(); n],
+        }
     }
-}
 
-fn fixed<const N: usize>(out: &mut [f32]) -> Result<&mut [f32; N], Error> {
-    let got = out.len();
-    out.try_into()
-        .map_err(|_| Error::DimensionMismatch { expected: N, got })
+    fn scratch(&mut self) -> Result<SurfaceScratch<'_>, Error> {
+        SurfaceScratch::new(&mut self.normals, &mut self.slots, &mut self.cells)
+    }
 }
 
 /// A [`Descriptor`] as an ensemble member's representation over point slices, with the
@@ -183,6 +173,7 @@ pub struct HandcraftedRepresentation {
 }
 
 impl Representation<[Point]> for HandcraftedRepresentation {
+    type Error = Error;
     fn name(&self) -> &str {
         self.descriptor.name()
     }
@@ -223,7 +214,7 @@ mod tests {
         assert_eq!(Descriptor::from_name("sift"), None);
         let mut direct = vec![0.0; 243];
         good::describe(
-            &Cloud::new(&pts).unwrap(),
+            &lense_core::Cloud::new(&pts).unwrap(),
             &good::GoodParams::default(),
             &mut direct,
         )
@@ -239,9 +230,6 @@ mod tests {
             let sum: f32 = v.iter().sum();
             assert!((sum - 1.0).abs() < 1e-4, "{}: {sum}", d.name());
         }
-        let mut zero = [0.0f32; 4];
-        normalise(&mut zero).unwrap();
-        assert_eq!(zero, [0.0; 4]);
     }
 
     #[test]

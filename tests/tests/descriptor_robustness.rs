@@ -30,7 +30,7 @@ fn good_of(points: &[Point], bins: usize) -> Result<Vec<f32>, Error> {
 }
 
 fn esf_of(points: &[Point]) -> Result<[f32; esf::LEN], Error> {
-    let mut scratch = vec![0u32; esf::scratch_len()];
+    let mut scratch = vec![0u32; esf::FAST_SCRATCH_LEN];
     let mut out = [0.0; esf::LEN];
     esf::describe(
         &Cloud::new(points)?,

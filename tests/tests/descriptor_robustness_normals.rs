@@ -12,7 +12,7 @@
 
 use lense::surface::{estimate_normals, grsd as grsd_of, vfh as vfh_of};
 use lense_core::descriptor::grsd::{self, GrsdParams};
-use lense_core::descriptor::vfh::{self, VfhParams};
+use lense_core::descriptor::vfh::VfhParams;
 use lense_core::geometry::normals::{Normal, NormalParams};
 use lense_core::{Cloud, Error, Point};
 use proptest::prelude::*;
@@ -199,8 +199,8 @@ fn normalised_descriptors_sum_to_one() {
     let cloud = Cloud::new(&pts).unwrap();
     let mut v = vfh_of(&cloud, &n, &VfhParams::default()).unwrap();
     let mut g = grsd_of(&cloud, &n, &GrsdParams::default()).unwrap();
-    vfh::normalize_l1(&mut v).unwrap();
-    grsd::normalize_l1(&mut g).unwrap();
+    lense_core::descriptor::normalize_l1(&mut v).unwrap();
+    lense_core::descriptor::normalize_l1(&mut g).unwrap();
     assert!((v.iter().sum::<f32>() - 1.0).abs() < 1e-5);
     assert!((g.iter().sum::<f32>() - 1.0).abs() < 1e-5);
 }

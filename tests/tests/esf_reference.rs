@@ -1,6 +1,6 @@
 //! ESF against PCL 1.13 (`shared/peer/pcl_descriptors` under a frozen clock, seed 1704067200)
 //! on every fixture of `../shared/reference/pcl113_harness_outputs.txt`: per bin within 1e-6
-//! (spec `descriptors.md` §2.5).
+//! (`../shared/spec/descriptors.md` §2.5).
 
 use std::collections::BTreeMap;
 
@@ -37,7 +37,7 @@ fn references() -> BTreeMap<String, Vec<f32>> {
 fn matches_pcl_with_the_frozen_seed_on_every_fixture() {
     let refs = references();
     assert_eq!(refs.len(), 6, "{:?}", refs.keys().collect::<Vec<_>>());
-    let mut scratch = vec![0u32; esf::scratch_len()];
+    let mut scratch = vec![0u32; esf::FAST_SCRATCH_LEN];
     for (name, want) in &refs {
         let path = shared_dir()
             .join("fixtures/clouds")
@@ -64,7 +64,7 @@ fn another_seed_differs_statistically_only() {
     let refs = references();
     let path = shared_dir().join("fixtures/clouds/milk.pcd");
     let pc = read_cloud(&path).unwrap_or_else(|e| panic!("{e}"));
-    let mut scratch = vec![0u32; esf::scratch_len()];
+    let mut scratch = vec![0u32; esf::FAST_SCRATCH_LEN];
     let mut out = [0.0f32; esf::LEN];
     esf::describe(
         &pc.cloud().unwrap(),

@@ -1,4 +1,4 @@
-//! Offline k-fold evaluation (paper §4.3, spec `protocol.md` §5): stratification, ACA and
+//! Offline k-fold evaluation (paper §4.3, `../shared/spec/protocol.md` §5): stratification, ACA and
 //! instance accuracy on hand-made feature sets, the distance sweep, category subsets, the
 //! classifier comparison and robustness curves.
 

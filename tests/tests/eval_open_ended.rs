@@ -1,4 +1,4 @@
-//! The open-ended simulated-user protocol (spec `protocol.md` §1) on small hand-made feature
+//! The open-ended simulated-user protocol (`../shared/spec/protocol.md` §1) on small hand-made feature
 //! sets whose every answer can be worked out by hand. All learners use k = 1 and Manhattan
 //! distance, so each answer is the category of the nearest stored vector.
 

@@ -1,5 +1,5 @@
 //! GOOD against the upstream reference outputs in
-//! `../shared/reference/good_reference_outputs.txt` (spec `descriptors.md` §1): the standalone
+//! `../shared/reference/good_reference_outputs.txt` (`../shared/spec/descriptors.md` §1): the standalone
 //! GOOD_descriptor code at n = 15 and n = 5 on five clouds, per bin within 1e-5, with our own
 //! (Eigen-identical) eigenvector signs — no sign alignment. Also the LRF transform and the
 //! sign and projection order the reference reports.

@@ -1,4 +1,4 @@
-//! GRSD against the PCL 1.13 harness (spec `descriptors.md` §4). With the default
+//! GRSD against the PCL 1.13 harness (`../shared/spec/descriptors.md` §4). With the default
 //! nearest-first RSD reference our GRSD must equal `GRSD_SORTED` exactly, with PCL's normals
 //! and with our own; with the stock-PCL neighbour order (FLANN's unsorted radius search,
 //! §4.3) it must equal stock `GRSD`, and so PCL's own GRSD unit test on bun0.

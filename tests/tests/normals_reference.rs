@@ -1,4 +1,4 @@
-//! Normal estimation against PCL 1.13 `NormalEstimation` (spec `descriptors.md` §5):
+//! Normal estimation against PCL 1.13 `NormalEstimation` (`../shared/spec/descriptors.md` §5):
 //! radius 0.03 m, viewpoint at the origin, on every fixture; each normal within 1e-3 rad of
 //! PCL's (`shared/reference/normals/`) and the same points invalid.
 

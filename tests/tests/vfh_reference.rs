@@ -1,4 +1,4 @@
-//! VFH against PCL 1.13 `VFHEstimation` (spec `descriptors.md` §3) on every fixture, raw
+//! VFH against PCL 1.13 `VFHEstimation` (`../shared/spec/descriptors.md` §3) on every fixture, raw
 //! (unnormalised) output, viewpoint at the origin:
 //! * with PCL's own normals every bin is within one count, 100/(N−1), of the harness value;
 //! * with our normals (r = 0.03 m) the L1 distance is under 2 % of the reference total.

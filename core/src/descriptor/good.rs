@@ -1,5 +1,5 @@
 //! GOOD, the Global Orthographic Object Descriptor (Kasaei et al., PRL 2016; paper §3.1;
-//! spec `descriptors.md` §1), as the authors' standalone GOOD_descriptor repository computes
+//! `../shared/spec/descriptors.md` §1), as the authors' standalone GOOD_descriptor repository computes
 //! it (its sign placement §1.7 and its true-variance ordering §1.9).
 //!
 //! 1. The local reference frame [`LocalFrame::of`] (centroid origin, Eigen's eigenvectors,
@@ -28,7 +28,8 @@
 //! f64 bin width. Nothing allocates: the histograms are accumulated in `out` itself.
 
 use crate::geometry::frame::LocalFrame;
-use crate::{Cloud, Error};
+use crate::representation::Representation;
+use crate::{Cloud, Error, Point};
 
 /// GOOD parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,6 +53,12 @@ impl Default for GoodParams {
 /// Length of a GOOD descriptor with `bins` bins per side: 3·bins² (saturating).
 pub const fn len(bins: usize) -> usize {
     bins.saturating_mul(bins).saturating_mul(3)
+}
+
+/// Scratch GOOD needs for a view of `n_points` points: none, the histograms are accumulated
+/// in the output itself.
+pub const fn scratch_len(_n_points: usize) -> usize {
+    0
 }
 
 /// Hard-coded margin added to the largest side of the LRF box (§1.6), metres.
@@ -222,7 +229,7 @@ fn check(params: &GoodParams, out: &[f32]) -> Result<(), Error> {
 
 /// GOOD's projection order (§1.9): the index of the largest `entropy` first (the first one
 /// on ties), then the other two by increasing `variance` (the earlier one on ties). Also the
-/// OrthographicNet view order (`protocol.md` §4.4, [`crate::geometry::views::ViewOrder`]).
+/// OrthographicNet view order (`../shared/spec/protocol.md` §4.4, [`crate::geometry::views::ViewOrder`]).
 pub(crate) fn order_projections(entropy: &[f32; 3], variance: &[f32; 3]) -> [usize; 3] {
     let mut first = 0usize;
     for (i, e) in entropy.iter().enumerate() {
@@ -292,6 +299,43 @@ fn swap_blocks(out: &mut [f32], cells: usize, i: usize, j: usize) {
         tail.get_mut(..cells),
     ) {
         a.swap_with_slice(b);
+    }
+}
+
+/// GOOD as a representation (paper §3.1): 3·bins² values, each projection normalised to
+/// sum 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Good {
+    params: GoodParams,
+}
+
+impl Good {
+    /// GOOD with `params`; fails on zero bins or a negative or non-finite threshold.
+    pub fn new(params: GoodParams) -> Result<Self, Error> {
+        check(&params, &[])
+            .or_else(|e| match e {
+                Error::DimensionMismatch { .. } => Ok(()),
+                other => Err(other),
+            })
+            .map(|()| Good { params })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &GoodParams {
+        &self.params
+    }
+}
+
+impl Representation<[Point]> for Good {
+    type Error = Error;
+    fn name(&self) -> &str {
+        "good"
+    }
+    fn dim(&self) -> usize {
+        len(self.params.bins)
+    }
+    fn describe(&mut self, view: &[Point], out: &mut [f32]) -> Result<(), Error> {
+        describe(&Cloud::new(view)?, &self.params, out).map(|_| ())
     }
 }
 

@@ -1,5 +1,5 @@
 //! GRSD — Global Radius-based Surface Descriptor (Marton et al.; paper §3.1), as PCL 1.13
-//! `GRSDEstimation` computes it (spec `descriptors.md` §4), with a choice of RSD reference
+//! `GRSDEstimation` computes it (`../shared/spec/descriptors.md` §4), with a choice of RSD reference
 //! neighbour ([`NeighbourOrder`]).
 //!
 //! 1. Voxel grid of leaf r (PCL `VoxelGrid` indexing, see [`crate::geometry::spatial`]); one cell
@@ -17,8 +17,8 @@
 //! 3. Class per cell: 1 plane if r_min > 0.100; 2 cylinder if r_max > 0.175; 0 noise if
 //!    r_min < 0.015; 3 sphere if r_max − r_min < 0.050; else 4 edge; 5 = empty cell.
 //! 4. For every cell and each of its 26 neighbours T[class][neighbour class] += 1; output
-//!    T[i][j] + T[j][i] for i ≤ j in row order (21 values, raw counts; normalise with
-//!    [`normalize_l1`] for k-NN).
+//!    T[i][j] + T[j][i] for i ≤ j in row order (21 values, raw counts; the [`Grsd`]
+//!    representation normalises them with [`normalize_l1`] for k-NN).
 //!
 //! Why two orders: nearest-first is the default because the spec recommends it — it is what
 //! RSD means (RSD of a point measures the other normals against the point's own), and it
@@ -29,11 +29,12 @@
 //! Points with an invalid normal are left out of every neighbourhood (PCL's result would be
 //! NaN-poisoned); they still count in the voxel grid and the kd-tree.
 
-pub use super::vfh::normalize_l1;
+use super::{SurfaceScratch, fixed_out, normalize_l1};
 use crate::geometry::flann_kdtree::{Frame, KdTree};
-use crate::geometry::normals::{Normal, radius_sq_f32};
+use crate::geometry::normals::{Normal, NormalParams, radius_sq_f32};
 use crate::geometry::spatial::{Cell, Grid, Hit, Slot};
-use crate::{Cloud, Error};
+use crate::representation::Representation;
+use crate::{Cloud, Error, Point};
 
 /// Length of a GRSD signature.
 pub const LEN: usize = 21;
@@ -60,12 +61,12 @@ impl Default for GrsdParams {
 }
 
 /// Length of each of the two scratch slices ([`Slot`]s and [`Cell`]s) [`describe`] needs
-/// for a cloud of `n_points` points.
+/// for a cloud of `n_points` points, and of each [`SurfaceScratch`] slice of [`Grsd`].
 pub const fn scratch_len(n_points: usize) -> usize {
-    crate::geometry::spatial::scratch_len(n_points)
+    SurfaceScratch::len(n_points)
 }
 
-/// Which surface point's normal is each cell's RSD reference (spec `descriptors.md` §4.3).
+/// Which surface point's normal is each cell's RSD reference (`../shared/spec/descriptors.md` §4.3).
 ///
 /// PCL's RSD takes the normal of the *first* neighbour its radius search returns as the
 /// reference and measures every other normal against it. Stock PCL GRSD runs that search
@@ -399,6 +400,63 @@ fn simple_type(r_min: f32, r_max: f32) -> u8 {
         3
     } else {
         4
+    }
+}
+
+/// GRSD as a representation (paper §3.1): normals estimated with `normals` in the caller's
+/// [`SurfaceScratch`] (whose grid buffers [`describe`] then reuses), the nearest-first RSD
+/// reference ([`NeighbourOrder::NearestFirst`]), and [`normalize_l1`] so that views of any
+/// size compare under k-NN.
+#[derive(Debug)]
+pub struct Grsd<'s> {
+    normals: NormalParams,
+    params: GrsdParams,
+    scratch: SurfaceScratch<'s>,
+}
+
+impl<'s> Grsd<'s> {
+    /// GRSD of voxel/RSD radius `params.radius_m` over normals of radius `normals.radius_m`,
+    /// for views of up to [`SurfaceScratch::capacity`] points. Fails on a radius that is not
+    /// finite and positive.
+    pub fn new(
+        normals: NormalParams,
+        params: GrsdParams,
+        scratch: SurfaceScratch<'s>,
+    ) -> Result<Self, Error> {
+        radius_sq_f32(normals.radius_m)?;
+        radius_sq_f32(params.radius_m)?;
+        Ok(Grsd {
+            normals,
+            params,
+            scratch,
+        })
+    }
+
+    /// The normal estimation settings.
+    pub fn normals(&self) -> &NormalParams {
+        &self.normals
+    }
+
+    /// The GRSD settings.
+    pub fn params(&self) -> &GrsdParams {
+        &self.params
+    }
+}
+
+impl Representation<[Point]> for Grsd<'_> {
+    type Error = Error;
+    fn name(&self) -> &str {
+        "grsd"
+    }
+    fn dim(&self) -> usize {
+        LEN
+    }
+    fn describe(&mut self, view: &[Point], out: &mut [f32]) -> Result<(), Error> {
+        let out = fixed_out::<LEN>(out)?;
+        let cloud = Cloud::new(view)?;
+        let s = self.scratch.normals_of(&cloud, &self.normals)?;
+        describe(&cloud, s.normals, &self.params, s.slots, s.cells, out)?;
+        normalize_l1(out)
     }
 }
 

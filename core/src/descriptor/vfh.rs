@@ -1,5 +1,5 @@
 //! VFH — Viewpoint Feature Histogram (Rusu et al. 2010; paper §3.1), as PCL 1.13
-//! `VFHEstimation` computes it with its defaults (spec `descriptors.md` §3).
+//! `VFHEstimation` computes it with its defaults (`../shared/spec/descriptors.md` §3).
 //!
 //! Layout (308 values): f1 | f2 | f3 | f4 | viewpoint = 45 | 45 | 45 | 45 | 128. With PCL's
 //! defaults the size component is off, so the f4 block (135..180) is zero.
@@ -19,10 +19,12 @@
 //! (x·x' + z·z') + (y·y' + w·w'), so with PCL's normals the bins agree to the last count.
 //!
 //! The raw output sums to ≈ 400 (three angle blocks of ≈ 100·N/(N−1), viewpoint 100); for
-//! k-NN use normalise it with [`normalize_l1`].
+//! k-NN the [`Vfh`] representation normalises it with [`super::normalize_l1`].
 
-use crate::geometry::normals::Normal;
-use crate::{Cloud, Error};
+use super::{SurfaceScratch, fixed_out, normalize_l1};
+use crate::geometry::normals::{Normal, NormalParams};
+use crate::representation::Representation;
+use crate::{Cloud, Error, Point};
 
 /// Length of a VFH signature.
 pub const LEN: usize = 308;
@@ -30,6 +32,11 @@ pub const LEN: usize = 308;
 pub const BINS_F: usize = 45;
 /// Bins of the viewpoint block.
 pub const BINS_VP: usize = 128;
+
+/// Length of each [`SurfaceScratch`] slice [`Vfh`] needs for a view of `n_points` points.
+pub const fn scratch_len(n_points: usize) -> usize {
+    SurfaceScratch::len(n_points)
+}
 
 /// VFH parameters (PCL defaults otherwise: normalised bins, no size component).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -104,23 +111,6 @@ pub fn describe(
     Ok(n)
 }
 
-/// Divides `h` by its L1 norm so it sums to 1: the documented way to compare VFH or GRSD
-/// signatures with k-NN distances (the authors' code used raw counts, which weigh large
-/// views more; the reference comparisons use the raw outputs). Fails, leaving `h`
-/// unchanged, when the L1 norm is zero or not finite.
-pub fn normalize_l1(h: &mut [f32]) -> Result<(), Error> {
-    let total: f64 = h.iter().map(|v| f64::from(v.abs())).sum();
-    if !(total.is_finite() && total > 0.0) {
-        return Err(Error::InvalidParameter(
-            "histogram has no finite positive mass",
-        ));
-    }
-    for v in h.iter_mut() {
-        *v = (f64::from(*v) / total) as f32;
-    }
-    Ok(())
-}
-
 /// PCL's bin of an f1/f2/f3 value: ⌊45·((f + π)·(1/(2π) in f32))⌋ in f64, clamped.
 fn angle_bin(f: f32) -> usize {
     let d_pi = f64::from(1.0f32 / (2.0f32 * core::f32::consts::PI));
@@ -171,6 +161,49 @@ fn pair_features(p1: [f32; 3], n1: [f32; 3], p2: [f32; 3], n2: [f32; 3]) -> Opti
     let f2 = dot(v, target);
     let f1 = libm::atan2f(dot(w, target), dot(u, target));
     Some([f1, f2, f3])
+}
+
+/// VFH as a representation (paper §3.1): normals estimated with `normals` (its viewpoint is
+/// VFH's too) in the caller's [`SurfaceScratch`], then [`describe`], then
+/// [`normalize_l1`] so that views of any size compare under k-NN.
+#[derive(Debug)]
+pub struct Vfh<'s> {
+    normals: NormalParams,
+    scratch: SurfaceScratch<'s>,
+}
+
+impl<'s> Vfh<'s> {
+    /// VFH over normals of radius `normals.radius_m` for views of up to
+    /// [`SurfaceScratch::capacity`] points. Fails on a radius that is not finite and positive.
+    pub fn new(normals: NormalParams, scratch: SurfaceScratch<'s>) -> Result<Self, Error> {
+        crate::geometry::normals::radius_sq_f32(normals.radius_m)?;
+        Ok(Vfh { normals, scratch })
+    }
+
+    /// The normal estimation settings.
+    pub fn normals(&self) -> &NormalParams {
+        &self.normals
+    }
+}
+
+impl Representation<[Point]> for Vfh<'_> {
+    type Error = Error;
+    fn name(&self) -> &str {
+        "vfh"
+    }
+    fn dim(&self) -> usize {
+        LEN
+    }
+    fn describe(&mut self, view: &[Point], out: &mut [f32]) -> Result<(), Error> {
+        let out = fixed_out::<LEN>(out)?;
+        let cloud = Cloud::new(view)?;
+        let normals = self.scratch.normals_of(&cloud, &self.normals)?.normals;
+        let params = VfhParams {
+            viewpoint: self.normals.viewpoint,
+        };
+        describe(&cloud, normals, &params, out)?;
+        normalize_l1(out)
+    }
 }
 
 #[cfg(test)]
@@ -312,17 +345,5 @@ mod tests {
         let unit = pair_features(c, [0.0, 0.0, -1.0], pts[0].position(), nrm[0].n).unwrap();
         assert_ne!(angle_bin(expected[2]), angle_bin(unit[2]));
         assert!(out[2 * BINS_F + angle_bin(expected[2])] > 0.0);
-    }
-
-    #[test]
-    fn normalize_l1_sums_to_one_and_rejects_zero() {
-        let mut h = [2.0f32, 0.0, 6.0];
-        normalize_l1(&mut h).unwrap();
-        assert_eq!(h, [0.25, 0.0, 0.75]);
-        let mut z = [0.0f32; 4];
-        assert!(normalize_l1(&mut z).is_err());
-        let mut nan = [f32::NAN, 1.0];
-        assert!(normalize_l1(&mut nan).is_err());
-        assert!(nan[1] == 1.0);
     }
 }

@@ -1,6 +1,6 @@
 //! Points and borrowed point clouds (metres, 8-bit colour), the finite-coordinate check and
 //! filter, and the f32 sequential centroid and covariance the reference descriptors use
-//! (spec `descriptors.md` §1.2, §1.10).
+//! (`../shared/spec/descriptors.md` §1.2, §1.10).
 
 use crate::Error;
 

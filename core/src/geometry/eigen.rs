@@ -1,5 +1,5 @@
 //! Eigen decomposition of a symmetric 3×3 f32 matrix, a step-for-step port of the path Eigen
-//! 3.4 takes for `SelfAdjointEigenSolver<Matrix3f>::compute` (spec `descriptors.md` §1.4):
+//! 3.4 takes for `SelfAdjointEigenSolver<Matrix3f>::compute` (`../shared/spec/descriptors.md` §1.4):
 //!
 //! 1. copy the lower triangle and divide it by its largest absolute entry (scale);
 //! 2. Eigen's closed-form 3×3 Householder tridiagonalisation, which also yields the initial

@@ -2,7 +2,7 @@
 //! it (`KDTreeSingleIndexParams(15)`: at most 15 points per leaf, reordered data), without a
 //! heap and without recursion. Its only purpose is to reproduce the order in which an
 //! *unsorted* PCL radius search returns neighbours, which stock PCL GRSD depends on (spec
-//! `descriptors.md` §4.3); for plain neighbour queries use [`crate::geometry::spatial`].
+//! `../shared/spec/descriptors.md` §4.3); for plain neighbour queries use [`crate::geometry::spatial`].
 //!
 //! **Build** (FLANN `buildIndexImpl` → `divideTree`): the index array starts as 0..n and the
 //! root box is the exact bounding box (`computeBoundingBox`). A node with at most 15 points

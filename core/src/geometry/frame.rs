@@ -1,5 +1,5 @@
 //! The local reference frame of an object view by PCA, as GOOD defines it
-//! (spec `descriptors.md` §1.2): origin at the f32 centroid, axes X = v0 × v1, Y = v1,
+//! (`../shared/spec/descriptors.md` §1.2): origin at the f32 centroid, axes X = v0 × v1, Y = v1,
 //! Z = X × Y (= −v0) from the covariance eigenvectors v0, v1, v2 (eigenvalues ascending).
 //!
 //! The eigenvectors come from [`crate::geometry::eigen`], a port of Eigen's 3×3 solver, so their signs

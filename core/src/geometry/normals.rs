@@ -1,5 +1,5 @@
 //! Surface normals by radius search with PCL 1.13 `NormalEstimation`'s semantics (spec
-//! `descriptors.md` §5), the input of VFH and GRSD.
+//! `../shared/spec/descriptors.md` §5), the input of VFH and GRSD.
 //!
 //! For every point p: the neighbours are the points whose f32 squared distance to p is
 //! strictly below (r²) rounded to f32 (p itself included); fewer than 3 → invalid normal.

@@ -1,4 +1,4 @@
-//! A heap-free uniform grid over a point cloud for radius queries (spec `descriptors.md`
+//! A heap-free uniform grid over a point cloud for radius queries (`../shared/spec/descriptors.md`
 //! §4.1 step 2 and §5).
 //!
 //! Points are bucketed into cubic cells of side `cell_m` with PCL `VoxelGrid`'s indexing:

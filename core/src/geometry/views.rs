@@ -1,9 +1,9 @@
-//! OrthographicNet views (paper §3.1; spec `protocol.md` §4): three virtual orthographic
+//! OrthographicNet views (paper §3.1; `../shared/spec/protocol.md` §4): three virtual orthographic
 //! cameras look along the axes of the object's local reference frame ([`LocalFrame::of`], the
 //! frame GOOD uses) at the object, and each renders a grey image (depth, or the lab code's
 //! point-count "density") and an RGB image of the nearest points.
 //!
-//! * Frame and sign: points are expressed in the LRF; one sign s (GOOD's vote, `descriptors.md`
+//! * Frame and sign: points are expressed in the LRF; one sign s (GOOD's vote, `../shared/spec/descriptors.md`
 //!   §1.5: dead band 1.5 mm, lead ≥ max(1, ⌊N/10⌋) points) is applied to x and y (§4.3).
 //! * Planes and pixel coordinates, as GOOD's histograms (§4.2): [`Plane::YoZ`] has
 //!   (row, column) = (s·y, z), [`Plane::XoZ`] (s·x, z), [`Plane::XoY`] (s·x, s·y). Images are
@@ -25,7 +25,7 @@
 //! * Order: the buffers always hold the views in the fixed order YoZ, XoZ, XoY ([`PLANES`]).
 //!   [`projection_stats`] computes, per view, the statistics of its point-count projection
 //!   (one count per point, in the view's own n × n grid) that GOOD's ordering uses (§4.4,
-//!   `descriptors.md` §1.9), and [`ViewOrder::arrange`] turns them into the order a CNN
+//!   `../shared/spec/descriptors.md` §1.9), and [`ViewOrder::arrange`] turns them into the order a CNN
 //!   input is concatenated in: the largest "entropy" first, then the other two by increasing
 //!   variance of the bin index. The lab's OrthographicNet projection code takes the number
 //!   of occupied cells as the entropy ([`ViewOrder::Occupancy`]), the official GOOD the
@@ -45,7 +45,7 @@ pub const DEFAULT_RESOLUTION: usize = 100;
 /// The three orthographic planes, in rendering order.
 pub const PLANES: [Plane; 3] = [Plane::YoZ, Plane::XoZ, Plane::XoY];
 
-/// Dead band of the sign vote, metres (GOOD, `descriptors.md` §1.5).
+/// Dead band of the sign vote, metres (GOOD, `../shared/spec/descriptors.md` §1.5).
 const SIGN_DEAD_BAND_M: f32 = 0.0015;
 
 /// One orthographic plane: the camera looks along the remaining axis.
@@ -86,7 +86,7 @@ impl Plane {
 }
 
 /// Statistics of one view's point-count projection: every point counted once in its pixel,
-/// the counts divided by the number of points (spec `protocol.md` §4.4).
+/// the counts divided by the number of points (`../shared/spec/protocol.md` §4.4).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ProjectionStats {
     /// Pixels holding at least one point.
@@ -98,17 +98,17 @@ pub struct ProjectionStats {
     pub variance: f32,
 }
 
-/// The order in which the three views are concatenated (spec `protocol.md` §4.4).
+/// The order in which the three views are concatenated (`../shared/spec/protocol.md` §4.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ViewOrder {
     /// YoZ, XoZ, XoY: the frame's axis order (the paper names no order).
     Axes,
     /// GOOD's order with the lab's OrthographicNet "entropy" (#occupied / n²)·log₂ n², i.e.
-    /// the view with the most occupied pixels first (`protocol.md` §4.4, S5).
+    /// the view with the most occupied pixels first (`../shared/spec/protocol.md` §4.4, S5).
     #[default]
     Occupancy,
     /// GOOD's order with the Shannon entropy of the projection (the official GOOD,
-    /// `descriptors.md` §1.9).
+    /// `../shared/spec/descriptors.md` §1.9).
     Entropy,
 }
 

@@ -6,14 +6,14 @@
 //! its true label. In self-supervised mode an object that every member judges *unknown*
 //! becomes a new category "category m+1", which the user can rename later.
 
-use crate::{
-    Error,
-    learning::ensemble::{self, Verdict},
-    learning::knn::Answer,
-    learning::labels::{CategoryId, Labels},
-    learning::learner::Member,
-    learning::memory::EvictionPolicy,
+use super::{
+    ensemble::{self, Verdict},
+    knn::Answer,
+    labels::{CategoryId, Labels},
+    learner::Member,
+    memory::EvictionPolicy,
 };
+use crate::Error;
 use core::fmt::Write;
 use serde::{Deserialize, Serialize};
 
@@ -29,7 +29,7 @@ pub struct AgentConfig {
 }
 
 /// A collection of ensemble members. Implemented for slices and arrays of
-/// `&mut dyn Member<V>`; a host can implement it for its own owning collection.
+/// `&mut dyn Member<V, Error = E>`; a host can implement it for its own owning collection.
 pub trait Members<V: ?Sized> {
     /// The member type (usually `dyn Member<V>`).
     type Member: Member<V> + ?Sized;
@@ -41,8 +41,8 @@ pub trait Members<V: ?Sized> {
     fn get_mut(&mut self, i: usize) -> Option<&mut Self::Member>;
 }
 
-impl<'a, V: ?Sized> Members<V> for [&'a mut dyn Member<V>] {
-    type Member = dyn Member<V> + 'a;
+impl<'a, V: ?Sized, E: From<Error>> Members<V> for [&'a mut dyn Member<V, Error = E>] {
+    type Member = dyn Member<V, Error = E> + 'a;
     fn count(&self) -> usize {
         self.len()
     }
@@ -54,8 +54,10 @@ impl<'a, V: ?Sized> Members<V> for [&'a mut dyn Member<V>] {
     }
 }
 
-impl<'a, V: ?Sized, const L: usize> Members<V> for [&'a mut dyn Member<V>; L] {
-    type Member = dyn Member<V> + 'a;
+impl<'a, V: ?Sized, E: From<Error>, const L: usize> Members<V>
+    for [&'a mut dyn Member<V, Error = E>; L]
+{
+    type Member = dyn Member<V, Error = E> + 'a;
     fn count(&self) -> usize {
         L
     }
@@ -81,11 +83,15 @@ pub struct Recognition {
 /// The agent: members `M` over views `V`, up to `C` categories with names of up to `NAME`
 /// bytes.
 pub struct Agent<V: ?Sized, M, const C: usize, const NAME: usize> {
-    members: M,
-    labels: Labels<C, NAME>,
-    config: AgentConfig,
+    // Visible to `learning::persist`, which saves and restores them.
+    pub(in crate::learning) members: M,
+    pub(in crate::learning) labels: Labels<C, NAME>,
+    pub(in crate::learning) config: AgentConfig,
     _view: core::marker::PhantomData<fn(&V)>,
 }
+
+/// The error of the agent's members: what teaching, asking and correcting return.
+pub type MemberError<V, M> = <<M as Members<V>>::Member as Member<V>>::Error;
 
 impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
     /// An agent that knows nothing yet. Fails with more than [`MAX_MEMBERS`] or no members.
@@ -126,7 +132,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
     /// a category created by this call is removed again. With no views the category is only
     /// declared: it has a name and an id but no instances, so no answer names it until a
     /// view of it is taught or corrected.
-    pub fn teach(&mut self, name: &str, views: &[&V]) -> Result<CategoryId, Error> {
+    pub fn teach(&mut self, name: &str, views: &[&V]) -> Result<CategoryId, MemberError<V, M>> {
         let existed = self.labels.find(name);
         let id = self.labels.get_or_insert(name)?;
         let mut before: heapless::Vec<usize, MAX_MEMBERS> = heapless::Vec::new();
@@ -150,7 +156,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         result.map(|()| id)
     }
 
-    fn store_all(&mut self, id: CategoryId, views: &[&V]) -> Result<(), Error> {
+    fn store_all(&mut self, id: CategoryId, views: &[&V]) -> Result<(), MemberError<V, M>> {
         for i in 0..self.members.count() {
             // A member that may evict makes room itself; the others must have it already.
             let never_evicts = self
@@ -160,7 +166,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
             let remaining = self.members.get(i).and_then(|m| m.storage().remaining());
             if let Some(free) = remaining.filter(|&free| never_evicts && free < views.len()) {
                 let capacity = self.members.get(i).map_or(0, |m| m.storage().len()) + free;
-                return Err(Error::CapacityExceeded { capacity });
+                return Err(Error::CapacityExceeded { capacity }.into());
             }
         }
         for view in views {
@@ -172,7 +178,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
     }
 
     /// Member `i`, after it has described `view`.
-    fn describe_with(&mut self, i: usize, view: &V) -> Result<&mut M::Member, Error> {
+    fn describe_with(&mut self, i: usize, view: &V) -> Result<&mut M::Member, MemberError<V, M>> {
         let m = self
             .members
             .get_mut(i)
@@ -183,7 +189,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
 
     /// Recognises `view`: every member answers by k-NN, the ensemble votes. In self-supervised
     /// mode an object no member recognises is stored as a new category "category m+1".
-    pub fn ask(&mut self, view: &V) -> Result<Recognition, Error> {
+    pub fn ask(&mut self, view: &V) -> Result<Recognition, MemberError<V, M>> {
         let mut answers: heapless::Vec<Answer, MAX_MEMBERS> = heapless::Vec::new();
         for i in 0..self.members.count() {
             let answer = self.describe_with(i, view)?.answer_described()?;
@@ -223,7 +229,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
 
     /// Stores `view` under its true category `name` (created when new): the user's correction
     /// after a wrong answer.
-    pub fn correct(&mut self, view: &V, name: &str) -> Result<CategoryId, Error> {
+    pub fn correct(&mut self, view: &V, name: &str) -> Result<CategoryId, MemberError<V, M>> {
         self.teach(name, &[view])
     }
 
@@ -253,41 +259,21 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
             }
         }
     }
-
-    /// Saves the whole state into `buf` (see [`crate::learning::persist`]); returns the bytes written.
-    pub fn save(&self, buf: &mut [u8]) -> Result<usize, Error> {
-        crate::learning::persist::save(self, buf)
-    }
-
-    /// Bytes [`Agent::save`] needs.
-    pub fn saved_len(&self) -> Result<usize, Error> {
-        crate::learning::persist::saved_len(self)
-    }
-
-    /// Replaces the state by a saved one; on any error the agent is unchanged.
-    pub fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        crate::learning::persist::load(self, bytes)
-    }
-
-    pub(crate) fn parts_mut(&mut self) -> (&mut M, &mut Labels<C, NAME>, &mut AgentConfig) {
-        (&mut self.members, &mut self.labels, &mut self.config)
-    }
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
     use crate::{
-        learning::distance::Distance,
-        learning::knn::KnnParams,
-        learning::learner::{Learner, Representation},
-        learning::memory::FixedMemory,
+        learning::{distance::Distance, knn::KnnParams, learner::Learner, memory::FixedMemory},
+        representation::Representation,
     };
 
     /// A representation for tests: the view is its own 2-d feature vector, or fails on NaN.
     pub(crate) struct Identity;
 
     impl Representation<[f32; 2]> for Identity {
+        type Error = Error;
         fn name(&self) -> &str {
             "identity"
         }
@@ -320,7 +306,7 @@ pub(crate) mod tests {
     #[test]
     fn teach_ask_correct() {
         let (mut a, mut b) = (learner(None), learner(None));
-        let members: [&mut dyn Member<[f32; 2]>; 2] = [&mut a, &mut b];
+        let members: [&mut dyn Member<[f32; 2], Error = Error>; 2] = [&mut a, &mut b];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
         let cup = agent.teach("cup", &CUPS.each_ref()).unwrap();
         let bowl = agent.teach("bowl", &BOWLS.each_ref()).unwrap();
@@ -339,7 +325,7 @@ pub(crate) mod tests {
     #[test]
     fn teaching_no_views_declares_the_category_only() {
         let mut a = learner(None);
-        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
         let cup = agent.teach("cup", &[]).unwrap();
         assert_eq!(agent.labels().find("cup"), Some(cup));
@@ -352,7 +338,7 @@ pub(crate) mod tests {
     #[test]
     fn failed_teach_changes_nothing() {
         let mut a = learner(None);
-        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
         agent.teach("cup", &CUPS.each_ref()).unwrap();
         // Second view fails to describe: the first must not stay stored, "mug" not created.
@@ -379,7 +365,7 @@ pub(crate) mod tests {
     fn a_full_memory_that_may_evict_still_learns() {
         let mut a = learner(None);
         a.eviction = EvictionPolicy::OldestOfLargestCategory;
-        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
         let eight = [[0.0, 0.0]; 8];
         agent.teach("cup", &eight.each_ref()).unwrap();
@@ -392,7 +378,7 @@ pub(crate) mod tests {
     fn self_supervised_creates_and_renames_categories() {
         let mut a = learner(Some(1.0));
         a.params.k = 1; // a new category starts with a single view
-        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let config = AgentConfig {
             self_supervised: true,
         };
@@ -415,7 +401,7 @@ pub(crate) mod tests {
     fn self_supervised_never_merges_into_an_existing_category() {
         let mut a = learner(Some(1.0));
         a.params.k = 1;
-        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let config = AgentConfig {
             self_supervised: true,
         };
@@ -441,7 +427,7 @@ pub(crate) mod tests {
     #[test]
     fn forget_category() {
         let mut a = learner(None);
-        let members: [&mut dyn Member<[f32; 2]>; 1] = [&mut a];
+        let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, AgentConfig::default()).unwrap();
         let cup = agent.teach("cup", &CUPS.each_ref()).unwrap();
         let bowl = agent.teach("bowl", &BOWLS.each_ref()).unwrap();

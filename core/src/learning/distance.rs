@@ -1,5 +1,5 @@
 //! Distance functions between feature vectors (paper §3.2, Fig. "different distance
-//! functions"; formulas of Cha 2007 as listed in spec `protocol.md` §2).
+//! functions"; formulas of Cha 2007 as listed in `../shared/spec/protocol.md` §2).
 //!
 //! `p` is the query (target) vector and `q` a stored instance. Every function is total:
 //! zero bins and zero vectors have a defined value (documented per variant), the result is

@@ -1,4 +1,4 @@
-//! k-nearest-neighbour recognition over an instance memory (paper §3.2; spec `protocol.md`
+//! k-nearest-neighbour recognition over an instance memory (paper §3.2; `../shared/spec/protocol.md`
 //! §3.3–3.4): global top-k, majority vote, ties to the label whose nearest neighbour is
 //! closer, and *unknown* when nothing is close enough.
 

@@ -2,30 +2,21 @@
 //! distance function and k. The agent drives learners through the object-safe [`Member`]
 //! trait, so one ensemble can mix fixed-capacity and host memories and any representation.
 
-use crate::{
-    Error,
-    learning::knn::{self, Answer, KnnParams},
-    learning::labels::CategoryId,
-    learning::memory::{EvictionPolicy, Storage},
+use super::{
+    knn::{self, Answer, KnnParams},
+    labels::CategoryId,
+    memory::{EvictionPolicy, Storage},
 };
-
-/// Turns an object view of type `V` into a feature vector of fixed dimension.
-pub trait Representation<V: ?Sized> {
-    /// Short lower-case name (`good`, `esf`, `vfh`, `grsd`, `deep`, ...), stored in saved
-    /// states so a memory is never loaded into the wrong representation.
-    fn name(&self) -> &str;
-    /// Length of the feature vector.
-    fn dim(&self) -> usize;
-    /// Writes the features of `view` into `out` (length [`Representation::dim`]).
-    fn describe(&mut self, view: &V, out: &mut [f32]) -> Result<(), Error>;
-}
+use crate::{Error, representation::Representation};
 
 /// What the agent needs of an ensemble member; implemented by [`Learner`].
 pub trait Member<V: ?Sized> {
+    /// Why a view could not be described: the representation's error type.
+    type Error: From<Error>;
     /// The representation's name.
     fn name(&self) -> &str;
     /// Computes the features of `view` into the learner's query buffer.
-    fn describe(&mut self, view: &V) -> Result<(), Error>;
+    fn describe(&mut self, view: &V) -> Result<(), Self::Error>;
     /// Stores the features last computed by [`Member::describe`] under `label`.
     fn store_described(&mut self, label: CategoryId) -> Result<(), Error>;
     /// Recognises the features last computed by [`Member::describe`].
@@ -85,10 +76,11 @@ where
     S: Storage,
     B: AsRef<[f32]> + AsMut<[f32]>,
 {
+    type Error = R::Error;
     fn name(&self) -> &str {
         self.representation.name()
     }
-    fn describe(&mut self, view: &V) -> Result<(), Error> {
+    fn describe(&mut self, view: &V) -> Result<(), R::Error> {
         self.representation.describe(view, self.query.as_mut())
     }
     fn store_described(&mut self, label: CategoryId) -> Result<(), Error> {

@@ -1,5 +1,5 @@
 //! Instance memories: the stored views of every category for one representation
-//! (paper §3.2, spec `protocol.md` §3.1).
+//! (paper §3.2, `../shared/spec/protocol.md` §3.1).
 //!
 //! The learning logic (k-NN, voting, the agent) is written once over the [`Storage`] trait.
 //! [`FixedMemory`] is the heap-free implementation with const-generic capacity `N` and

@@ -10,14 +10,14 @@
 //! errors), then decodes the whole body and checks that it fits the agent before changing
 //! anything: a failed load leaves the agent as it was.
 
-use crate::{
-    Error,
-    learning::agent::{Agent, AgentConfig, Members},
-    learning::knn::{KnnParams, MAX_K},
-    learning::labels::CategoryId,
-    learning::learner::Member,
-    learning::memory::EvictionPolicy,
+use super::{
+    agent::{Agent, AgentConfig, Members},
+    knn::{KnnParams, MAX_K},
+    labels::CategoryId,
+    learner::Member,
+    memory::EvictionPolicy,
 };
+use crate::Error;
 use serde::{Deserialize, Serialize};
 
 /// First bytes of every saved state.
@@ -42,21 +42,54 @@ pub struct MemberHeader<'a> {
     pub instances: u32,
 }
 
-/// Bytes needed to save `agent` (header included).
-pub fn saved_len<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
-    agent: &Agent<V, M, C, NAME>,
-) -> Result<usize, Error> {
-    let mut counter = Writer { buf: None, at: 0 };
-    write_body(agent, &mut counter)?;
-    Ok(HEADER_LEN + counter.at)
+impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
+    /// Bytes [`Agent::save`] needs (header included).
+    pub fn saved_len(&self) -> Result<usize, Error> {
+        let mut counter = Writer { buf: None, at: 0 };
+        write_body(self, &mut counter)?;
+        Ok(HEADER_LEN + counter.at)
+    }
+
+    /// Saves the whole state into `buf`, as it would go into flash; returns the bytes
+    /// written.
+    pub fn save(&self, buf: &mut [u8]) -> Result<usize, Error> {
+        save(self, buf)
+    }
+
+    /// Replaces the state by the saved one in `bytes` (exactly one saved state, nothing
+    /// after it): labels, configuration and every member's memory and settings. The saved
+    /// members must match the agent's in number, representation name and dimension, and fit
+    /// its capacities; on any error the agent is unchanged.
+    pub fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        let state = SavedState::parse(bytes)?;
+        check_fits(self, &state)?;
+        self.labels.clear();
+        for slot in state.labels() {
+            self.labels.push_slot(slot)?;
+        }
+        self.config = state.config;
+        for (i, saved) in state.members().enumerate() {
+            let m = self
+                .members
+                .get_mut(i)
+                .ok_or(Error::Malformed("member count"))?;
+            *m.knn_mut() = saved.header.knn;
+            m.set_eviction(saved.header.eviction);
+            let storage = m.storage_mut();
+            storage.truncate(0);
+            for (label, raw) in saved.instances() {
+                storage.push_le_bytes(label, raw)?;
+            }
+        }
+        Ok(())
+    }
 }
 
-/// Saves `agent` into `buf` and returns the number of bytes written.
-pub fn save<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
+fn save<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     agent: &Agent<V, M, C, NAME>,
     buf: &mut [u8],
 ) -> Result<usize, Error> {
-    let needed = saved_len(agent)?;
+    let needed = agent.saved_len()?;
     let got = buf.len();
     let (header, body) = buf
         .split_at_mut_checked(HEADER_LEN)
@@ -216,6 +249,11 @@ impl<'a> SavedState<'a> {
         if crc32(body) != crc {
             return Err(Error::ChecksumMismatch);
         }
+        // A valid state followed by anything is not what was saved (a file appended to, or
+        // two states concatenated): refused rather than loaded with the rest ignored.
+        if bytes.len() > needed {
+            return Err(Error::Malformed("bytes after the end of the saved state"));
+        }
         let mut r = Reader { bytes: body };
         let config: AgentConfig = r.take()?;
         let label_count: u32 = r.take()?;
@@ -321,34 +359,6 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Loads `bytes` into `agent`, replacing its labels, configuration and every member's
-/// memory and settings. The saved members must match the agent's in number, representation
-/// name and dimension, and fit its capacities; otherwise nothing changes.
-pub fn load<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
-    agent: &mut Agent<V, M, C, NAME>,
-    bytes: &[u8],
-) -> Result<(), Error> {
-    let state = SavedState::parse(bytes)?;
-    check_fits(agent, &state)?;
-    let (members, labels, config) = agent.parts_mut();
-    labels.clear();
-    for slot in state.labels() {
-        labels.push_slot(slot)?;
-    }
-    *config = state.config;
-    for (i, saved) in state.members().enumerate() {
-        let m = members.get_mut(i).ok_or(Error::Malformed("member count"))?;
-        *m.knn_mut() = saved.header.knn;
-        m.set_eviction(saved.header.eviction);
-        let storage = m.storage_mut();
-        storage.truncate(0);
-        for (label, raw) in saved.instances() {
-            storage.push_le_bytes(label, raw)?;
-        }
-    }
-    Ok(())
-}
-
 fn check_fits<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
     agent: &Agent<V, M, C, NAME>,
     state: &SavedState<'_>,
@@ -426,7 +436,7 @@ mod tests {
     use super::*;
     use crate::learning::agent::tests::{TestLearner, learner};
 
-    type TestAgent<'a> = Agent<[f32; 2], [&'a mut dyn Member<[f32; 2]>; 2], 4, 16>;
+    type TestAgent<'a> = Agent<[f32; 2], [&'a mut dyn Member<[f32; 2], Error = Error>; 2], 4, 16>;
 
     fn taught<'a>(a: &'a mut TestLearner, b: &'a mut TestLearner) -> TestAgent<'a> {
         let mut agent = Agent::new(
@@ -572,6 +582,20 @@ mod tests {
         assert!(matches!(load_error(&bad), Error::Malformed(_)));
     }
 
+    #[test]
+    fn trailing_bytes_after_a_valid_state_are_refused() {
+        let (mut a, mut b) = (learner(None), learner(None));
+        let agent = taught(&mut a, &mut b);
+        let (buf, n) = saved(&agent);
+        let mut longer = buf[..n].to_vec();
+        longer.push(0);
+        assert_eq!(
+            load_error(&longer),
+            Error::Malformed("bytes after the end of the saved state")
+        );
+        assert!(SavedState::parse(&buf[..n]).is_ok());
+    }
+
     /// No single corrupted byte goes unnoticed, wherever it is: header or body.
     #[test]
     fn every_single_byte_corruption_is_refused() {
@@ -619,11 +643,11 @@ mod tests {
         let agent = taught(&mut a, &mut b);
         let (buf, n) = saved(&agent);
         let mut c = learner(None);
-        let mut one: Agent<[f32; 2], [&mut dyn Member<[f32; 2]>; 1], 4, 16> =
+        let mut one: Agent<[f32; 2], [&mut dyn Member<[f32; 2], Error = Error>; 1], 4, 16> =
             Agent::new([&mut c as _], AgentConfig::default()).unwrap();
         assert!(matches!(one.load(&buf[..n]), Err(Error::Malformed(_))));
         let (mut c, mut d) = (learner(None), learner(None));
-        let mut small: Agent<[f32; 2], [&mut dyn Member<[f32; 2]>; 2], 2, 16> =
+        let mut small: Agent<[f32; 2], [&mut dyn Member<[f32; 2], Error = Error>; 2], 2, 16> =
             Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
         assert!(matches!(small.load(&buf[..n]), Err(Error::Malformed(_))));
     }

@@ -4,10 +4,10 @@
 use anyhow::Context;
 use lense::{
     agent_file::{self, ViewAgent},
-    core::{agent::AgentConfig, distance::Distance, knn::KnnParams},
     io,
     representation::Descriptor,
 };
+use lense_core::{AgentConfig, Distance, KnnParams};
 use std::path::{Path, PathBuf};
 
 /// Arguments shared by the three commands.

@@ -9,7 +9,7 @@
 //! less noisy of the two. PCL's estimators build a kd-tree per call (even ESF, which never
 //! uses it), so the ratio is also printed with the peer's `kdtree_build` time subtracted.
 //!
-//! ESF is timed at both of its scratch sizes: `esf` with `esf::scratch_len()` (one pass)
+//! ESF is timed at both of its scratch sizes: `esf` with `esf::FAST_SCRATCH_LEN` (one pass)
 //! and `esf-32k` with `esf::SCRATCH_LEN` (the 32 KiB replay); both compare with the peer's ESF.
 //! `--only` restricts the run to the named stages.
 //!
@@ -88,7 +88,7 @@ fn stages<'a>(args: &'a DescriptorArgs, _view: &'a PointCloud, cloud: Cloud<'a>)
     };
     let mut good_out = vec![0.0f32; good::len(args.bins)];
     // ESF at both scratch sizes (single pass, and the 32 KiB replay), same output.
-    let mut esf_scratch = vec![0u32; esf::scratch_len()];
+    let mut esf_scratch = vec![0u32; esf::FAST_SCRATCH_LEN];
     let mut esf_out = [0.0f32; esf::LEN];
     let mut compact_scratch = vec![0u32; esf::SCRATCH_LEN];
     let mut compact_out = [0.0f32; esf::LEN];

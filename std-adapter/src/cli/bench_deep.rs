@@ -1,5 +1,5 @@
 //! `lense bench-deep CLOUDS... --model CONFIG`: times the deep representation's stages
-//! (issue 5, spec `cnn_model.md` §3.2) so that each can be compared on its own:
+//! (issue 5, `../shared/spec/cnn_model.md` §3.2) so that each can be compared on its own:
 //!
 //! * rendering the six views of an object (core renderer, reused buffers), and the view-order
 //!   statistics ([`lense_core::geometry::views::projection_stats`]);

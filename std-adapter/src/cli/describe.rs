@@ -1,5 +1,5 @@
 //! `lense describe FILE --descriptor good|esf|vfh|grsd`: one global descriptor of one view
-//! (paper §3.1, spec `descriptors.md`), printed as one line of space-separated numbers, each
+//! (paper §3.1, `../shared/spec/descriptors.md`), printed as one line of space-separated numbers, each
 //! the shortest decimal that reads back as the same f32 (the reference harness's lines are
 //! the same numbers after their `NAME` field).
 //!
@@ -110,7 +110,7 @@ fn compute(args: &Args) -> anyhow::Result<(&'static str, Vec<f32>)> {
             ("GOOD", out)
         }
         Descriptor::Esf => {
-            let mut scratch = vec![0u32; esf::scratch_len()];
+            let mut scratch = vec![0u32; esf::FAST_SCRATCH_LEN];
             let mut out = [0.0; esf::LEN];
             esf::describe(&cloud, args.esf_seed, &mut scratch, &mut out).with_context(ctx)?;
             ("ESF", out.to_vec())
@@ -141,7 +141,7 @@ fn compute(args: &Args) -> anyhow::Result<(&'static str, Vec<f32>)> {
         }
     };
     if args.normalize {
-        vfh::normalize_l1(&mut values).with_context(ctx)?;
+        lense_core::descriptor::normalize_l1(&mut values).with_context(ctx)?;
     }
     Ok((name, values))
 }

@@ -29,8 +29,8 @@ pub struct ViewArgs {
     #[arg(long)]
     pub splat: Option<u8>,
     /// Concatenation order of the views: `axes` (YoZ, XoZ, XoY), or GOOD's order by
-    /// `occupancy` (the lab's OrthographicNet code) or Shannon `entropy` (spec protocol.md
-    /// §4.4) [default: occupancy].
+    /// `occupancy` (most occupied pixels first, as the authors' OrthographicNet code does) or
+    /// by Shannon `entropy` (GOOD's own rule) [default: occupancy].
     #[arg(long, value_parser = lense::deep::parse_view_order)]
     pub view_order: Option<ViewOrder>,
 }

@@ -1,4 +1,4 @@
-//! The model config: everything lense needs to run an ONNX image model (spec `cnn_model.md`
+//! The model config: everything lense needs to run an ONNX image model (`../shared/spec/cnn_model.md`
 //! §2.1, §3.3), read from a small TOML file such as the one `scripts/setup-model.sh` writes:
 //!
 //! ```toml

@@ -3,14 +3,14 @@
 //! pre-trained CNN run with tract-onnx, and the six embeddings are pooled into one vector.
 //!
 //! The default model is EfficientNet-Lite0 with ImageNet weights, installed by
-//! `scripts/setup-model.sh` as `models/efficientnet_lite0.toml` (spec `cnn_model.md`); any
+//! `scripts/setup-model.sh` as `models/efficientnet_lite0.toml` (`../shared/spec/cnn_model.md`); any
 //! other ONNX image model works through its own [`ModelConfig`].
 //!
 //! Pooling: the paper concatenates the embeddings ([`Pooling::Concat`]); the OrthographicNet
 //! code pools element-wise with max or average. The default, average, is the one that scored
 //! best on the Restaurant set ([`Pooling`]). Concatenation puts the three grey and the three
 //! RGB embeddings each in a [`ViewOrder`] (GOOD's entropy order by default, spec
-//! `protocol.md` §4.4).
+//! `../shared/spec/protocol.md` §4.4).
 
 pub mod cache;
 pub mod config;
@@ -168,7 +168,7 @@ impl DeepRepresentation {
         }
     }
 
-    /// Concatenates the views in `order` (spec `protocol.md` §4.4; default
+    /// Concatenates the views in `order` (`../shared/spec/protocol.md` §4.4; default
     /// [`ViewOrder::default`], GOOD's order as the lab's OrthographicNet code computes it).
     /// Only [`Pooling::Concat`] depends on it.
     pub fn with_order(mut self, order: ViewOrder) -> Self {

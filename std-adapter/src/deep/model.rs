@@ -1,4 +1,4 @@
-//! An ONNX image model run by tract-onnx (spec `cnn_model.md` §3.2–3.3): loads the file named
+//! An ONNX image model run by tract-onnx (`../shared/spec/cnn_model.md` §3.2–3.3): loads the file named
 //! by a [`ModelConfig`], checks its sha256, and runs batches of RGB images through it. Each
 //! image is resized to the model's input size (bilinear), put in the configured channel order
 //! and layout and normalised as `(pixel − mean) / std`. One optimised plan is kept per (output,

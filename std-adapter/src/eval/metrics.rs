@@ -1,5 +1,5 @@
 //! Accuracy measures: the confusion matrix with average class accuracy and instance accuracy
-//! (paper §4.3.2, spec `protocol.md` §5), and the open-ended metrics QCI, ALC, AIC, GCA and
+//! (paper §4.3.2, `../shared/spec/protocol.md` §5), and the open-ended metrics QCI, ALC, AIC, GCA and
 //! APA (paper §4.6.1, spec §1.6).
 
 use serde::Serialize;

@@ -1,7 +1,7 @@
 //! The paper's evaluations (Kasaei & Xiong, §4): offline stratified k-fold cross-validation
 //! with average class accuracy (§4.3), the classifier comparison of Table 1, scalability over
 //! growing category subsets (§4.3.3), robustness to noise and downsampling (§4.4), and the
-//! open-ended simulated-user protocol with QCI/ALC/AIC/GCA/APA (§4.6, spec `protocol.md` §1).
+//! open-ended simulated-user protocol with QCI/ALC/AIC/GCA/APA (§4.6, `../shared/spec/protocol.md` §1).
 //!
 //! Every evaluation works on views whose features were computed once ([`FeatureSet`]); the
 //! learners are the core's [`Agent`](lense_core::learning::agent::Agent) with the host's
@@ -21,7 +21,7 @@ pub mod robustness;
 pub use indicatif::ProgressBar;
 
 use crate::memory::{HostAgent, HostLearner, HostMembers, VecMemory};
-use lense_core::{learning::agent::AgentConfig, learning::learner::Representation};
+use lense_core::{Representation, learning::agent::AgentConfig};
 use method::Method;
 
 /// Why an evaluation could not run.
@@ -232,6 +232,7 @@ pub struct CachedFeatures {
 }
 
 impl Representation<FeatureView> for CachedFeatures {
+    type Error = lense_core::Error;
     fn name(&self) -> &str {
         &self.name
     }
@@ -259,8 +260,9 @@ impl Representation<FeatureView> for CachedFeatures {
 /// An empty agent for `method` over the representations of `set`: one learner per member,
 /// each with its own distance and k.
 pub fn build_agent(set: &FeatureSet, method: &Method) -> Result<HostAgent<FeatureView>, EvalError> {
-    let mut members: Vec<Box<dyn lense_core::learning::learner::Member<FeatureView> + Send>> =
-        Vec::new();
+    let mut members: Vec<
+        Box<dyn lense_core::Member<FeatureView, Error = lense_core::Error> + Send>,
+    > = Vec::new();
     for member in &method.members {
         let index = set
             .representation_index(&member.representation)

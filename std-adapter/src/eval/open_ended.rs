@@ -1,4 +1,4 @@
-//! The open-ended evaluation with a simulated user (paper §4.6; spec `protocol.md` §1, the
+//! The open-ended evaluation with a simulated user (paper §4.6; `../shared/spec/protocol.md` §1, the
 //! authors' teacher code): teach three views per category, ask round-robin over the known
 //! categories, correct every mistake by storing the view under its true label, and introduce
 //! the next category once the protocol accuracy passes τ.

@@ -1,5 +1,5 @@
 //! PCL's A3 angle bin `round(acos(c) / (π/2) · 63)` of a |cos| c ∈ [0, 1] (spec
-//! `descriptors.md` §2.2) without evaluating `acos`: the bin falls as c grows, so it is fixed
+//! `../shared/spec/descriptors.md` §2.2) without evaluating `acos`: the bin falls as c grows, so it is fixed
 //! by where c lies among 63 thresholds, found by a branch-free binary search.
 //!
 //! The thresholds are the exact f32 edges of that step function as this crate evaluates it

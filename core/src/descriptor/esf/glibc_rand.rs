@@ -1,6 +1,6 @@
 //! A bit-exact re-implementation of glibc's `srand`/`rand` (the default `TYPE_3` additive
 //! feedback generator), so that ESF can draw exactly the triangles PCL 1.13 draws for a given
-//! seed (spec `descriptors.md` §2.2, §2.5).
+//! seed (`../shared/spec/descriptors.md` §2.2, §2.5).
 //!
 //! The generator, restated from the spec: r₀ = seed (1 if the seed is 0);
 //! rᵢ = 16807·rᵢ₋₁ mod (2³¹ − 1) for i = 1..30, computed with Schrage's method on signed

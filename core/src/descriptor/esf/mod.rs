@@ -1,5 +1,5 @@
 //! ESF, the Ensemble of Shape Functions (Wohlkinger & Vincze 2011; paper §3.1), with PCL
-//! 1.13's exact semantics (spec `descriptors.md` §2): ten 64-bin histograms of 20 000 random
+//! 1.13's exact semantics (`../shared/spec/descriptors.md` §2): ten 64-bin histograms of 20 000 random
 //! triangles, classified by tracing their sides through a dilated 64³ occupancy grid.
 //!
 //! * Points are centred on the f32 centroid and scaled so the farthest lies on a sphere of
@@ -32,8 +32,9 @@ mod angle;
 pub mod glibc_rand;
 mod walk;
 
-use crate::descriptor::esf::glibc_rand::{GlibcRand, Modulus};
+use crate::representation::Representation;
 use crate::{Cloud, Error, Point};
+use glibc_rand::{GlibcRand, Modulus};
 use walk::{Class, Grid, dilate, trace_sides};
 
 /// Length of the descriptor: 10 blocks × 64 bins.
@@ -60,14 +61,73 @@ pub const FAST_SCRATCH_LEN: usize = SCRATCH_LEN + RECORD * SAMPLES;
 /// cloud of 3 points accepts 2 draws in 9).
 pub const MAX_DRAWS: usize = 50 * SAMPLES;
 
-/// Scratch words to give [`describe`] where memory is not tight: [`FAST_SCRATCH_LEN`], the
-/// single-pass size. [`SCRATCH_LEN`] is the minimum (same output, about 8–10 % slower).
-pub const fn scratch_len() -> usize {
-    FAST_SCRATCH_LEN
+/// Scratch words [`describe`] needs for a view of any number of points: [`SCRATCH_LEN`],
+/// the minimum. Where memory is not tight, give it [`FAST_SCRATCH_LEN`] (same output,
+/// about 8–10 % faster).
+pub const fn scratch_len(_n_points: usize) -> usize {
+    SCRATCH_LEN
 }
 
 /// The seed PCL 1.13 used for `shared/reference` (its clock frozen at 2024-01-01 00:00:00 UTC).
 pub const REFERENCE_SEED: u32 = 1_704_067_200;
+
+/// ESF parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EsfParams {
+    /// Seed of the glibc-compatible `rand()` that draws the point triples; every view is
+    /// described with the same seed, so equal clouds give equal vectors.
+    pub seed: u32,
+}
+
+impl Default for EsfParams {
+    /// [`REFERENCE_SEED`], the seed of the reference outputs.
+    fn default() -> Self {
+        EsfParams {
+            seed: REFERENCE_SEED,
+        }
+    }
+}
+
+/// ESF as a representation (paper §3.1): 640 values, PCL's normalisation, working in the
+/// caller's scratch.
+#[derive(Debug)]
+pub struct Esf<'s> {
+    params: EsfParams,
+    scratch: &'s mut [u32],
+}
+
+impl<'s> Esf<'s> {
+    /// ESF working in `scratch`: at least [`SCRATCH_LEN`] words (the 64³ occupancy grid,
+    /// 32 KiB), [`FAST_SCRATCH_LEN`] for the single-pass path.
+    pub fn new(params: EsfParams, scratch: &'s mut [u32]) -> Result<Self, Error> {
+        if scratch.len() < SCRATCH_LEN {
+            return Err(Error::BufferTooSmall {
+                needed: SCRATCH_LEN,
+                got: scratch.len(),
+            });
+        }
+        Ok(Esf { params, scratch })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &EsfParams {
+        &self.params
+    }
+}
+
+impl Representation<[Point]> for Esf<'_> {
+    type Error = Error;
+    fn name(&self) -> &str {
+        "esf"
+    }
+    fn dim(&self) -> usize {
+        LEN
+    }
+    fn describe(&mut self, view: &[Point], out: &mut [f32]) -> Result<(), Error> {
+        let out = super::fixed_out::<LEN>(out)?;
+        describe(&Cloud::new(view)?, self.params.seed, self.scratch, out)
+    }
+}
 
 /// ESF of `cloud` into `out`, drawing triangles from glibc's `rand()` seeded with `seed`.
 ///

@@ -1,5 +1,5 @@
 //! The occupancy grid of ESF and PCL's line classification through it (spec
-//! `descriptors.md` §2.1 dilation, §2.3 voxel traversal): a bit-packed 64³ grid and 3-D
+//! `../shared/spec/descriptors.md` §2.1 dilation, §2.3 voxel traversal): a bit-packed 64³ grid and 3-D
 //! Bresenham walks along a triangle's three sides.
 
 use super::{GRID, SCRATCH_LEN};
