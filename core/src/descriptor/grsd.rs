@@ -17,7 +17,7 @@
 //! 3. Class per cell: 1 plane if r_min > 0.100; 2 cylinder if r_max > 0.175; 0 noise if
 //!    r_min < 0.015; 3 sphere if r_max − r_min < 0.050; else 4 edge; 5 = empty cell.
 //! 4. For every cell and each of its 26 neighbours T[class][neighbour class] += 1; output
-//!    T[i][j] + T[j][i] for i ≤ j in row order (21 values, raw counts; the [`Grsd`]
+//!    T\[i\]\[j\] + T\[j\]\[i\] for i ≤ j in row order (21 values, raw counts; the [`Grsd`]
 //!    representation normalises them with [`normalize_l1`] for k-NN).
 //!
 //! Why two orders: nearest-first is the default because the spec recommends it — it is what

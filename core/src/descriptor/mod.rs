@@ -13,8 +13,8 @@
 //! | representation | [`Good`] | [`Esf`] | [`Vfh`] | [`Grsd`] |
 //!
 //! A representation's `new` takes the parameters and the caller's scratch and checks both
-//! once; its [`Representation::describe`] checks the view ([`Cloud::new`]: non-empty,
-//! finite) and writes into the caller's buffer of length [`Representation::dim`]; every
+//! once; its [`Representation::describe`](crate::Representation::describe) checks the view ([`Cloud::new`]: non-empty,
+//! finite) and writes into the caller's buffer of length [`Representation::dim`](crate::Representation::dim); every
 //! failure is an [`Error`]. VFH and GRSD are L1-normalised ([`normalize_l1`]), GOOD's
 //! projections and ESF's blocks are normalised by construction. The raw functions of each
 //! module (`describe`) give the reference outputs the specification defines.

@@ -11,7 +11,7 @@
 //! A neighbourhood with no defined direction (all neighbours identical) gives an invalid
 //! normal where PCL would produce NaN components.
 //!
-//! The neighbours come from a [`Grid`](crate::geometry::spatial::Grid) with cells of side r; cells
+//! The neighbours come from a [`Grid`] with cells of side r; cells
 //! that lie wholly inside the ball contribute their precomputed moments at once, so dense
 //! clusters (many identical points) cost one step per cell rather than per point.
 

@@ -55,7 +55,7 @@ const RESERVE_RATIO: usize = 4;
 
 /// Decompresses `input` into exactly `expected_len` bytes.
 ///
-/// `expected_len` only caps the output: the buffer starts at [`RESERVE_RATIO`] × the input
+/// `expected_len` only caps the output: the buffer starts at `RESERVE_RATIO` × the input
 /// length and grows with what the stream produces, so an announced length the stream does
 /// not back (a corrupt PCD size word) fails without allocating it.
 pub fn decompress(input: &[u8], expected_len: usize) -> Result<Vec<u8>, LzfError> {

@@ -8,7 +8,7 @@
 //! values of the recurrence are discarded and every output is rᵢ >> 1, a number in
 //! 0..=`RAND_MAX`.
 
-/// The largest value [`GlibcRand::next`] returns (glibc's `RAND_MAX`, 2³¹ − 1).
+/// The largest value [`GlibcRand::rand`] returns (glibc's `RAND_MAX`, 2³¹ − 1).
 pub const RAND_MAX: u32 = 0x7fff_ffff;
 
 /// Degree of the feedback polynomial: the number of state words.
