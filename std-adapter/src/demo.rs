@@ -5,20 +5,18 @@
 //! tables and write results and plots.
 
 use crate::{
-    deep::{DeepRepresentation, Pooling},
-    eval::features::{self, Extractor, OnFailure},
+    eval::features::{self, OnFailure},
     eval::{
-        EvalError, FeatureSet,
+        EvalError, FeatureSet, Progress,
         method::Method,
         offline::{self, OfflineConfig},
         open_ended::{self, MethodRuns, OpenEndedConfig},
         report::{self, OfflineReport},
     },
     io::PointCloud,
-    representation::Descriptor,
+    representation::Context,
     synth::{self, SynthConfig, SynthError},
 };
-use indicatif::ProgressBar;
 use std::path::PathBuf;
 
 /// What the demo runs.
@@ -70,17 +68,9 @@ pub enum DemoError {
     /// Generating the synthetic data failed.
     #[error(transparent)]
     Synth(#[from] SynthError),
-    /// Describing or evaluating failed.
+    /// Describing or evaluating failed (the CNN model too).
     #[error(transparent)]
     Eval(#[from] EvalError),
-    /// The configured CNN model could not be loaded.
-    #[error("{path}: {message}")]
-    Model {
-        /// The model config.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
 }
 
 /// What the demo measured.
@@ -106,11 +96,19 @@ impl DemoReport {
     }
 }
 
-/// The synthetic dataset, described by the four handcrafted descriptors (and the CNN when a
-/// model is configured).
+/// The demo's methods: [`METHODS`], and [`DEEP_METHODS`] when a model is configured.
+fn methods(config: &DemoConfig) -> Result<Vec<Method>, EvalError> {
+    let mut methods = Method::parse_list(METHODS)?;
+    if config.model.is_some() {
+        methods.extend(Method::parse_list(DEEP_METHODS)?);
+    }
+    Ok(methods)
+}
+
+/// The synthetic dataset, described by every representation of the demo's methods.
 pub fn synthetic_features(
     config: &DemoConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<FeatureSet, DemoError> {
     let synth = SynthConfig {
         categories: Some(config.categories),
@@ -130,38 +128,30 @@ pub fn synthetic_features(
             }
         }
     }
-    let mut extractors: Vec<Extractor> = Descriptor::ALL
-        .into_iter()
-        .map(Extractor::Handcrafted)
-        .collect();
-    if let Some(path) = &config.model {
-        let deep = DeepRepresentation::from_config(path, Default::default(), Pooling::default())
-            .map_err(|e| DemoError::Model {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
-        extractors.push(Extractor::Deep(Box::new(deep)));
-    }
+    let context = Context::with_models(config.model.iter().cloned().collect());
+    let (_, representations) = features::prepare(&methods(config)?, &[], &context)?;
     let total: usize = clouds.iter().map(Vec::len).sum();
-    progress.set_length((total * extractors.len()) as u64);
-    let computed = features::compute(&categories, &clouds, &extractors, OnFailure::Skip, progress)?;
+    progress.start((total * representations.len()) as u64);
+    let computed = features::compute(
+        &categories,
+        &clouds,
+        &representations,
+        OnFailure::Skip,
+        progress,
+    )?;
     Ok(computed.set)
 }
 
 /// Runs the demo and writes `open-ended/` and `offline/` results under `config.out`.
-pub fn run(config: &DemoConfig, progress: &ProgressBar) -> Result<DemoReport, DemoError> {
+pub fn run(config: &DemoConfig, progress: &dyn Progress) -> Result<DemoReport, DemoError> {
     let set = synthetic_features(config, progress)?;
-    let mut methods = Method::parse_list(METHODS)?;
-    if config.model.is_some() {
-        methods.extend(Method::parse_list(DEEP_METHODS)?);
-    }
+    let methods = methods(config)?;
     let oe_config = OpenEndedConfig {
         runs: config.runs,
         seed: config.seed,
         ..OpenEndedConfig::default()
     };
-    progress.set_position(0);
-    progress.set_length((methods.len() * config.runs) as u64);
+    progress.start((methods.len() * config.runs) as u64);
     let open_ended = open_ended::run(&set, &methods, &oe_config, progress)?;
     report::write_open_ended(
         &config.out.join("open-ended"),
@@ -173,7 +163,7 @@ pub fn run(config: &DemoConfig, progress: &ProgressBar) -> Result<DemoReport, De
         folds: config.folds,
         seed: config.seed,
     };
-    progress.set_position(0);
+    progress.start((methods.len() * config.folds) as u64);
     let methods_offline = offline::run(&set, &methods, &off_config, progress)?;
     let offline = OfflineReport {
         config: off_config,
@@ -191,6 +181,7 @@ pub fn run(config: &DemoConfig, progress: &ProgressBar) -> Result<DemoReport, De
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eval::ProgressBar;
 
     #[test]
     fn small_demo_runs_end_to_end_and_writes_results() {

@@ -1,18 +1,17 @@
 //! # lense
 //!
 //! lense on a host: the `no_std` core ([`lense_core`], re-exported as [`core`]) plus
-//! Vec-backed conveniences, point-cloud and dataset I/O, CNN embeddings and the paper's
-//! evaluations. The `lense` binary is a thin command line over this library.
+//! Vec-backed conveniences, point-cloud and dataset I/O, the registry of representations,
+//! CNN embeddings, the host agent and its memory file, and the paper's evaluations. The
+//! `lense` binary is a thin command line over this library.
 
 pub use lense_core as core;
-pub mod agent_file;
+pub mod agent;
 pub mod dataset;
 pub mod deep;
 pub mod demo;
 pub mod eval;
 pub mod io;
-pub mod memory;
-pub mod memory_file;
 pub mod perturb;
 pub mod representation;
 pub mod surface;

@@ -181,3 +181,171 @@ fn memory_show_refuses_a_corrupted_file() {
     );
     assert_eq!(std::fs::read(&memory).unwrap(), bytes);
 }
+
+/// Members with parameters, and options an existing memory would ignore, refused.
+#[test]
+fn members_with_parameters_and_ignored_options_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let m = d.join("p.lense").to_string_lossy().into_owned();
+    let can = half_cylinder(d, "can.pcd", 0.03, 0.12);
+    let plate = half_cylinder(d, "plate.pcd", 0.12, 0.015);
+    let members = "good(bins=5)+vfh(radius=0.02):manhattan:1";
+    let (ok, text) = lense(&[
+        "teach", "--memory", &m, "--label", "can", "--representations", members, &can,
+    ]);
+    assert!(ok, "{text}");
+    let (ok, text) = lense(&["memory", "show", &m]);
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("member good(bins=5) = good(bins=5): dim 75, k 3, distance motyka")
+            && text.contains("member vfh(radius=0.02) = vfh(radius=0.02): dim 308, k 1, distance manhattan"),
+        "{text}"
+    );
+    for (flag, value) in [
+        ("--representations", "good"),
+        ("--k", "5"),
+        ("--distance", "chi2"),
+    ] {
+        let (ok, text) = lense(&[
+            "teach", "--memory", &m, "--label", "plate", flag, value, &plate,
+        ]);
+        assert!(!ok && text.contains(flag) && text.contains("p.lense"), "{text}");
+    }
+    let (ok, text) = lense(&[
+        "recognize", "--memory", &m, "--model", "models/x.toml", &can,
+    ]);
+    assert!(!ok && text.contains("no member of the memory uses a model"), "{text}");
+    let (ok, text) = lense(&["teach", "--memory", &m, "--label", "plate", &plate]);
+    assert!(ok, "{text}");
+    let (ok, text) = lense(&["recognize", "--memory", &m, &can]);
+    assert!(ok && text.contains(": can ") && text.contains("good(bins=5)=can"), "{text}");
+    let other = d.join("q.lense").to_string_lossy().into_owned();
+    for (bad, says) in [
+        ("sift", "good, esf, vfh, grsd, deep"),
+        ("good(bins=0)", "1..=64"),
+        ("good(radius=1)", "its parameters: bins"),
+        ("good(bins=5|9)", "grid"),
+    ] {
+        let (ok, text) = lense(&[
+            "teach", "--memory", &other, "--label", "x", "--representations", bad, &can,
+        ]);
+        assert!(!ok && text.contains(says), "{bad}: {text}");
+    }
+    assert!(!d.join("q.lense").exists());
+}
+
+/// The paper's mixed ensemble in everyday use, on restaurant views (SIMULATED data) with the
+/// real EfficientNet-Lite0: teach, recognise, correct and show a memory of esf + good + deep,
+/// and a memory made with this model refuses another.
+#[test]
+#[ignore = "needs ../shared and the real model (scripts/setup-model.sh)"]
+fn mixed_ensemble_esf_good_deep_end_to_end_on_restaurant_views() {
+    use lense::dataset::{Dataset, Layout};
+    let shared = lense_tests::shared_dir();
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let model = std::env::var("LENSE_MODEL").unwrap_or_else(|_| {
+        repo.join("models/efficientnet_lite0.toml")
+            .to_string_lossy()
+            .into_owned()
+    });
+    assert!(Path::new(&model).is_file(), "{model} missing: run scripts/setup-model.sh");
+    let dataset = Dataset::open(&shared.join("datasets/restaurant"), Layout::Auto).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let categories = ["cup", "bowl", "fork"];
+    // Views 0..3 of each category taught, views 30 and 31 asked.
+    let mut files: std::collections::HashMap<(&str, usize), String> = Default::default();
+    for category in categories {
+        let views: Vec<_> = dataset
+            .views()
+            .iter()
+            .filter(|v| v.category == category)
+            .collect();
+        for i in [0, 1, 2, 30, 31] {
+            let path = d.join(format!("{category}_{i}.pcd"));
+            std::fs::write(&path, dataset.read_bytes(views[i]).unwrap()).unwrap();
+            files.insert((category, i), path.to_string_lossy().into_owned());
+        }
+    }
+    let m = d.join("mixed.lense").to_string_lossy().into_owned();
+    for (n, category) in categories.iter().enumerate() {
+        let mut args = vec!["teach", "--memory", &m, "--label", category, "--model", &model];
+        if n == 0 {
+            args.extend(["--representations", "esf+good+deep"]);
+        }
+        let views: Vec<&str> = (0..3).map(|i| files[&(*category, i)].as_str()).collect();
+        args.extend(views);
+        let (ok, text) = lense(&args);
+        assert!(ok, "{text}");
+    }
+    // Recognised with the model the memory file names (no --model), and with it given.
+    let queries: Vec<&str> = categories.iter().map(|c| files[&(*c, 30)].as_str()).collect();
+    let mut first = String::new();
+    for with_model in [false, true] {
+        let mut args = vec!["recognize", "--memory", &m];
+        if with_model {
+            args.extend(["--model", &model]);
+        }
+        args.extend(&queries);
+        let (ok, text) = lense(&args);
+        assert!(ok, "{text}");
+        let right = categories
+            .iter()
+            .zip(text.lines())
+            .filter(|(c, line)| line.contains(&format!("_30.pcd: {c} ")))
+            .count();
+        assert!(right >= 2, "{text}");
+        for member in ["esf=", "good=", "deep="] {
+            assert!(text.contains(member), "{text}");
+        }
+        if with_model {
+            assert_eq!(text, first, "the same answers either way");
+        }
+        first = text;
+    }
+    let (ok, text) = lense(&[
+        "correct", "--memory", &m, "--label", "fork", "--model", &model, &files[&("fork", 31)],
+    ]);
+    assert!(ok, "{text}");
+    let (ok, text) = lense(&["memory", "show", &m]);
+    assert!(ok, "{text}");
+    assert!(text.contains("3 categories, 3 members"), "{text}");
+    assert!(text.contains("deep(model=") && text.contains("sha256="), "{text}");
+    let row = |name: &str| {
+        text.lines()
+            .find(|l| l.starts_with(name))
+            .map(|l| l.split_whitespace().skip(1).collect::<Vec<_>>())
+    };
+    assert_eq!(row("fork"), Some(vec!["4", "4", "4"]), "{text}");
+    // Another model (the same network with another normalisation) is refused, naming both.
+    let other = d.join("other.toml");
+    let config = std::fs::read_to_string(&model).unwrap();
+    let onnx = Path::new(&model).with_extension("onnx");
+    let moved = config
+        .lines()
+        .map(|l| {
+            if l.starts_with("path") {
+                format!("path = {:?}", onnx.to_string_lossy())
+            } else if l.starts_with("mean") {
+                "mean = [0.0, 0.0, 0.0]".into()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&other, moved).unwrap();
+    let o = other.to_string_lossy().into_owned();
+    for args in [
+        vec!["recognize", "--memory", &m, "--model", &o, queries[0]],
+        vec!["teach", "--memory", &m, "--label", "cup", "--model", &o, queries[0]],
+    ] {
+        let (ok, text) = lense(&args);
+        assert!(!ok, "{text}");
+        assert!(
+            text.contains("mixed.lense") && text.contains("other.toml has mean=0/0/0"),
+            "{text}"
+        );
+    }
+}

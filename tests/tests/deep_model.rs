@@ -6,7 +6,10 @@
 use image::RgbImage;
 use lense::core::views::{ViewOrder, ViewParams};
 use lense::core::{Cloud, Point};
+use lense::agent;
 use lense::deep::{DeepError, DeepRepresentation, EmbeddingCache, Model, ModelConfig, Pooling};
+use lense::representation::{Context, MemberSpec, split_outside_parentheses};
+use lense_core::{agent::AgentConfig, persist::SavedState};
 use prost::Message;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -83,6 +86,12 @@ const W: [f32; 6] = [1.0, 0.5, -1.0, 0.25, 2.0, 0.0];
 /// An NHWC image model: x [N,H,W,3] → Transpose → GlobalAveragePool → Flatten = `emb` [N,3]
 /// (the per-channel means), then MatMul with [`W`] = `cls` [N,2].
 fn write_tiny_model(dir: &Path) -> PathBuf {
+    write_tiny_model_documented(dir, "")
+}
+
+/// [`write_tiny_model`] with `doc` as the model's doc string: the same network in another
+/// file (another sha256).
+fn write_tiny_model_documented(dir: &Path, doc: &str) -> PathBuf {
     let weights = pb::TensorProto {
         name: "w".into(),
         dims: vec![3, 2],
@@ -113,6 +122,7 @@ fn write_tiny_model(dir: &Path) -> PathBuf {
             version: 13,
         }],
         graph: Some(graph),
+        doc_string: doc.into(),
         ..pb::ModelProto::default()
     };
     let path = dir.join("tiny.onnx");
@@ -321,6 +331,98 @@ fn concatenation_follows_the_view_order_and_one_cache_entry_serves_every_order()
     );
     assert_eq!(describe(ViewOrder::Axes, Pooling::Max), [15.0, 16.0, 17.0]);
     assert_eq!(std::fs::read_dir(&cache_dir).unwrap().count(), 1);
+}
+
+// ---------------------------------------------------------------- deep members of a memory
+
+/// The tiny model under two configs that embed differently (another mean): two models.
+fn two_tiny_configs(dir: &Path) -> (String, String) {
+    write_tiny_model(dir);
+    std::fs::write(dir.join("tiny.toml"), TINY_CONFIG).unwrap();
+    let other = TINY_CONFIG.replace("[10.0, 20.0, 30.0]", "[0.0, 5.0, 0.0]");
+    std::fs::write(dir.join("other.toml"), other).unwrap();
+    let s = |name: &str| dir.join(name).to_string_lossy().into_owned();
+    (s("tiny.toml"), s("other.toml"))
+}
+
+fn deep_members(text: &str) -> Vec<MemberSpec> {
+    split_outside_parentheses(text, '+')
+        .into_iter()
+        .map(|m| m.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn deep_members_of_two_models_share_one_memory_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tiny, other) = two_tiny_configs(dir.path());
+    let members = deep_members(&format!(
+        "deep(model={tiny},resolution=16)+deep(model={other},resolution=16,pooling=concat):cosine+good"
+    ));
+    let mut agent = agent::new_agent(&members, AgentConfig::default(), &Context::default()).unwrap();
+    let (a, b) = (object(1), object(2));
+    agent.teach("a", &[&a]).unwrap();
+    agent.teach("b", &[&b]).unwrap();
+    let file = dir.path().join("deep.lense");
+    agent::save(&file, &agent).unwrap();
+    let bytes = std::fs::read(&file).unwrap();
+    let state = SavedState::parse(&bytes).unwrap();
+    let names: Vec<&str> = state.members().map(|m| m.header.name).collect();
+    let sha = Model::load(ModelConfig::load(Path::new(&tiny)).unwrap())
+        .unwrap()
+        .sha256()
+        .to_owned();
+    assert_eq!(
+        names[0],
+        format!(
+            "deep(model={tiny},resolution=16,pooling=avg,order=occupancy,sha256={sha},input=8,\
+             layout=nhwc,channels=bgr,mean=10/20/30,std=2/4/8,output=emb)"
+        )
+    );
+    assert!(names[1].contains("mean=0/5/0") && names[1].contains("pooling=concat"));
+    assert_eq!(names[2], "good(bins=9)");
+    assert_eq!(state.members().nth(1).unwrap().header.dim, 18);
+
+    // The configs the memory file names, or the same models given in any order.
+    for models in [vec![], vec![other.clone().into(), tiny.clone().into()]] {
+        let mut back = agent::load(&file, &Context::with_models(models)).unwrap();
+        for q in [object(1), object(2)] {
+            assert_eq!(agent.ask(&q).unwrap(), back.ask(&q).unwrap());
+        }
+    }
+
+    // A memory made with `tiny` is refused with only `other`: the error names both.
+    let err = agent::load(&file, &Context::with_models(vec![other.clone().into()]))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("deep.lense")
+            && err.contains("member 0")
+            && err.contains("mean=10/20/30")
+            && err.contains(&format!("{other} has mean=0/5/0")),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_memory_refuses_a_model_file_that_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tiny, _) = two_tiny_configs(dir.path());
+    let members = deep_members(&format!("deep(model={tiny},resolution=16)"));
+    let mut agent = agent::new_agent(&members, AgentConfig::default(), &Context::default()).unwrap();
+    agent.teach("a", &[&object(1)]).unwrap();
+    let file = dir.path().join("m.lense");
+    agent::save(&file, &agent).unwrap();
+    write_tiny_model_documented(dir.path(), "retrained");
+    let err = agent::load(&file, &Context::default()).err().unwrap().to_string();
+    assert!(
+        err.contains("m.lense") && err.contains(&format!("{tiny} has sha256=")),
+        "{err}"
+    );
+    // A deep member must say which model it was made with.
+    let plain: MemberSpec = "deep(model=x.toml)".parse().unwrap();
+    assert!(plain.spec().unwrap().full().starts_with("deep(model=x.toml,"));
 }
 
 // ---------------------------------------------------------------- the real model

@@ -101,19 +101,21 @@ impl Storage for VecMemory {
 /// A host learner: any representation, a [`VecMemory`] and a `Vec` query buffer.
 pub type HostLearner<R> = Learner<R, VecMemory, Vec<f32>>;
 
-/// An owning list of ensemble members for a host [`Agent`](lense_core::agent::Agent).
-pub struct HostMembers<V: ?Sized>(pub Vec<Box<dyn Member<V> + Send>>);
+/// An owning list of ensemble members of type `M` for a host
+/// [`Agent`](lense_core::agent::Agent).
+#[derive(Debug)]
+pub struct HostMembers<M>(pub Vec<M>);
 
-impl<V: ?Sized> Members<V> for HostMembers<V> {
-    type Member = dyn Member<V> + Send;
+impl<V: ?Sized, M: Member<V>> Members<V> for HostMembers<M> {
+    type Member = M;
     fn count(&self) -> usize {
         self.0.len()
     }
-    fn get(&self, i: usize) -> Option<&Self::Member> {
-        self.0.get(i).map(|m| &**m)
+    fn get(&self, i: usize) -> Option<&M> {
+        self.0.get(i)
     }
-    fn get_mut(&mut self, i: usize) -> Option<&mut Self::Member> {
-        self.0.get_mut(i).map(|m| &mut **m)
+    fn get_mut(&mut self, i: usize) -> Option<&mut M> {
+        self.0.get_mut(i)
     }
 }
 
@@ -122,9 +124,9 @@ pub const HOST_CATEGORIES: usize = 1024;
 /// Longest category name on a host, in bytes.
 pub const HOST_NAME_BYTES: usize = 48;
 
-/// The agent a host uses: owned members, up to [`HOST_CATEGORIES`] names.
-pub type HostAgent<V> =
-    lense_core::agent::Agent<V, HostMembers<V>, HOST_CATEGORIES, HOST_NAME_BYTES>;
+/// The agent a host uses: owned members of type `M`, up to [`HOST_CATEGORIES`] names.
+pub type HostAgent<V, M> =
+    lense_core::agent::Agent<V, HostMembers<M>, HOST_CATEGORIES, HOST_NAME_BYTES>;
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,7 @@
-//! Agent state files on disk: the core's checksummed format ([`lense_core::persist`]),
+//! Memory files on disk: the core's checksummed saved state ([`lense_core::persist`]),
 //! written atomically (temporary file in the same folder, fsync, rename, fsync of the
-//! folder) so that a crash or a full disk never leaves a half-written memory behind, and
-//! read back with errors that name the file.
+//! folder) so that a crash or a full disk never leaves a half-written memory file behind,
+//! and read back with errors that name the file.
 
 use lense_core::persist::SavedState;
 use std::{
@@ -10,8 +10,9 @@ use std::{
     path::{Path, PathBuf},
 };
 
-/// Why a memory file could not be read or written. Each message quotes its cause, which is
-/// therefore not also chained as `source()`: the CLI's report states the problem once.
+/// Why a memory file could not be read, rebuilt or written. Each message quotes its cause,
+/// which is therefore not also chained as `source()`: the CLI's report states the problem
+/// once.
 #[derive(Debug, thiserror::Error)]
 pub enum MemoryFileError {
     /// The file system refused.
@@ -23,11 +24,32 @@ pub enum MemoryFileError {
         cause: std::io::Error,
     },
     /// The bytes are not a valid agent state (bad magic, version, truncation, checksum...).
-    #[error("{path}: not a valid lense memory: {cause}")]
+    #[error("{path}: not a valid lense memory file: {cause}")]
     Invalid {
         /// The file.
         path: PathBuf,
         /// What is wrong with it.
+        cause: lense_core::Error,
+    },
+    /// The file is valid but a member cannot be rebuilt as saved (unknown representation,
+    /// another model than the one it was made with...).
+    #[error("{path}: member {index} `{name}`: {cause}")]
+    Member {
+        /// The file.
+        path: PathBuf,
+        /// The member's position (0 = first).
+        index: usize,
+        /// The member's saved specification.
+        name: String,
+        /// Why it cannot be rebuilt.
+        cause: crate::representation::RepresentationError,
+    },
+    /// The agent refused an operation (capacity, dimensions, names).
+    #[error("{path}: {cause}")]
+    Agent {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
         cause: lense_core::Error,
     },
 }
@@ -88,6 +110,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryFileError> {
 pub fn summary_table(state: &SavedState<'_>) -> String {
     use std::fmt::Write as _;
     let members: Vec<_> = state.members().collect();
+    let labels = super::member_labels(members.iter().map(|m| m.header.name));
     let slots = state.label_slots();
     let counts: Vec<Vec<usize>> = members
         .iter()
@@ -118,7 +141,7 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
         }
     )
     .ok();
-    for m in &members {
+    for (m, label) in members.iter().zip(&labels) {
         let h = m.header;
         let threshold = h
             .knn
@@ -126,7 +149,7 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
             .map_or("none".to_owned(), |t| t.to_string());
         writeln!(
             out,
-            "member {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
+            "member {label} = {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
             h.name,
             h.dim,
             h.knn.k,
@@ -138,14 +161,15 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
     }
     let width = names.iter().map(|(_, n)| n.len()).max().unwrap_or(8).max(8);
     write!(out, "{:width$}", "category").ok();
-    for m in &members {
-        write!(out, "  {:>8}", m.header.name).ok();
+    let widths: Vec<usize> = labels.iter().map(|l| l.len().max(8)).collect();
+    for (label, w) in labels.iter().zip(&widths) {
+        write!(out, "  {label:>w$}").ok();
     }
     out.push('\n');
     for (id, name) in names {
         write!(out, "{name:width$}").ok();
-        for c in &counts {
-            write!(out, "  {:>8}", c.get(id).copied().unwrap_or(0)).ok();
+        for (c, w) in counts.iter().zip(&widths) {
+            write!(out, "  {:>w$}", c.get(id).copied().unwrap_or(0)).ok();
         }
         out.push('\n');
     }

@@ -1,13 +1,13 @@
 //! `lense teach`, `lense recognize`, `lense correct`: everyday use of an agent kept in a
 //! memory file (paper §3.2: teach, ask, correct; no retraining).
 
-use anyhow::Context;
+use anyhow::{Context as _, bail};
 use lense::{
-    agent_file::{self, ViewAgent},
-    core::{agent::AgentConfig, distance::Distance, knn::KnnParams},
+    agent::{self, ViewAgent},
     io,
-    representation::Descriptor,
+    representation::{Context, MemberSpec, split_outside_parentheses},
 };
+use lense_core::{agent::AgentConfig, distance::Distance};
 use std::path::{Path, PathBuf};
 
 /// Arguments shared by the three commands.
@@ -16,7 +16,47 @@ pub struct MemoryArg {
     /// The agent's memory file (created by the first `teach`).
     #[arg(long)]
     memory: PathBuf,
+    /// Model config of the memory's `deep` members (repeat for several models; each deep
+    /// member takes the one its memory file recorded). Default: the config the memory
+    /// file names, for a new memory models/efficientnet_lite0.toml.
+    #[arg(long)]
+    model: Vec<PathBuf>,
+    /// Cache CNN embeddings in this folder.
+    #[arg(long)]
+    embedding_cache: Option<PathBuf>,
 }
+
+impl MemoryArg {
+    fn context(&self) -> Context {
+        Context::new(self.model.clone(), self.embedding_cache.clone())
+    }
+
+    /// Loads the memory file.
+    fn load(&self) -> anyhow::Result<ViewAgent> {
+        let agent = agent::load(&self.memory, &self.context())?;
+        self.check_model(&agent)?;
+        Ok(agent)
+    }
+
+    /// `--model` given for an agent without a member that uses a model is an error (it
+    /// would be ignored).
+    fn check_model(&self, agent: &ViewAgent) -> anyhow::Result<()> {
+        let uses_model = agent.members().0.iter().any(|l| {
+            let params = l.representation.spec().kind().params;
+            params.iter().any(|p| p.key == "model")
+        });
+        if !self.model.is_empty() && !uses_model {
+            bail!(
+                "{}: --model given, but no member of the memory uses a model",
+                self.memory.display()
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The members of a memory `teach` creates when none is given.
+const DEFAULT_REPRESENTATIONS: &str = "good+esf+vfh+grsd";
 
 /// `lense teach`: store views as instances of a category.
 #[derive(Debug, clap::Args)]
@@ -26,15 +66,17 @@ pub struct TeachArgs {
     /// The category's name.
     #[arg(long)]
     label: String,
-    /// Representations of a new memory, `+`-separated (ignored when the memory exists).
-    #[arg(long, default_value = "good+esf+vfh+grsd")]
-    representations: String,
-    /// Distance function of a new memory's learners.
-    #[arg(long, default_value = "motyka")]
-    distance: String,
-    /// k of a new memory's learners.
-    #[arg(long, default_value_t = 3)]
-    k: usize,
+    /// Members of a new memory, `+`-separated, each
+    /// `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep`
+    /// [default: good+esf+vfh+grsd]. Refused for an existing memory.
+    #[arg(long)]
+    representations: Option<String>,
+    /// Distance function of a new memory's members that do not name one [default: motyka].
+    #[arg(long)]
+    distance: Option<String>,
+    /// k of a new memory's members that do not give one [default: 3].
+    #[arg(long)]
+    k: Option<usize>,
     /// Views (PCD or PLY).
     #[arg(required = true)]
     views: Vec<PathBuf>,
@@ -62,37 +104,59 @@ pub struct CorrectArgs {
     view: PathBuf,
 }
 
-fn read_view(path: &Path) -> anyhow::Result<Vec<lense::core::Point>> {
+fn read_view(path: &Path) -> anyhow::Result<Vec<lense_core::Point>> {
     Ok(io::read_cloud(path)?.points)
 }
 
-fn new_memory(args: &TeachArgs) -> anyhow::Result<ViewAgent> {
-    let distance = Distance::from_name(&args.distance)
-        .with_context(|| format!("unknown distance `{}`", args.distance))?;
-    let knn = KnnParams {
-        k: args.k,
-        distance,
-        unknown_threshold: None,
-    };
-    let members = args
+/// The members `args` asks for a new memory.
+fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
+    let name = args.distance.as_deref().unwrap_or("motyka");
+    let distance = Distance::from_name(name).with_context(|| {
+        let known: Vec<&str> = Distance::ALL.iter().map(|d| d.name()).collect();
+        format!("unknown distance `{name}` (known: {})", known.join(", "))
+    })?;
+    let k = args.k.unwrap_or(lense::representation::DEFAULT_K);
+    let text = args
         .representations
-        .split('+')
-        .map(|name| {
-            Descriptor::from_name(name)
-                .map(|d| (d, knn))
-                .with_context(|| format!("unknown representation `{name}` (good, esf, vfh, grsd)"))
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    Ok(agent_file::new_agent(&members, AgentConfig::default())?)
+        .as_deref()
+        .unwrap_or(DEFAULT_REPRESENTATIONS);
+    let mut members = Vec::new();
+    for item in split_outside_parentheses(text, '+') {
+        let mut grid = MemberSpec::parse_grid(item, distance, k)?;
+        match (grid.pop(), grid.is_empty()) {
+            (Some(m), true) => members.push(m),
+            _ => bail!("--representations: `{item}` is a grid; a memory needs one value each"),
+        }
+    }
+    Ok(members)
 }
 
 /// Runs `lense teach`.
 pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
     let path = &args.memory.memory;
     let mut agent = if path.exists() {
-        agent_file::load(path)?
+        let ignored: Vec<&str> = [
+            ("--representations", args.representations.is_some()),
+            ("--distance", args.distance.is_some()),
+            ("--k", args.k.is_some()),
+        ]
+        .iter()
+        .filter_map(|(flag, given)| given.then_some(*flag))
+        .collect();
+        if !ignored.is_empty() {
+            bail!(
+                "{}: the memory exists and keeps its members; {} only shape a new memory \
+                 (see them with `lense memory show`)",
+                path.display(),
+                ignored.join(", ")
+            );
+        }
+        args.memory.load()?
     } else {
-        new_memory(&args)?
+        let members = new_members(&args)?;
+        let agent = agent::new_agent(&members, AgentConfig::default(), &args.memory.context())?;
+        args.memory.check_model(&agent)?;
+        agent
     };
     let views = args
         .views
@@ -103,7 +167,7 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
     agent
         .teach(&args.label, &refs)
         .with_context(|| format!("teaching `{}` from {} views", args.label, refs.len()))?;
-    agent_file::save(path, &agent)?;
+    agent::save(path, &agent)?;
     println!(
         "taught `{}` with {} views; memory {}",
         args.label,
@@ -115,7 +179,8 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
 
 /// Runs `lense recognize`.
 pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
-    let mut agent = agent_file::load(&args.memory.memory)?;
+    let mut agent = args.memory.load()?;
+    let labels = agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
     for view in &args.views {
         let points = read_view(view)?;
         let r = agent
@@ -129,10 +194,8 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
         let members: Vec<String> = r
             .answers
             .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                let member =
-                    lense::core::agent::Members::get(agent.members(), i).map_or("?", |m| m.name());
+            .zip(&labels)
+            .map(|(a, member)| {
                 let label = a
                     .label
                     .and_then(|id| agent.labels().name(id))
@@ -154,10 +217,10 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
 /// Runs `lense correct`.
 pub fn correct(args: CorrectArgs) -> anyhow::Result<()> {
     let path = &args.memory.memory;
-    let mut agent = agent_file::load(path)?;
+    let mut agent = args.memory.load()?;
     let points = read_view(&args.view)?;
     agent.correct(&points, &args.label)?;
-    agent_file::save(path, &agent)?;
+    agent::save(path, &agent)?;
     println!("stored {} as `{}`", args.view.display(), args.label);
     Ok(())
 }

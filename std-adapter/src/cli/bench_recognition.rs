@@ -14,9 +14,9 @@
 use super::eval::{DataArgs, clean_features, load};
 use anyhow::Context;
 use lense::{
-    deep::{DeepRepresentation, Pooling},
-    eval::{build_agent, features::Extractor},
+    eval::{build_agent, features},
     io::PointCloud,
+    representation::ViewRepresentation,
 };
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -49,10 +49,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.memory.iter().all(|&n| n > 0),
         "memory sizes must be at least 1"
     );
-    let loaded = load(&args.data, &[])?;
+    let loaded = load(&args.data)?;
     let computed = clean_features(&loaded)?;
     let set = &computed.set;
-    let fresh = fresh_extractors(set.representations(), args.data.model.as_deref())?;
+    // The same representations again, without the embedding cache.
+    let (_, fresh) =
+        features::prepare(&loaded.methods, &args.data.defaults(), &args.data.context(false))?;
     let items = set.items();
     anyhow::ensure!(!items.is_empty(), "the dataset has no describable view");
     let queries: Vec<(usize, usize)> = (0..args.queries)
@@ -65,8 +67,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let cloud = kept
             .and_then(|&i| loaded.clouds.get(c)?.get(i))
             .context("query view missing from the loaded clouds")?;
-        for (r, extractor) in fresh.iter().enumerate() {
-            describe[r].push(time_describe(extractor, cloud)?);
+        for (r, representation) in fresh.iter().enumerate() {
+            describe[r].push(time_describe(representation, cloud)?);
         }
     }
     let mut rows = Vec::new();
@@ -120,38 +122,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Extractors for `names` that compute everything afresh (the deep one without a cache).
-fn fresh_extractors(
-    names: &[String],
-    model: Option<&std::path::Path>,
-) -> anyhow::Result<Vec<Extractor>> {
-    let deep =
-        match model {
-            Some(config) if names.iter().any(|n| n == "deep") => Some(
-                DeepRepresentation::from_config(config, Default::default(), Pooling::default())?,
-            ),
-            _ => None,
-        };
-    names
-        .iter()
-        .map(|n| Ok(Extractor::for_name(n, deep.as_ref())?))
-        .collect()
-}
-
 /// Time to compute one representation of `cloud` on this thread.
-fn time_describe(extractor: &Extractor, cloud: &PointCloud) -> anyhow::Result<Duration> {
+fn time_describe(representation: &ViewRepresentation, cloud: &PointCloud) -> anyhow::Result<Duration> {
     let start = Instant::now();
-    match extractor {
-        Extractor::Handcrafted(d) => {
-            std::hint::black_box(d.describe(&cloud.points, cloud.viewpoint)?);
-        }
-        Extractor::Deep(deep) => {
-            let mut deep = deep.clone();
-            let mut out = vec![0.0; deep.dim()];
-            deep.describe(&cloud.cloud()?, &mut out)?;
-            std::hint::black_box(out);
-        }
-    }
+    std::hint::black_box(representation.describe(&cloud.points, cloud.viewpoint)?);
     Ok(start.elapsed())
 }
 

@@ -2,15 +2,15 @@
 //! ([`lense::eval`]) on a dataset of views. Features are computed once per view; results are
 //! printed as tables and, with `--out DIR`, written as `results.json`, CSV and PNG files.
 
-use anyhow::Context;
+use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use lense::{
     dataset::{Dataset, Layout},
-    deep::{DeepRepresentation, EmbeddingCache, Pooling},
+    deep::Pooling,
     eval::{
         FeatureSet,
         classifiers::{self, Classifier},
-        features::{self, Extractor, OnFailure},
+        features::{self, OnFailure},
         method::Method,
         offline::{self, OfflineConfig},
         open_ended::{self, OpenEndedConfig},
@@ -19,6 +19,7 @@ use lense::{
     },
     io::PointCloud,
     perturb,
+    representation::{Context, ViewRepresentation},
 };
 use lense_core::distance::Distance;
 use std::path::PathBuf;
@@ -44,24 +45,28 @@ enum EvalCommand {
 pub(super) struct DataArgs {
     /// Dataset: a folder of category folders or of `.tar.xz` archives (layout detected).
     dataset: PathBuf,
-    /// A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, ... (repeat, or separate
-    /// with commas). Members are `representation[:distance[:k]]`.
+    /// A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, `good(bins=15)`, ...
+    /// (repeat, or separate with commas). Members are
+    /// `representation[(key=value,...)][:distance[:k]]`; a value list `a|b` is a grid, one
+    /// method per value (`good(bins=5|9|15)`). Representations: good(bins), esf(seed),
+    /// vfh(radius), grsd(radius,grsd_radius), deep(model,resolution,pooling,order).
     #[arg(long = "method", required = true)]
     methods: Vec<String>,
     /// Use only the first N views of each category (dataset order).
     #[arg(long)]
     views_per_category: Option<usize>,
-    /// Model config for the `deep` representation (e.g. models/efficientnet_lite0.toml).
+    /// Model config of `deep` members that name none (e.g. models/efficientnet_lite0.toml).
     #[arg(long)]
     pub(super) model: Option<PathBuf>,
     /// Cache the CNN embeddings in this folder.
     #[arg(long)]
     embedding_cache: Option<PathBuf>,
-    /// How the `deep` representation combines its six view embeddings.
-    #[arg(long, value_enum, default_value_t)]
-    pooling: Pooling,
-    /// Concatenation order of the `deep` views: axes, occupancy or entropy
-    /// [default: occupancy].
+    /// How `deep` members that do not say (`deep(pooling=...)`) combine their six view
+    /// embeddings [default: avg].
+    #[arg(long, value_enum)]
+    pooling: Option<Pooling>,
+    /// Concatenation order of `deep` members that do not say (`deep(order=...)`): axes,
+    /// occupancy or entropy [default: occupancy].
     #[arg(long, value_parser = lense::deep::parse_view_order)]
     view_order: Option<lense_core::views::ViewOrder>,
     /// Seed of every random order (folds, category and view orders, noise).
@@ -135,15 +140,35 @@ fn bar(len: u64, what: &str) -> ProgressBar {
         .with_message(what.to_string())
 }
 
-/// The dataset's clouds grouped by category, and the methods and extractors they need.
+/// The dataset's clouds grouped by category, and the methods and representations they need.
 pub(super) struct Loaded {
     categories: Vec<String>,
     pub(super) clouds: Vec<Vec<PointCloud>>,
     pub(super) methods: Vec<Method>,
-    extractors: Vec<Extractor>,
+    representations: Vec<ViewRepresentation>,
 }
 
-pub(super) fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow::Result<Loaded> {
+impl DataArgs {
+    /// What building the representations needs: the models and the embedding cache.
+    pub(super) fn context(&self, cache: bool) -> Context {
+        Context::new(
+            self.model.iter().cloned().collect(),
+            self.embedding_cache.clone().filter(|_| cache),
+        )
+    }
+
+    /// Parameters set on every member whose kind has them and does not give them.
+    pub(super) fn defaults(&self) -> Vec<(&'static str, String)> {
+        let pooling = self.pooling.map(|p| {
+            let name = clap::ValueEnum::to_possible_value(&p).map(|v| v.get_name().to_owned());
+            ("pooling", name.unwrap_or_default())
+        });
+        let order = self.view_order.map(|o| ("order", format!("{o:?}").to_lowercase()));
+        pooling.into_iter().chain(order).collect()
+    }
+}
+
+pub(super) fn load(data: &DataArgs) -> anyhow::Result<Loaded> {
     let methods: Vec<Method> = data
         .methods
         .iter()
@@ -152,30 +177,8 @@ pub(super) fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow:
         .into_iter()
         .flatten()
         .collect();
-    let mut names: Vec<String> = Vec::new();
-    let wanted = methods
-        .iter()
-        .flat_map(|m| m.members.iter().map(|x| x.representation.clone()));
-    for name in wanted.chain(extra_representations.iter().cloned()) {
-        if !names.contains(&name) {
-            names.push(name);
-        }
-    }
-    let deep = match &data.model {
-        Some(config) if names.iter().any(|n| n == "deep") => {
-            let mut d = DeepRepresentation::from_config(config, Default::default(), data.pooling)?
-                .with_order(data.view_order.unwrap_or_default());
-            if let Some(dir) = &data.embedding_cache {
-                d = d.with_cache(EmbeddingCache::open(dir)?);
-            }
-            Some(d)
-        }
-        _ => None,
-    };
-    let extractors = names
-        .iter()
-        .map(|n| Extractor::for_name(n, deep.as_ref()))
-        .collect::<Result<Vec<_>, _>>()?;
+    let (methods, representations) =
+        features::prepare(&methods, &data.defaults(), &data.context(true))?;
     let dataset = Dataset::open(&data.dataset, Layout::Auto)?;
     let categories = dataset.categories().to_vec();
     let limit = data.views_per_category.unwrap_or(usize::MAX);
@@ -194,17 +197,17 @@ pub(super) fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow:
         categories,
         clouds,
         methods,
-        extractors,
+        representations,
     })
 }
 
 pub(super) fn clean_features(l: &Loaded) -> anyhow::Result<features::Computed> {
     let n: usize = l.clouds.iter().map(Vec::len).sum();
-    let progress = bar((n * l.extractors.len()) as u64, "features");
+    let progress = bar((n * l.representations.len()) as u64, "features");
     let computed = features::compute(
         &l.categories,
         &l.clouds,
-        &l.extractors,
+        &l.representations,
         OnFailure::Skip,
         &progress,
     )?;
@@ -225,7 +228,7 @@ pub(super) fn clean_features(l: &Loaded) -> anyhow::Result<features::Computed> {
 }
 
 fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
-    let loaded = load(&args.data, &[])?;
+    let loaded = load(&args.data)?;
     let set = clean_features(&loaded)?.set;
     let config = OpenEndedConfig {
         tau: args.tau,
@@ -251,7 +254,7 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
         Some(list) => list.split(',').map(str::parse).collect::<Result<_, _>>()?,
         None => Vec::new(),
     };
-    let loaded = load(&args.data, &[])?;
+    let loaded = load(&args.data)?;
     let computed = clean_features(&loaded)?;
     let set = &computed.set;
     let config = OfflineConfig {
@@ -369,13 +372,12 @@ fn perturbed_set(
         }
         clouds.push(list);
     }
-    let hidden = ProgressBar::hidden();
     let computed = features::compute(
         &loaded.categories,
         &clouds,
-        &loaded.extractors,
+        &loaded.representations,
         OnFailure::Zero,
-        &hidden,
+        &lense::eval::NoProgress,
     )?;
     if computed.failures > 0 {
         eprintln!(
@@ -404,21 +406,23 @@ mod tests {
     }
 
     #[test]
-    fn deep_pooling_and_view_order_are_options_with_the_library_defaults() {
+    fn deep_pooling_and_view_order_are_defaults_of_deep_members() {
         let d = parse(&[]).unwrap();
-        assert_eq!(
-            (d.pooling, d.view_order.unwrap_or_default()),
-            (Pooling::default(), ViewOrder::default())
-        );
+        assert_eq!((d.pooling, d.view_order), (None, None));
+        assert!(d.defaults().is_empty(), "the registry's defaults apply");
         let d = parse(&["--pooling", "max", "--view-order", "entropy"]).unwrap();
         assert_eq!(
             (d.pooling, d.view_order),
-            (Pooling::Max, Some(ViewOrder::Entropy))
+            (Some(Pooling::Max), Some(ViewOrder::Entropy))
+        );
+        assert_eq!(
+            d.defaults(),
+            [("pooling", "max".to_string()), ("order", "entropy".to_string())]
         );
         let d = parse(&["--pooling", "concat", "--view-order", "axes"]).unwrap();
         assert_eq!(
-            (d.pooling, d.view_order),
-            (Pooling::Concat, Some(ViewOrder::Axes))
+            d.defaults(),
+            [("pooling", "concat".to_string()), ("order", "axes".to_string())]
         );
         assert!(parse(&["--pooling", "sum"]).is_err());
         assert!(parse(&["--view-order", "variance"]).is_err());

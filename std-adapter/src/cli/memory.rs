@@ -1,7 +1,7 @@
 //! `lense memory show FILE`: what a saved agent knows.
 
 use clap::Subcommand;
-use lense::memory_file;
+use lense::agent::memory_file;
 use std::path::PathBuf;
 
 /// Inspect saved agent memories.
@@ -25,7 +25,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.action {
         Action::Show { file } => {
             let bytes = memory_file::read_verified(&file)?;
-            let state = lense::core::persist::SavedState::parse(&bytes)?;
+            let state = lense_core::persist::SavedState::parse(&bytes)?;
             println!("{}: {} bytes", file.display(), bytes.len());
             print!("{}", memory_file::summary_table(&state));
             Ok(())

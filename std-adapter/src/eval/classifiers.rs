@@ -35,12 +35,12 @@
 //! mirror scikit-learn's estimators and add only `faer` to the tree.
 
 use super::{
+    Progress,
     EvalError, FeatureSet,
     method::{MemberSpec, Method},
     metrics::Confusion,
     offline::{self, OfflineConfig, stratified_folds},
 };
-use indicatif::ProgressBar;
 use lense_core::distance::Distance;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -163,7 +163,7 @@ pub fn compare(
     classifiers: &[Classifier],
     distance: Distance,
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<ClassifierResult>, EvalError> {
     let mut out = Vec::new();
     for representation in representations {
@@ -211,7 +211,7 @@ fn cross_validate(
     r: usize,
     classifier: Classifier,
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<(Confusion, f64), EvalError> {
     let folds = stratified_folds(set, config.folds, config.seed)?;
     let items = set.items();
@@ -251,7 +251,7 @@ fn cross_validate(
                     confusion.add(truth as usize, Some(p as usize));
                 }
             }
-            progress.inc(1);
+            progress.advance(1);
             Ok((confusion, start.elapsed().as_secs_f64()))
         })
         .collect::<Result<_, EvalError>>()?;

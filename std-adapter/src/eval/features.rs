@@ -1,89 +1,49 @@
 //! Features of point-cloud views for the evaluations: every representation is computed once
-//! per view (in parallel) into a [`FeatureSet`], which every method and fold then shares.
-//! Handcrafted descriptors come from [`crate::representation`], the CNN embedding from
-//! [`crate::deep`] (whose embedding cache also persists across commands).
+//! per view (in parallel, or batched for the CNN) into a [`FeatureSet`], which every method
+//! and fold then shares. Representations come from the registry
+//! ([`crate::representation`]), one per distinct specification; the CNN's embedding cache
+//! also persists across commands.
 
-use super::{EvalError, FeatureSet, FeatureView};
-use crate::{deep::DeepRepresentation, io::PointCloud, representation::Descriptor};
-use indicatif::ProgressBar;
-use rayon::prelude::*;
+use super::{EvalError, FeatureSet, FeatureView, Progress, method::Method};
+use crate::{
+    io::PointCloud,
+    representation::{Context, MemberSpec, RepresentationError, ViewRepresentation},
+};
 
-/// One representation's feature extractor.
-#[derive(Debug, Clone)]
-pub enum Extractor {
-    /// A handcrafted descriptor with its default parameters.
-    Handcrafted(Descriptor),
-    /// The CNN embedding of the orthographic views.
-    Deep(Box<DeepRepresentation>),
-}
-
-impl Extractor {
-    /// The extractor for representation `name` (`good`, `esf`, `vfh`, `grsd`, or `deep`
-    /// when a deep representation is given).
-    pub fn for_name(name: &str, deep: Option<&DeepRepresentation>) -> Result<Extractor, EvalError> {
-        if let Some(d) = Descriptor::from_name(name) {
-            return Ok(Extractor::Handcrafted(d));
-        }
-        match (name, deep) {
-            ("deep", Some(deep)) => Ok(Extractor::Deep(Box::new(deep.clone()))),
-            ("deep", None) => Err(EvalError::Data(
-                "representation `deep` needs a model (--model CONFIG)".into(),
-            )),
-            _ => Err(EvalError::UnknownRepresentation {
-                method: "features".into(),
-                name: name.into(),
-                available: "good, esf, vfh, grsd, deep".into(),
-            }),
-        }
-    }
-
-    /// The representation's name.
-    pub fn name(&self) -> &str {
-        match self {
-            Extractor::Handcrafted(d) => d.name(),
-            Extractor::Deep(_) => "deep",
-        }
-    }
-
-    /// Features of every cloud (one result per cloud, in order); `progress` advances per cloud.
-    fn describe_all(
-        &self,
-        clouds: &[&PointCloud],
-        progress: &ProgressBar,
-    ) -> Vec<Result<Vec<f32>, String>> {
-        match self {
-            Extractor::Handcrafted(d) => clouds
-                .par_iter()
-                .map(|c| {
-                    let r = d
-                        .describe(&c.points, c.viewpoint)
-                        .map_err(|e| e.to_string());
-                    progress.inc(1);
-                    r
-                })
-                .collect(),
-            Extractor::Deep(deep) => {
-                let parsed: Vec<Result<lense_core::Cloud<'_>, String>> = clouds
-                    .iter()
-                    .map(|c| c.cloud().map_err(|e| e.to_string()))
-                    .collect();
-                let valid: Vec<lense_core::Cloud<'_>> =
-                    parsed.iter().filter_map(|c| c.clone().ok()).collect();
-                let mut batch = match deep.describe_batch(&valid) {
-                    Ok(v) => v.into_iter().map(Ok).collect::<Vec<_>>(),
-                    Err(e) => vec![Err(e.to_string()); valid.len()],
-                }
-                .into_iter();
-                progress.inc(clouds.len() as u64);
-                parsed
-                    .into_iter()
-                    .map(|c| {
-                        c.and_then(|_| batch.next().unwrap_or_else(|| Err("no embedding".into())))
-                    })
-                    .collect()
+/// `methods` with every member's representation resolved in the registry — parameters in
+/// `defaults` (`("pooling", "max")`, say) set where a member's kind has them and does not
+/// give them — and written canonically, and the distinct representations they use, each
+/// built once in `context` (in order of first use).
+pub fn prepare(
+    methods: &[Method],
+    defaults: &[(&str, String)],
+    context: &Context,
+) -> Result<(Vec<Method>, Vec<ViewRepresentation>), EvalError> {
+    let mut resolved = Vec::new();
+    let mut representations: Vec<ViewRepresentation> = Vec::new();
+    for method in methods {
+        let bad = |e: RepresentationError| EvalError::BadMethod {
+            spec: method.name(),
+            reason: e.to_string(),
+        };
+        let mut members = Vec::new();
+        for member in &method.members {
+            let mut spec = member.spec().map_err(bad)?;
+            for (key, value) in defaults {
+                spec = spec.or_default(key, value).map_err(bad)?;
             }
+            let name = spec.to_string();
+            if !representations.iter().any(|r| r.spec().to_string() == name) {
+                representations.push(spec.build(context).map_err(bad)?);
+            }
+            members.push(MemberSpec {
+                representation: name,
+                ..member.clone()
+            });
         }
+        resolved.push(Method { members });
     }
+    Ok((resolved, representations))
 }
 
 /// What to do with a view whose features cannot be computed (too few points, degenerate).
@@ -110,18 +70,20 @@ pub struct Computed {
     pub first_failure: Option<String>,
 }
 
-/// Computes every extractor on every cloud of every category.
+/// Computes every representation on every cloud of every category; the set names each
+/// representation by the specification it was built from. `progress` advances once per
+/// view and representation.
 pub fn compute(
     categories: &[String],
     clouds: &[Vec<PointCloud>],
-    extractors: &[Extractor],
+    representations: &[ViewRepresentation],
     on_failure: OnFailure,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Computed, EvalError> {
     let flat: Vec<&PointCloud> = clouds.iter().flatten().collect();
-    let per_extractor: Vec<Vec<Result<Vec<f32>, String>>> = extractors
+    let per_representation: Vec<Vec<Result<Vec<f32>, RepresentationError>>> = representations
         .iter()
-        .map(|e| e.describe_all(&flat, progress))
+        .map(|r| r.describe_all(&flat, &|| progress.advance(1)))
         .collect();
     let mut views: Vec<Vec<FeatureView>> = vec![Vec::new(); clouds.len()];
     let mut kept: Vec<Vec<usize>> = vec![Vec::new(); clouds.len()];
@@ -129,8 +91,8 @@ pub fn compute(
     let mut i = 0;
     for (c, list) in clouds.iter().enumerate() {
         for v in 0..list.len() {
-            let results: Vec<&Result<Vec<f32>, String>> =
-                per_extractor.iter().filter_map(|r| r.get(i)).collect();
+            let results: Vec<&Result<Vec<f32>, RepresentationError>> =
+                per_representation.iter().filter_map(|r| r.get(i)).collect();
             i += 1;
             let failed = results.iter().find_map(|r| r.as_ref().err());
             if let Some(e) = failed {
@@ -143,17 +105,20 @@ pub fn compute(
             }
             let features = results
                 .iter()
-                .zip(extractors)
+                .zip(representations)
                 .map(|(r, x)| {
                     r.as_ref()
-                        .map_or_else(|_| vec![0.0; dim_of(x)], Clone::clone)
+                        .map_or_else(|_| vec![0.0; x.dim()], Clone::clone)
                 })
                 .collect();
             views[c].push(FeatureView { features });
             kept[c].push(v);
         }
     }
-    let names = extractors.iter().map(|e| e.name().to_string()).collect();
+    let names = representations
+        .iter()
+        .map(|r| r.spec().to_string())
+        .collect();
     let set = FeatureSet::new(names, categories.to_vec(), views)?;
     Ok(Computed {
         set,
@@ -163,16 +128,11 @@ pub fn compute(
     })
 }
 
-fn dim_of(extractor: &Extractor) -> usize {
-    match extractor {
-        Extractor::Handcrafted(d) => d.dim(),
-        Extractor::Deep(deep) => deep.dim(),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::representation::{Context, Spec};
+    use crate::eval::NoProgress;
     use lense_core::Point;
 
     fn cloud(points: Vec<Point>) -> PointCloud {
@@ -192,35 +152,26 @@ mod tests {
                 ));
             }
         }
-        let good = Extractor::for_name("good", None).unwrap();
-        assert!(Extractor::for_name("deep", None).is_err());
-        assert!(Extractor::for_name("nope", None).is_err());
+        let good = || {
+            "good"
+                .parse::<Spec>()
+                .unwrap()
+                .build(&Context::default())
+                .unwrap()
+        };
         let clouds = vec![
             vec![cloud(pts.clone()), cloud(Vec::new())],
             vec![cloud(pts)],
         ];
         let names = vec!["a".to_string(), "b".to_string()];
-        let bar = ProgressBar::hidden();
-        let skip = compute(
-            &names,
-            &clouds,
-            std::slice::from_ref(&good),
-            OnFailure::Skip,
-            &bar,
-        )
-        .unwrap();
+        let bar = crate::eval::ProgressBar::hidden();
+        let skip = compute(&names, &clouds, &[good()], OnFailure::Skip, &bar).unwrap();
         assert_eq!((skip.set.len(), skip.failures), (2, 1));
         assert_eq!(skip.kept, vec![vec![0], vec![0]]);
         assert!(skip.first_failure.unwrap().contains("view 1 of `a`"));
         assert_eq!(bar.position(), 3);
-        let zero = compute(
-            &names,
-            &clouds,
-            &[good],
-            OnFailure::Zero,
-            &ProgressBar::hidden(),
-        )
-        .unwrap();
+        assert_eq!(skip.set.representations(), ["good"]);
+        let zero = compute(&names, &clouds, &[good()], OnFailure::Zero, &NoProgress).unwrap();
         assert_eq!(zero.set.len(), 3);
         assert!(zero.set.views(0)[1].features[0].iter().all(|&x| x == 0.0));
         assert!(

@@ -1,51 +1,17 @@
-//! Method specifications on the command line: a single learner (`good`, `esf:motyka:3`) or an
-//! ensemble (`ensemble:esf+good+vfh`, `ensemble:esf:motyka:3+good:chi2:5`), paper §3.2.
+//! Method specifications on the command line: a single learner (`good`, `esf:motyka:3`,
+//! `good(bins=15)`) or an ensemble (`ensemble:esf+good+vfh`,
+//! `ensemble:esf:motyka:3+good:chi2:5`), paper §3.2. Members are
+//! [`MemberSpec`]s, `representation[(key=value,...)][:distance[:k]]`.
 //!
-//! A member is `representation[:distance[:k]]`; distance defaults to Motyka and k to 3, the
-//! paper's choices (§4.3.2).
+//! A value list is a grid: `good(bins=5|9|15)` is three methods, and
+//! `ensemble:esf+good(bins=5|9)` two ensembles (every combination of the members' grids), so
+//! a parameter study is one `--method`.
 
 use super::EvalError;
-use lense_core::{distance::Distance, knn::KnnParams};
+pub use crate::representation::{DEFAULT_DISTANCE, DEFAULT_K, MemberSpec};
+use crate::representation::{RepresentationError, split_outside_parentheses};
+use lense_core::distance::Distance;
 use std::{fmt, str::FromStr};
-
-/// The paper's k for every learner (§4.3.2).
-pub const DEFAULT_K: usize = 3;
-/// The paper's best distance function (§4.3.2).
-pub const DEFAULT_DISTANCE: Distance = Distance::Motyka;
-
-/// One learner of a method: a representation with its distance function and k.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct MemberSpec {
-    /// Representation name (`good`, `esf`, `vfh`, `grsd`, `deep`, ...).
-    pub representation: String,
-    /// Distance function.
-    pub distance: Distance,
-    /// Number of neighbours.
-    pub k: usize,
-}
-
-impl MemberSpec {
-    /// The k-NN settings of this learner (never *unknown*: the protocols always answer).
-    pub fn knn(&self) -> KnnParams {
-        KnnParams {
-            k: self.k,
-            distance: self.distance,
-            unknown_threshold: None,
-        }
-    }
-}
-
-impl fmt::Display for MemberSpec {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}:{}:{}",
-            self.representation,
-            self.distance.name(),
-            self.k
-        )
-    }
-}
 
 /// A method: one learner, or an ensemble of several voting together.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -78,12 +44,73 @@ impl Method {
         Method { members }
     }
 
-    /// Parses a comma-separated list of methods (`good,ensemble:esf+good+vfh`).
+    /// Parses one method with grids into every method it stands for.
+    pub fn parse_grid(s: &str) -> Result<Vec<Method>, EvalError> {
+        let s = s.trim();
+        let bad = |e: RepresentationError| EvalError::BadMethod {
+            spec: s.to_string(),
+            reason: e.to_string(),
+        };
+        let texts: Vec<&str> = match s.strip_prefix("ensemble:") {
+            Some(rest) => split_outside_parentheses(rest, '+'),
+            None if split_outside_parentheses(s, '+').len() > 1 => {
+                return Err(EvalError::BadMethod {
+                    spec: s.to_string(),
+                    reason: "several members need the `ensemble:` prefix".into(),
+                });
+            }
+            None => vec![s],
+        };
+        if texts.len() > lense_core::agent::MAX_MEMBERS {
+            return Err(EvalError::BadMethod {
+                spec: s.to_string(),
+                reason: format!("at most {} members", lense_core::agent::MAX_MEMBERS),
+            });
+        }
+        let mut methods = vec![Method {
+            members: Vec::new(),
+        }];
+        for text in texts {
+            let choices =
+                MemberSpec::parse_grid(text, DEFAULT_DISTANCE, DEFAULT_K).map_err(bad)?;
+            let mut next = Vec::new();
+            for method in &methods {
+                for member in &choices {
+                    let mut m = method.clone();
+                    m.members.push(member.clone());
+                    next.push(m);
+                }
+            }
+            methods = next;
+        }
+        Ok(methods)
+    }
+
+    /// Parses a comma-separated list of methods (`good,ensemble:esf+good+vfh`), grids
+    /// expanded; commas inside a member's parameters do not separate methods.
     pub fn parse_list(list: &str) -> Result<Vec<Method>, EvalError> {
-        list.split(',')
-            .filter(|s| !s.trim().is_empty())
-            .map(str::parse)
-            .collect()
+        let mut methods = Vec::new();
+        for item in split_outside_parentheses(list, ',') {
+            if !item.trim().is_empty() {
+                methods.extend(Method::parse_grid(item)?);
+            }
+        }
+        Ok(methods)
+    }
+
+    /// The same method with its members' representations resolved in the registry and
+    /// written canonically (`good(bins=9)` is `good`).
+    pub fn canonical(&self) -> Result<Method, EvalError> {
+        let members = self
+            .members
+            .iter()
+            .map(MemberSpec::canonical)
+            .collect::<Result<_, _>>()
+            .map_err(|e| EvalError::BadMethod {
+                spec: self.name(),
+                reason: e.to_string(),
+            })?;
+        Ok(Method { members })
     }
 }
 
@@ -98,73 +125,19 @@ impl fmt::Display for Method {
     }
 }
 
-fn parse_member(spec: &str, whole: &str) -> Result<MemberSpec, EvalError> {
-    let bad = |reason: String| EvalError::BadMethod {
-        spec: whole.to_string(),
-        reason,
-    };
-    let mut parts = spec.trim().split(':');
-    let representation = parts.next().unwrap_or_default().trim().to_string();
-    if representation.is_empty() {
-        return Err(bad("a member needs a representation name".into()));
-    }
-    let distance = match parts.next() {
-        None => DEFAULT_DISTANCE,
-        Some(name) => Distance::from_name(name.trim()).ok_or_else(|| {
-            let known: Vec<&str> = Distance::ALL.iter().map(|d| d.name()).collect();
-            bad(format!(
-                "unknown distance `{name}` (known: {})",
-                known.join(", ")
-            ))
-        })?,
-    };
-    let k = match parts.next() {
-        None => DEFAULT_K,
-        Some(k) => match k.trim().parse::<usize>() {
-            Ok(k) if (1..=lense_core::knn::MAX_K).contains(&k) => k,
-            _ => {
-                return Err(bad(format!(
-                    "k must be 1..={}, got `{k}`",
-                    lense_core::knn::MAX_K
-                )));
-            }
-        },
-    };
-    if let Some(extra) = parts.next() {
-        return Err(bad(format!("unexpected `:{extra}` after k")));
-    }
-    Ok(MemberSpec {
-        representation,
-        distance,
-        k,
-    })
-}
-
 impl FromStr for Method {
     type Err = EvalError;
 
+    /// One method (no grid).
     fn from_str(s: &str) -> Result<Self, EvalError> {
-        let s = s.trim();
-        let members: Vec<MemberSpec> = match s.strip_prefix("ensemble:") {
-            Some(rest) => rest
-                .split('+')
-                .map(|m| parse_member(m, s))
-                .collect::<Result<_, _>>()?,
-            None if s.contains('+') => {
-                return Err(EvalError::BadMethod {
-                    spec: s.to_string(),
-                    reason: "several members need the `ensemble:` prefix".into(),
-                });
-            }
-            None => vec![parse_member(s, s)?],
-        };
-        if members.len() > lense_core::agent::MAX_MEMBERS {
-            return Err(EvalError::BadMethod {
-                spec: s.to_string(),
-                reason: format!("at most {} members", lense_core::agent::MAX_MEMBERS),
-            });
+        let mut methods = Method::parse_grid(s)?;
+        match (methods.pop(), methods.is_empty()) {
+            (Some(m), true) if !m.members.is_empty() => Ok(m),
+            _ => Err(EvalError::BadMethod {
+                spec: s.trim().to_string(),
+                reason: "a grid (`a|b`) names several methods; use --method".into(),
+            }),
         }
-        Ok(Method { members })
     }
 }
 
@@ -211,10 +184,68 @@ mod tests {
             "good:motyka:3:x",
             "esf+good",
             "ensemble:",
+            "good(bins=9",
+            "good(bins)",
+            "good(bins=9)x",
+            "good(bins=5|9)",
         ] {
             assert!(bad.parse::<Method>().is_err(), "{bad:?} should not parse");
         }
         let nine = format!("ensemble:{}", ["good"; 9].join("+"));
         assert!(nine.parse::<Method>().is_err());
+    }
+
+    #[test]
+    fn parameters_and_grids() {
+        let m: Method = "vfh(radius=0.006):motyka:3".parse().unwrap();
+        assert_eq!(m.members[0].representation, "vfh(radius=0.006)");
+        assert_eq!(m.name(), "vfh(radius=0.006):motyka:3");
+        let grid = Method::parse_list("good(bins=5|9|15)").unwrap();
+        let names: Vec<String> = grid.iter().map(Method::name).collect();
+        assert_eq!(
+            names,
+            [
+                "good(bins=5):motyka:3",
+                "good(bins=9):motyka:3",
+                "good(bins=15):motyka:3"
+            ]
+        );
+        let canonical: Vec<String> = grid
+            .iter()
+            .map(|m| m.canonical().unwrap().name())
+            .collect();
+        assert_eq!(canonical[1], "good:motyka:3", "a default is not written");
+        let list = Method::parse_list(
+            "vfh(radius=0.006|0.01|0.03),grsd(radius=0.006|0.03,grsd_radius=0.05)",
+        )
+        .unwrap();
+        assert_eq!(list.len(), 5);
+        assert_eq!(list[3].name(), "grsd(radius=0.006,grsd_radius=0.05):motyka:3");
+        let ensembles = Method::parse_list("ensemble:esf+good(bins=5|9):chi2").unwrap();
+        let names: Vec<String> = ensembles.iter().map(Method::name).collect();
+        assert_eq!(
+            names,
+            [
+                "ensemble:esf:motyka:3+good(bins=5):chi2:3",
+                "ensemble:esf:motyka:3+good(bins=9):chi2:3"
+            ]
+        );
+        let two_deep =
+            Method::parse_list("ensemble:deep(model=a/b.toml)+deep(model=c:d.toml):cosine")
+                .unwrap();
+        assert_eq!(two_deep.len(), 1);
+        assert_eq!(
+            two_deep[0].members[1].representation, "deep(model=c:d.toml)",
+            "a `:` inside the parameters does not split"
+        );
+        let err = Method::parse_list("good(bins=0)")
+            .unwrap()
+            .remove(0)
+            .canonical()
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("bins") && err.contains("1..=64"), "{err}");
+        let err = "sift".parse::<Method>().unwrap().canonical().unwrap_err();
+        assert!(err.to_string().contains("good, esf, vfh, grsd, deep"), "{err}");
     }
 }

@@ -20,7 +20,35 @@ pub mod robustness;
 
 pub use indicatif::ProgressBar;
 
-use crate::memory::{HostAgent, HostLearner, HostMembers, VecMemory};
+/// How an evaluation reports progress: told how many steps lie ahead, then each step done.
+/// The command line shows a bar ([`ProgressBar`] implements it); [`NoProgress`] ignores it.
+pub trait Progress: Sync {
+    /// `total` steps lie ahead (the count restarts at zero).
+    fn start(&self, total: u64);
+    /// `n` more steps are done.
+    fn advance(&self, n: u64);
+}
+
+/// Progress nobody watches.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn start(&self, _total: u64) {}
+    fn advance(&self, _n: u64) {}
+}
+
+impl Progress for ProgressBar {
+    fn start(&self, total: u64) {
+        self.set_position(0);
+        self.set_length(total);
+    }
+    fn advance(&self, n: u64) {
+        self.inc(n);
+    }
+}
+
+use crate::agent::{HostAgent, HostLearner, HostMembers, VecMemory};
 use lense_core::{agent::AgentConfig, learner::Representation};
 use method::Method;
 
@@ -68,6 +96,9 @@ pub enum EvalError {
         /// The library's message.
         message: String,
     },
+    /// A representation could not be built or used.
+    #[error(transparent)]
+    Representation(#[from] crate::representation::RepresentationError),
     /// Writing a result file failed.
     #[error("{path}: {message}")]
     Output {
@@ -256,10 +287,16 @@ impl Representation<FeatureView> for CachedFeatures {
     }
 }
 
+/// A learner of the evaluations: precomputed features over a Vec memory.
+pub type FeatureLearner = HostLearner<CachedFeatures>;
+
 /// An empty agent for `method` over the representations of `set`: one learner per member,
 /// each with its own distance and k.
-pub fn build_agent(set: &FeatureSet, method: &Method) -> Result<HostAgent<FeatureView>, EvalError> {
-    let mut members: Vec<Box<dyn lense_core::learner::Member<FeatureView> + Send>> = Vec::new();
+pub fn build_agent(
+    set: &FeatureSet,
+    method: &Method,
+) -> Result<HostAgent<FeatureView, FeatureLearner>, EvalError> {
+    let mut members: Vec<FeatureLearner> = Vec::new();
     for member in &method.members {
         let index = set
             .representation_index(&member.representation)
@@ -278,10 +315,9 @@ pub fn build_agent(set: &FeatureSet, method: &Method) -> Result<HostAgent<Featur
             context: format!("method {}", method.name()),
             cause,
         };
-        let learner: HostLearner<CachedFeatures> =
-            HostLearner::new(repr, VecMemory::new(dim), member.knn(), vec![0.0; dim])
-                .map_err(core)?;
-        members.push(Box::new(learner));
+        let learner = HostLearner::new(repr, VecMemory::new(dim), member.knn(), vec![0.0; dim])
+            .map_err(core)?;
+        members.push(learner);
     }
     HostAgent::new(HostMembers(members), AgentConfig::default()).map_err(|cause| EvalError::Core {
         context: format!("method {}", method.name()),

@@ -3,8 +3,7 @@
 //! test view, giving a confusion matrix, average class accuracy and instance accuracy. Also
 //! the paper's distance-function comparison and its scalability experiment (§4.3.3).
 
-use super::{EvalError, FeatureSet, build_agent, method::Method, metrics::Confusion};
-use indicatif::ProgressBar;
+use super::{EvalError, FeatureSet, Progress, build_agent, method::Method, metrics::Confusion};
 use lense_core::distance::Distance;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
@@ -72,7 +71,7 @@ pub fn evaluate(
     test: Option<&FeatureSet>,
     method: &Method,
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<OfflineResult, EvalError> {
     let test = test.unwrap_or(train);
     if !train.same_shape(test) {
@@ -86,7 +85,7 @@ pub fn evaluate(
         .into_par_iter()
         .map(|fold| {
             let result = fold_confusion(train, test, method, &items, &folds, fold);
-            progress.inc(1);
+            progress.advance(1);
             result
         })
         .collect::<Result<_, _>>()?;
@@ -150,7 +149,7 @@ pub fn run(
     set: &FeatureSet,
     methods: &[Method],
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<OfflineResult>, EvalError> {
     methods
         .iter()
@@ -176,7 +175,7 @@ pub fn distance_sweep(
     methods: &[Method],
     distances: &[Distance],
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<SweepResult>, EvalError> {
     let mut out = Vec::new();
     for method in methods {
@@ -211,7 +210,7 @@ pub fn scalability(
     methods: &[Method],
     sizes: &[usize],
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<SubsetResults>, EvalError> {
     let mut order: Vec<usize> = (0..set.categories().len()).collect();
     order.shuffle(&mut super::rng(config.seed));

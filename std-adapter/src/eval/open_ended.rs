@@ -8,11 +8,11 @@
 //! the lab behaviour.
 
 use super::{
+    Progress,
     EvalError, FeatureSet, FeatureView, build_agent,
     method::Method,
     metrics::{OpenEndedMetrics, ratio},
 };
-use indicatif::ProgressBar;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -271,7 +271,11 @@ pub fn simulate(
             }
         }
     }
-    let storage = agent.members().0.first().map(|m| m.storage());
+    let storage = agent
+        .members()
+        .0
+        .first()
+        .map(|m| &m.memory as &dyn lense_core::memory::Storage);
     for (slot, category) in id_to_category.iter().enumerate() {
         let (Some(category), Some(storage), Ok(id)) = (category, storage, u16::try_from(slot))
         else {
@@ -302,7 +306,7 @@ pub fn run(
     set: &FeatureSet,
     methods: &[Method],
     config: &OpenEndedConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<MethodRuns>, EvalError> {
     let orders = Order::random(set, config.runs, config.seed);
     run_with_orders(set, methods, &orders, config, progress)
@@ -314,7 +318,7 @@ pub fn run_with_orders(
     methods: &[Method],
     orders: &[Order],
     config: &OpenEndedConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<MethodRuns>, EvalError> {
     let jobs: Vec<(usize, usize)> = (0..methods.len())
         .flat_map(|m| (0..orders.len()).map(move |r| (m, r)))
@@ -323,7 +327,7 @@ pub fn run_with_orders(
         .par_iter()
         .map(|&(m, r)| {
             let log = simulate(set, &methods[m], &orders[r], config);
-            progress.inc(1);
+            progress.advance(1);
             log
         })
         .collect::<Result<_, _>>()?;

@@ -4,11 +4,11 @@
 //! this module gives one accuracy curve per method.
 
 use super::{
+    Progress,
     EvalError, FeatureSet,
     method::Method,
     offline::{self, OfflineConfig},
 };
-use indicatif::ProgressBar;
 use serde::Serialize;
 
 /// One point of a curve.
@@ -38,7 +38,7 @@ pub fn run(
     levels: &[(f64, FeatureSet)],
     methods: &[Method],
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<Curve>, EvalError> {
     methods
         .iter()

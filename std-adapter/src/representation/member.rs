@@ -1,0 +1,168 @@
+//! An ensemble member on the command line: `representation[(key=value,...)][:distance[:k]]`,
+//! e.g. `good(bins=15)`, `vfh(radius=0.006):motyka:3`, `deep(pooling=concat):cosine`.
+//! Distance defaults to Motyka and k to 3, the paper's choices (§4.3.2), unless the command
+//! gives other defaults. A value list `a|b|c` is a grid: one member per value.
+//!
+//! Parsing checks the syntax only: the representation is kept as text, so an evaluation over
+//! precomputed features can name any representation of its feature set; [`MemberSpec::spec`]
+//! resolves it in the registry.
+
+use super::{RepresentationError, Spec, expand_grid};
+use lense_core::{distance::Distance, knn::KnnParams};
+use std::{fmt, str::FromStr};
+
+/// The paper's k for every learner (§4.3.2).
+pub const DEFAULT_K: usize = 3;
+/// The paper's best distance function (§4.3.2).
+pub const DEFAULT_DISTANCE: Distance = Distance::Motyka;
+
+/// One learner: a representation with its distance function and k.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MemberSpec {
+    /// The representation, `name[(key=value,...)]`.
+    pub representation: String,
+    /// Distance function.
+    pub distance: Distance,
+    /// Number of neighbours.
+    pub k: usize,
+}
+
+impl MemberSpec {
+    /// The k-NN settings of this learner (never *unknown*: the protocols always answer).
+    pub fn knn(&self) -> KnnParams {
+        KnnParams {
+            k: self.k,
+            distance: self.distance,
+            unknown_threshold: None,
+        }
+    }
+
+    /// Parses one member with a grid (`good(bins=5|9):chi2`: two members), distance and k
+    /// defaulting to `distance` and `k` when not written.
+    pub fn parse_grid(
+        text: &str,
+        distance: Distance,
+        k: usize,
+    ) -> Result<Vec<MemberSpec>, RepresentationError> {
+        let text = text.trim();
+        let syntax = |reason: String| RepresentationError::Syntax {
+            text: text.to_string(),
+            reason,
+        };
+        let (representation, rest) = text.split_at(representation_end(text));
+        let rest = match rest {
+            "" => None,
+            rest => Some(rest.strip_prefix(':').ok_or_else(|| {
+                syntax(format!("expected `:distance[:k]` after the representation, got `{rest}`"))
+            })?),
+        };
+        let mut parts = rest.into_iter().flat_map(|r| r.split(':'));
+        let distance = match parts.next() {
+            None => distance,
+            Some(name) => Distance::from_name(name.trim()).ok_or_else(|| {
+                let known: Vec<&str> = Distance::ALL.iter().map(|d| d.name()).collect();
+                syntax(format!(
+                    "unknown distance `{name}` (known: {})",
+                    known.join(", ")
+                ))
+            })?,
+        };
+        let k = match parts.next() {
+            None => k,
+            Some(k) => match k.trim().parse::<usize>() {
+                Ok(k) if (1..=lense_core::knn::MAX_K).contains(&k) => k,
+                _ => {
+                    return Err(syntax(format!(
+                        "k must be 1..={}, got `{k}`",
+                        lense_core::knn::MAX_K
+                    )));
+                }
+            },
+        };
+        if let Some(extra) = parts.next() {
+            return Err(syntax(format!("unexpected `:{extra}` after k")));
+        }
+        Ok(expand_grid(representation)?
+            .into_iter()
+            .map(|representation| MemberSpec {
+                representation,
+                distance,
+                k,
+            })
+            .collect())
+    }
+
+    /// The representation in the registry.
+    pub fn spec(&self) -> Result<Spec, RepresentationError> {
+        self.representation.parse()
+    }
+
+    /// The same member with its representation written canonically (`good(bins=9)` is
+    /// `good`), so that equal representations have equal names.
+    pub fn canonical(&self) -> Result<MemberSpec, RepresentationError> {
+        Ok(MemberSpec {
+            representation: self.spec()?.to_string(),
+            ..self.clone()
+        })
+    }
+}
+
+/// Where the representation of `good(bins=9):chi2:3` ends (after `)`); a `:` inside the
+/// parameters (a path) does not end it.
+fn representation_end(text: &str) -> usize {
+    match (text.find('('), text.find(':')) {
+        (Some(open), Some(colon)) if colon < open => colon,
+        (Some(open), _) => text[open..]
+            .find(')')
+            .map_or(text.len(), |close| open + close + 1),
+        (None, Some(colon)) => colon,
+        (None, None) => text.len(),
+    }
+}
+
+impl fmt::Display for MemberSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}",
+            self.representation,
+            self.distance.name(),
+            self.k
+        )
+    }
+}
+
+impl FromStr for MemberSpec {
+    type Err = RepresentationError;
+
+    /// One member (no grid), with the paper's distance and k unless written.
+    fn from_str(text: &str) -> Result<Self, RepresentationError> {
+        let mut members = MemberSpec::parse_grid(text, DEFAULT_DISTANCE, DEFAULT_K)?;
+        match (members.pop(), members.is_empty()) {
+            (Some(m), true) => Ok(m),
+            _ => Err(RepresentationError::Syntax {
+                text: text.to_string(),
+                reason: "a grid (`a|b`) names several members; give one value".into(),
+            }),
+        }
+    }
+}
+
+/// Splits `text` at every `separator` outside parentheses (`a(x=1,y=2),b` at `,`: two items).
+pub fn split_outside_parentheses(text: &str, separator: char) -> Vec<&str> {
+    let mut items = Vec::new();
+    let (mut depth, mut start) = (0usize, 0);
+    for (i, c) in text.char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' => depth = depth.saturating_sub(1),
+            c if c == separator && depth == 0 => {
+                items.push(&text[start..i]);
+                start = i + c.len_utf8();
+            }
+            _ => {}
+        }
+    }
+    items.push(&text[start..]);
+    items
+}
