@@ -14,9 +14,9 @@
 
 use anyhow::{Context, Result, bail};
 use lense::{
+    agent::VecMemory,
     dataset::{Dataset, Layout},
     io::PointCloud,
-    memory::VecMemory,
     perturb::gaussian_noise,
 };
 use lense_core::{

@@ -192,14 +192,23 @@ fn members_with_parameters_and_ignored_options_are_refused() {
     let plate = half_cylinder(d, "plate.pcd", 0.12, 0.015);
     let members = "good(bins=5)+vfh(radius=0.02):manhattan:1";
     let (ok, text) = lense(&[
-        "teach", "--memory", &m, "--label", "can", "--representations", members, &can,
+        "teach",
+        "--memory",
+        &m,
+        "--label",
+        "can",
+        "--representations",
+        members,
+        &can,
     ]);
     assert!(ok, "{text}");
     let (ok, text) = lense(&["memory", "show", &m]);
     assert!(ok, "{text}");
     assert!(
         text.contains("member good(bins=5) = good(bins=5): dim 75, k 3, distance motyka")
-            && text.contains("member vfh(radius=0.02) = vfh(radius=0.02): dim 308, k 1, distance manhattan"),
+            && text.contains(
+                "member vfh(radius=0.02) = vfh(radius=0.02): dim 308, k 1, distance manhattan"
+            ),
         "{text}"
     );
     for (flag, value) in [
@@ -210,16 +219,30 @@ fn members_with_parameters_and_ignored_options_are_refused() {
         let (ok, text) = lense(&[
             "teach", "--memory", &m, "--label", "plate", flag, value, &plate,
         ]);
-        assert!(!ok && text.contains(flag) && text.contains("p.lense"), "{text}");
+        assert!(
+            !ok && text.contains(flag) && text.contains("p.lense"),
+            "{text}"
+        );
     }
     let (ok, text) = lense(&[
-        "recognize", "--memory", &m, "--model", "models/x.toml", &can,
+        "recognize",
+        "--memory",
+        &m,
+        "--model",
+        "models/x.toml",
+        &can,
     ]);
-    assert!(!ok && text.contains("no member of the memory uses a model"), "{text}");
+    assert!(
+        !ok && text.contains("no member of the memory uses a model"),
+        "{text}"
+    );
     let (ok, text) = lense(&["teach", "--memory", &m, "--label", "plate", &plate]);
     assert!(ok, "{text}");
     let (ok, text) = lense(&["recognize", "--memory", &m, &can]);
-    assert!(ok && text.contains(": can ") && text.contains("good(bins=5)=can"), "{text}");
+    assert!(
+        ok && text.contains(": can ") && text.contains("good(bins=5)=can"),
+        "{text}"
+    );
     let other = d.join("q.lense").to_string_lossy().into_owned();
     for (bad, says) in [
         ("sift", "good, esf, vfh, grsd, deep"),
@@ -228,7 +251,14 @@ fn members_with_parameters_and_ignored_options_are_refused() {
         ("good(bins=5|9)", "grid"),
     ] {
         let (ok, text) = lense(&[
-            "teach", "--memory", &other, "--label", "x", "--representations", bad, &can,
+            "teach",
+            "--memory",
+            &other,
+            "--label",
+            "x",
+            "--representations",
+            bad,
+            &can,
         ]);
         assert!(!ok && text.contains(says), "{bad}: {text}");
     }
@@ -249,7 +279,10 @@ fn mixed_ensemble_esf_good_deep_end_to_end_on_restaurant_views() {
             .to_string_lossy()
             .into_owned()
     });
-    assert!(Path::new(&model).is_file(), "{model} missing: run scripts/setup-model.sh");
+    assert!(
+        Path::new(&model).is_file(),
+        "{model} missing: run scripts/setup-model.sh"
+    );
     let dataset = Dataset::open(&shared.join("datasets/restaurant"), Layout::Auto).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -270,7 +303,9 @@ fn mixed_ensemble_esf_good_deep_end_to_end_on_restaurant_views() {
     }
     let m = d.join("mixed.lense").to_string_lossy().into_owned();
     for (n, category) in categories.iter().enumerate() {
-        let mut args = vec!["teach", "--memory", &m, "--label", category, "--model", &model];
+        let mut args = vec![
+            "teach", "--memory", &m, "--label", category, "--model", &model,
+        ];
         if n == 0 {
             args.extend(["--representations", "esf+good+deep"]);
         }
@@ -280,7 +315,10 @@ fn mixed_ensemble_esf_good_deep_end_to_end_on_restaurant_views() {
         assert!(ok, "{text}");
     }
     // Recognised with the model the memory file names (no --model), and with it given.
-    let queries: Vec<&str> = categories.iter().map(|c| files[&(*c, 30)].as_str()).collect();
+    let queries: Vec<&str> = categories
+        .iter()
+        .map(|c| files[&(*c, 30)].as_str())
+        .collect();
     let mut first = String::new();
     for with_model in [false, true] {
         let mut args = vec!["recognize", "--memory", &m];
@@ -305,13 +343,23 @@ fn mixed_ensemble_esf_good_deep_end_to_end_on_restaurant_views() {
         first = text;
     }
     let (ok, text) = lense(&[
-        "correct", "--memory", &m, "--label", "fork", "--model", &model, &files[&("fork", 31)],
+        "correct",
+        "--memory",
+        &m,
+        "--label",
+        "fork",
+        "--model",
+        &model,
+        &files[&("fork", 31)],
     ]);
     assert!(ok, "{text}");
     let (ok, text) = lense(&["memory", "show", &m]);
     assert!(ok, "{text}");
     assert!(text.contains("3 categories, 3 members"), "{text}");
-    assert!(text.contains("deep(model=") && text.contains("sha256="), "{text}");
+    assert!(
+        text.contains("deep(model=") && text.contains("sha256="),
+        "{text}"
+    );
     let row = |name: &str| {
         text.lines()
             .find(|l| l.starts_with(name))
@@ -339,7 +387,9 @@ fn mixed_ensemble_esf_good_deep_end_to_end_on_restaurant_views() {
     let o = other.to_string_lossy().into_owned();
     for args in [
         vec!["recognize", "--memory", &m, "--model", &o, queries[0]],
-        vec!["teach", "--memory", &m, "--label", "cup", "--model", &o, queries[0]],
+        vec![
+            "teach", "--memory", &m, "--label", "cup", "--model", &o, queries[0],
+        ],
     ] {
         let (ok, text) = lense(&args);
         assert!(!ok, "{text}");

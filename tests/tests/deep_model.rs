@@ -4,9 +4,9 @@
 //! `scripts/setup-model.sh`) is checked against onnxruntime's golden values and on photos.
 
 use image::RgbImage;
+use lense::agent;
 use lense::core::views::{ViewOrder, ViewParams};
 use lense::core::{Cloud, Point};
-use lense::agent;
 use lense::deep::{DeepError, DeepRepresentation, EmbeddingCache, Model, ModelConfig, Pooling};
 use lense::representation::{Context, MemberSpec, split_outside_parentheses};
 use lense_core::{agent::AgentConfig, persist::SavedState};
@@ -359,7 +359,8 @@ fn deep_members_of_two_models_share_one_memory_file() {
     let members = deep_members(&format!(
         "deep(model={tiny},resolution=16)+deep(model={other},resolution=16,pooling=concat):cosine+good"
     ));
-    let mut agent = agent::new_agent(&members, AgentConfig::default(), &Context::default()).unwrap();
+    let mut agent =
+        agent::new_agent(&members, AgentConfig::default(), &Context::default()).unwrap();
     let (a, b) = (object(1), object(2));
     agent.teach("a", &[&a]).unwrap();
     agent.teach("b", &[&b]).unwrap();
@@ -410,19 +411,29 @@ fn a_memory_refuses_a_model_file_that_changed() {
     let dir = tempfile::tempdir().unwrap();
     let (tiny, _) = two_tiny_configs(dir.path());
     let members = deep_members(&format!("deep(model={tiny},resolution=16)"));
-    let mut agent = agent::new_agent(&members, AgentConfig::default(), &Context::default()).unwrap();
+    let mut agent =
+        agent::new_agent(&members, AgentConfig::default(), &Context::default()).unwrap();
     agent.teach("a", &[&object(1)]).unwrap();
     let file = dir.path().join("m.lense");
     agent::save(&file, &agent).unwrap();
     write_tiny_model_documented(dir.path(), "retrained");
-    let err = agent::load(&file, &Context::default()).err().unwrap().to_string();
+    let err = agent::load(&file, &Context::default())
+        .err()
+        .unwrap()
+        .to_string();
     assert!(
         err.contains("m.lense") && err.contains(&format!("{tiny} has sha256=")),
         "{err}"
     );
     // A deep member must say which model it was made with.
     let plain: MemberSpec = "deep(model=x.toml)".parse().unwrap();
-    assert!(plain.spec().unwrap().full().starts_with("deep(model=x.toml,"));
+    assert!(
+        plain
+            .spec()
+            .unwrap()
+            .full()
+            .starts_with("deep(model=x.toml,")
+    );
 }
 
 // ---------------------------------------------------------------- the real model

@@ -59,8 +59,7 @@ fn loads_with_the_first_release_defaults_and_is_upgraded_when_saved() {
 
 /// Each view's line as `lense recognize` prints it.
 fn recognise(agent: &mut ViewAgent, name: &str, points: &[lense_core::Point]) -> String {
-    let labels =
-        agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
+    let labels = agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
     let r = agent.ask(points).unwrap();
     let label = |id: Option<lense_core::labels::CategoryId>| {
         id.and_then(|id| agent.labels().name(id))
@@ -71,7 +70,14 @@ fn recognise(agent: &mut ViewAgent, name: &str, points: &[lense_core::Point]) ->
         .answers
         .iter()
         .zip(&labels)
-        .map(|(a, m)| format!("{m}={} ({} votes, d={:.4})", label(a.label), a.votes, a.distance))
+        .map(|(a, m)| {
+            format!(
+                "{m}={} ({} votes, d={:.4})",
+                label(a.label),
+                a.votes,
+                a.distance
+            )
+        })
         .collect();
     format!(
         "{name}: {} (votes {}, distance {:.4}) [{}]",
@@ -102,7 +108,12 @@ fn answers_as_the_release_that_wrote_it() {
                 .find(|v| matches!(&v.source, ViewSource::Archive { member, .. } if member == name))
                 .unwrap_or_else(|| panic!("{name} not in the restaurant set"));
             let points = dataset.load(view).unwrap().points;
-            assert_eq!(recognise(&mut agent, name, &points), line, "{}", file.display());
+            assert_eq!(
+                recognise(&mut agent, name, &points),
+                line,
+                "{}",
+                file.display()
+            );
             lines += 1;
         }
     }

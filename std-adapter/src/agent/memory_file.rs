@@ -42,7 +42,7 @@ pub enum MemoryFileError {
         /// The member's saved specification.
         name: String,
         /// Why it cannot be rebuilt.
-        cause: crate::representation::RepresentationError,
+        cause: Box<crate::representation::RepresentationError>,
     },
     /// The agent refused an operation (capacity, dimensions, names).
     #[error("{path}: {cause}")]

@@ -13,7 +13,9 @@
 pub mod memory;
 pub mod memory_file;
 
-pub use memory::{HOST_CATEGORIES, HOST_NAME_BYTES, HostAgent, HostLearner, HostMembers, VecMemory};
+pub use memory::{
+    HOST_CATEGORIES, HOST_NAME_BYTES, HostAgent, HostLearner, HostMembers, VecMemory,
+};
 pub use memory_file::MemoryFileError;
 
 use crate::representation::{Context, MemberSpec, RepresentationError, Spec, ViewRepresentation};
@@ -72,7 +74,7 @@ pub fn load(path: &Path, context: &Context) -> Result<ViewAgent, MemoryFileError
             path: path.to_owned(),
             index,
             name: name.to_owned(),
-            cause,
+            cause: Box::new(cause),
         };
         let spec = Spec::from_saved(name).map_err(member_error)?;
         let mut learner = learner(&spec, m.header.knn, context).map_err(member_error)?;

@@ -106,7 +106,9 @@ fn a_member_that_cannot_be_rebuilt_is_refused_by_name() {
     save(&path, &agent).unwrap();
     let err = load(&path, &Context::default()).err().unwrap().to_string();
     assert!(
-        err.contains("odd.lense") && err.contains("member 0 `sift(bins=3)`") && err.contains("good, esf"),
+        err.contains("odd.lense")
+            && err.contains("member 0 `sift(bins=3)`")
+            && err.contains("good, esf"),
         "{err}"
     );
 }

@@ -53,8 +53,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let computed = clean_features(&loaded)?;
     let set = &computed.set;
     // The same representations again, without the embedding cache.
-    let (_, fresh) =
-        features::prepare(&loaded.methods, &args.data.defaults(), &args.data.context(false))?;
+    let (_, fresh) = features::prepare(
+        &loaded.methods,
+        &args.data.defaults(),
+        &args.data.context(false),
+    )?;
     let items = set.items();
     anyhow::ensure!(!items.is_empty(), "the dataset has no describable view");
     let queries: Vec<(usize, usize)> = (0..args.queries)
@@ -123,7 +126,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// Time to compute one representation of `cloud` on this thread.
-fn time_describe(representation: &ViewRepresentation, cloud: &PointCloud) -> anyhow::Result<Duration> {
+fn time_describe(
+    representation: &ViewRepresentation,
+    cloud: &PointCloud,
+) -> anyhow::Result<Duration> {
     let start = Instant::now();
     std::hint::black_box(representation.describe(&cloud.points, cloud.viewpoint)?);
     Ok(start.elapsed())

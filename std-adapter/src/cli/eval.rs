@@ -163,7 +163,9 @@ impl DataArgs {
             let name = clap::ValueEnum::to_possible_value(&p).map(|v| v.get_name().to_owned());
             ("pooling", name.unwrap_or_default())
         });
-        let order = self.view_order.map(|o| ("order", format!("{o:?}").to_lowercase()));
+        let order = self
+            .view_order
+            .map(|o| ("order", format!("{o:?}").to_lowercase()));
         pooling.into_iter().chain(order).collect()
     }
 }
@@ -417,12 +419,18 @@ mod tests {
         );
         assert_eq!(
             d.defaults(),
-            [("pooling", "max".to_string()), ("order", "entropy".to_string())]
+            [
+                ("pooling", "max".to_string()),
+                ("order", "entropy".to_string())
+            ]
         );
         let d = parse(&["--pooling", "concat", "--view-order", "axes"]).unwrap();
         assert_eq!(
             d.defaults(),
-            [("pooling", "concat".to_string()), ("order", "axes".to_string())]
+            [
+                ("pooling", "concat".to_string()),
+                ("order", "axes".to_string())
+            ]
         );
         assert!(parse(&["--pooling", "sum"]).is_err());
         assert!(parse(&["--view-order", "variance"]).is_err());

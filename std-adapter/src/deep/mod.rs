@@ -260,7 +260,11 @@ impl DeepRepresentation {
         Ok(embeddings)
     }
 
-    pub(crate) fn describe_into(&self, cloud: &Cloud<'_>, out: &mut [f32]) -> Result<(), DeepError> {
+    pub(crate) fn describe_into(
+        &self,
+        cloud: &Cloud<'_>,
+        out: &mut [f32],
+    ) -> Result<(), DeepError> {
         if out.len() != self.dim() {
             return Err(DeepError::Dimension {
                 expected: self.dim(),

@@ -35,8 +35,7 @@
 //! mirror scikit-learn's estimators and add only `faer` to the tree.
 
 use super::{
-    Progress,
-    EvalError, FeatureSet,
+    EvalError, FeatureSet, Progress,
     method::{MemberSpec, Method},
     metrics::Confusion,
     offline::{self, OfflineConfig, stratified_folds},

@@ -106,10 +106,7 @@ pub fn compute(
             let features = results
                 .iter()
                 .zip(representations)
-                .map(|(r, x)| {
-                    r.as_ref()
-                        .map_or_else(|_| vec![0.0; x.dim()], Clone::clone)
-                })
+                .map(|(r, x)| r.as_ref().map_or_else(|_| vec![0.0; x.dim()], Clone::clone))
                 .collect();
             views[c].push(FeatureView { features });
             kept[c].push(v);
@@ -131,8 +128,8 @@ pub fn compute(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::representation::{Context, Spec};
     use crate::eval::NoProgress;
+    use crate::representation::{Context, Spec};
     use lense_core::Point;
 
     fn cloud(points: Vec<Point>) -> PointCloud {

@@ -71,8 +71,7 @@ impl Method {
             members: Vec::new(),
         }];
         for text in texts {
-            let choices =
-                MemberSpec::parse_grid(text, DEFAULT_DISTANCE, DEFAULT_K).map_err(bad)?;
+            let choices = MemberSpec::parse_grid(text, DEFAULT_DISTANCE, DEFAULT_K).map_err(bad)?;
             let mut next = Vec::new();
             for method in &methods {
                 for member in &choices {
@@ -210,17 +209,17 @@ mod tests {
                 "good(bins=15):motyka:3"
             ]
         );
-        let canonical: Vec<String> = grid
-            .iter()
-            .map(|m| m.canonical().unwrap().name())
-            .collect();
+        let canonical: Vec<String> = grid.iter().map(|m| m.canonical().unwrap().name()).collect();
         assert_eq!(canonical[1], "good:motyka:3", "a default is not written");
         let list = Method::parse_list(
             "vfh(radius=0.006|0.01|0.03),grsd(radius=0.006|0.03,grsd_radius=0.05)",
         )
         .unwrap();
         assert_eq!(list.len(), 5);
-        assert_eq!(list[3].name(), "grsd(radius=0.006,grsd_radius=0.05):motyka:3");
+        assert_eq!(
+            list[3].name(),
+            "grsd(radius=0.006,grsd_radius=0.05):motyka:3"
+        );
         let ensembles = Method::parse_list("ensemble:esf+good(bins=5|9):chi2").unwrap();
         let names: Vec<String> = ensembles.iter().map(Method::name).collect();
         assert_eq!(
@@ -246,6 +245,9 @@ mod tests {
             .to_string();
         assert!(err.contains("bins") && err.contains("1..=64"), "{err}");
         let err = "sift".parse::<Method>().unwrap().canonical().unwrap_err();
-        assert!(err.to_string().contains("good, esf, vfh, grsd, deep"), "{err}");
+        assert!(
+            err.to_string().contains("good, esf, vfh, grsd, deep"),
+            "{err}"
+        );
     }
 }

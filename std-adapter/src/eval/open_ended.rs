@@ -8,8 +8,7 @@
 //! the lab behaviour.
 
 use super::{
-    Progress,
-    EvalError, FeatureSet, FeatureView, build_agent,
+    EvalError, FeatureSet, FeatureView, Progress, build_agent,
     method::Method,
     metrics::{OpenEndedMetrics, ratio},
 };

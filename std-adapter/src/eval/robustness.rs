@@ -4,8 +4,7 @@
 //! this module gives one accuracy curve per method.
 
 use super::{
-    Progress,
-    EvalError, FeatureSet,
+    EvalError, FeatureSet, Progress,
     method::Method,
     offline::{self, OfflineConfig},
 };

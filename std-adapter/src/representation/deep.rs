@@ -241,7 +241,7 @@ impl Describe for DeepMember {
     ) -> Vec<Result<Vec<f32>, RepresentationError>> {
         let parsed: Vec<Result<Cloud<'_>, lense_core::Error>> =
             views.iter().map(|c| c.cloud()).collect();
-        let valid: Vec<Cloud<'_>> = parsed.iter().filter_map(|c| c.clone().ok()).collect();
+        let valid: Vec<Cloud<'_>> = parsed.iter().filter_map(|c| (*c).ok()).collect();
         let mut batch: std::vec::IntoIter<Result<Vec<f32>, RepresentationError>> =
             match self.deep.describe_batch(&valid) {
                 Ok(v) => v.into_iter().map(Ok).collect::<Vec<_>>().into_iter(),

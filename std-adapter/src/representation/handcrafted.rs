@@ -93,10 +93,19 @@ pub static GRSD: Kind = Kind {
 /// A handcrafted descriptor with its parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Handcrafted {
-    Good { bins: usize },
-    Esf { seed: u32 },
-    Vfh { normal_radius_m: f64 },
-    Grsd { normal_radius_m: f64, grsd_radius_m: f64 },
+    Good {
+        bins: usize,
+    },
+    Esf {
+        seed: u32,
+    },
+    Vfh {
+        normal_radius_m: f64,
+    },
+    Grsd {
+        normal_radius_m: f64,
+        grsd_radius_m: f64,
+    },
 }
 
 impl Describe for Handcrafted {

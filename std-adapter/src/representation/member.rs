@@ -53,7 +53,9 @@ impl MemberSpec {
         let rest = match rest {
             "" => None,
             rest => Some(rest.strip_prefix(':').ok_or_else(|| {
-                syntax(format!("expected `:distance[:k]` after the representation, got `{rest}`"))
+                syntax(format!(
+                    "expected `:distance[:k]` after the representation, got `{rest}`"
+                ))
             })?),
         };
         let mut parts = rest.into_iter().flat_map(|r| r.split(':'));

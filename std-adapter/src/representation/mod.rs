@@ -65,8 +65,11 @@ pub struct Kind {
     /// Its parameters, in canonical order.
     pub params: &'static [Param],
     /// Builds the representation of `spec` (every parameter checked already).
-    pub build: fn(&Spec, &Context) -> Result<Box<dyn Describe>, RepresentationError>,
+    pub build: Build,
 }
+
+/// How a [`Kind`] builds the representation of a specification.
+pub type Build = fn(&Spec, &Context) -> Result<Box<dyn Describe>, RepresentationError>;
 
 impl fmt::Debug for Kind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -472,8 +475,7 @@ impl FromStr for Spec {
             if value.contains('|') {
                 return Err(RepresentationError::Syntax {
                     text: text.trim().to_string(),
-                    reason: "a grid (`a|b`) names several representations; give one value"
-                        .into(),
+                    reason: "a grid (`a|b`) names several representations; give one value".into(),
                 });
             }
             spec = spec.with(key, value)?;
@@ -520,8 +522,11 @@ fn write_spec(name: &str, pairs: impl Iterator<Item = (&'static str, String)>) -
     }
 }
 
+/// `(key, value)` pairs as written.
+type Pairs<'a> = Vec<(&'a str, &'a str)>;
+
 /// `name(k=v,k=v)` into the name and its `(key, value)` pairs (values unchecked).
-fn split_spec(text: &str) -> Result<(&str, Vec<(&str, &str)>), RepresentationError> {
+fn split_spec(text: &str) -> Result<(&str, Pairs<'_>), RepresentationError> {
     let text = text.trim();
     let syntax = |reason: &str| RepresentationError::Syntax {
         text: text.to_string(),
@@ -610,7 +615,9 @@ pub trait Describe: Send + Sync {
             .par_iter()
             .map(|v| {
                 let mut out = vec![0.0; self.dim()];
-                let r = self.describe(&v.points, v.viewpoint, &mut out).map(|()| out);
+                let r = self
+                    .describe(&v.points, v.viewpoint, &mut out)
+                    .map(|()| out);
                 progress();
                 r
             })
@@ -710,7 +717,9 @@ impl lense_core::learner::Representation<[Point]> for ViewRepresentation {
         self.describe_into(view, [0.0; 3], out)
             .map_err(|e| match e {
                 RepresentationError::Core(e) => e,
-                _ => lense_core::Error::InvalidParameter("the representation could not describe the view"),
+                _ => lense_core::Error::InvalidParameter(
+                    "the representation could not describe the view",
+                ),
             })
     }
 }

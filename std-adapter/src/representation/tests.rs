@@ -35,7 +35,11 @@ fn specs_print_canonically_and_parse_back() {
         ("good", "good", "good(bins=9)"),
         ("good(bins=9)", "good", "good(bins=9)"),
         (" good( bins = 15 ) ", "good(bins=15)", "good(bins=15)"),
-        ("vfh(radius=0.0060)", "vfh(radius=0.006)", "vfh(radius=0.006)"),
+        (
+            "vfh(radius=0.0060)",
+            "vfh(radius=0.006)",
+            "vfh(radius=0.006)",
+        ),
         (
             "grsd(grsd_radius=0.04)",
             "grsd(grsd_radius=0.04)",
@@ -55,7 +59,10 @@ fn specs_print_canonically_and_parse_back() {
         assert_eq!(spec(short), s, "{short} parses back");
         assert_eq!(spec(full), s, "{full} parses back");
     }
-    assert_eq!(spec("deep(model=m/a.toml)").to_string(), "deep(model=m/a.toml)");
+    assert_eq!(
+        spec("deep(model=m/a.toml)").to_string(),
+        "deep(model=m/a.toml)"
+    );
     assert_eq!(spec("deep(model=m/a.toml)").short(), "deep");
     assert_eq!(spec("good(bins=15)").count("bins").unwrap(), 15);
     assert_eq!(spec("vfh").metres("radius").unwrap(), 0.03);
@@ -65,9 +72,15 @@ fn specs_print_canonically_and_parse_back() {
 fn errors_list_the_valid_names_keys_and_values() {
     let err = |text: &str| text.parse::<Spec>().unwrap_err().to_string();
     let e = err("sift");
-    assert!(e.contains("`sift`") && e.contains("good, esf, vfh, grsd, deep"), "{e}");
+    assert!(
+        e.contains("`sift`") && e.contains("good, esf, vfh, grsd, deep"),
+        "{e}"
+    );
     let e = err("good(radius=1)");
-    assert!(e.contains("`radius`") && e.contains("its parameters: bins"), "{e}");
+    assert!(
+        e.contains("`radius`") && e.contains("its parameters: bins"),
+        "{e}"
+    );
     let e = err("good(bins=0)");
     assert!(e.contains("good(bins=0)") && e.contains("1..=64"), "{e}");
     let e = err("vfh(radius=-1)");
@@ -95,7 +108,10 @@ fn grids_expand_into_every_combination() {
             .map(ToString::to_string)
             .collect()
     };
-    assert_eq!(names("good(bins=5|9|15)"), ["good(bins=5)", "good", "good(bins=15)"]);
+    assert_eq!(
+        names("good(bins=5|9|15)"),
+        ["good(bins=5)", "good", "good(bins=15)"]
+    );
     assert_eq!(
         names("grsd(radius=0.006|0.03,grsd_radius=0.05|0.1)"),
         [
@@ -148,9 +164,14 @@ fn defaults_of_the_table_are_the_library_defaults() {
     );
     let d = spec("deep").or_default("pooling", "max").unwrap();
     assert_eq!(d.to_string(), "deep(pooling=max)");
-    let kept = spec("deep(pooling=concat)").or_default("pooling", "max").unwrap();
+    let kept = spec("deep(pooling=concat)")
+        .or_default("pooling", "max")
+        .unwrap();
     assert_eq!(kept.to_string(), "deep(pooling=concat)");
-    assert_eq!(spec("good").or_default("pooling", "max").unwrap(), spec("good"));
+    assert_eq!(
+        spec("good").or_default("pooling", "max").unwrap(),
+        spec("good")
+    );
 }
 
 #[test]
@@ -224,5 +245,8 @@ fn a_missing_model_is_an_error_naming_the_config() {
         .build(&Context::with_models(vec!["/nowhere/x.toml".into()]))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("/nowhere/x.toml"), "the --model default is used: {e}");
+    assert!(
+        e.contains("/nowhere/x.toml"),
+        "the --model default is used: {e}"
+    );
 }

@@ -78,8 +78,8 @@ mod tests {
 
         // A member of a memory: taught, saved, loaded back, recognising.
         let members: Vec<MemberSpec> = vec!["toy(scale=3):manhattan:1".parse().unwrap()];
-        let mut a = agent::new_agent(&members, AgentConfig::default(), &Context::default())
-            .unwrap();
+        let mut a =
+            agent::new_agent(&members, AgentConfig::default(), &Context::default()).unwrap();
         a.teach("left", &[&blob(-1.0, 5)]).unwrap();
         a.teach("right", &[&blob(1.0, 5)]).unwrap();
         let dir = tempfile::tempdir().unwrap();
