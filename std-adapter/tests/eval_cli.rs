@@ -212,3 +212,47 @@ fn offline_writes_accuracies_sweep_and_robustness() {
     ]);
     assert!(!ok && text.contains("--model"), "{text}");
 }
+
+/// Parameter grids: one `--method` is one method per value (the GOOD-bins and radius
+/// studies), each representation computed once, default values not written.
+#[test]
+fn a_parameter_grid_is_one_method_per_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    dataset(&data);
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "good(bins=5|9),vfh(radius=0.02|0.03),ensemble:esf+good(bins=5|9)",
+        "--folds",
+        "2",
+    ]);
+    assert!(ok, "{text}");
+    for method in [
+        "good(bins=5):motyka:3",
+        "good:motyka:3",
+        "vfh(radius=0.02):motyka:3",
+        "vfh:motyka:3",
+        "ensemble:esf:motyka:3+good(bins=5):motyka:3",
+        "ensemble:esf:motyka:3+good:motyka:3",
+    ] {
+        assert!(
+            text.lines().any(|l| l.contains(method)),
+            "{method} missing: {text}"
+        );
+    }
+    assert!(
+        text.contains("representations: good(bins=5), good, vfh(radius=0.02), vfh, esf"),
+        "each representation once: {text}"
+    );
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "good(bins=5|x)",
+    ]);
+    assert!(!ok && text.contains("bins") && text.contains("whole number"), "{text}");
+}
