@@ -1,7 +1,7 @@
 //! `lense memory show FILE`: what a saved agent knows.
 
 use clap::Subcommand;
-use lense::memory_file;
+use lense::agent::memory_file;
 use std::path::PathBuf;
 
 /// Inspect saved agent memories.

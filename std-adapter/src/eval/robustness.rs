@@ -4,11 +4,10 @@
 //! this module gives one accuracy curve per method.
 
 use super::{
-    EvalError, FeatureSet,
+    EvalError, FeatureSet, Progress,
     method::Method,
     offline::{self, OfflineConfig},
 };
-use indicatif::ProgressBar;
 use serde::Serialize;
 
 /// One point of a curve.
@@ -38,7 +37,7 @@ pub fn run(
     levels: &[(f64, FeatureSet)],
     methods: &[Method],
     config: &OfflineConfig,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<Curve>, EvalError> {
     methods
         .iter()
