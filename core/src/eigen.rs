@@ -283,7 +283,8 @@ mod tests {
 
     /// Bit patterns printed by Eigen 3.4's `SelfAdjointEigenSolver<Matrix3f>` (g++ -O2,
     /// x86-64) for three matrices given by their lower triangles (m00 m10 m20 m11 m21 m22):
-    /// eigenvalues, then eigenvector columns 0, 1, 2. (A throw-away harness compared this port
+    /// eigenvalues, then eigenvector columns 0, 1, 2; `scripts/references/eigen3.cpp`
+    /// prints them (`scripts/references/run.sh`). (A throw-away harness compared this port
     /// with Eigen bit for bit on 200 000 random matrices.)
     #[test]
     fn bit_identical_to_eigen() {

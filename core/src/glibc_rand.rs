@@ -119,7 +119,8 @@ impl Modulus {
 mod tests {
     use super::*;
 
-    /// First five outputs and the 1001st, printed by glibc 2.36 (`srand(s); rand()…`).
+    /// First five outputs and the 1001st, printed by glibc 2.36 (`srand(s); rand()…`) with
+    /// `scripts/references/glibc_rand.c` (`scripts/references/run.sh`).
     #[test]
     fn matches_glibc_sequences() {
         let cases: [(u32, [u32; 5], u32); 5] = [

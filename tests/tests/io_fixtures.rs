@@ -3,7 +3,8 @@
 //! each fixture in all three encodings.
 //!
 //! Expected counts are the headers' POINTS (and `shared/reference/README.md`); expected mean
-//! colours were computed once with an independent NumPy reader.
+//! colours come from an independent NumPy reader, `scripts/references/numpy_means.py`
+//! (`scripts/references/run.sh` regenerates them).
 
 use std::path::{Path, PathBuf};
 

@@ -1,8 +1,9 @@
 //! Perturbations on the shared fixture clouds: voxel downsampling against PCL 1.13's
-//! `VoxelGrid<PointXYZRGBA>` (numbers printed once by a small program over Debian's PCL:
-//! output size, Σx Σy Σz, Σr Σg Σb, and the first three points), and Gaussian noise's
-//! statistics on a real view.
-#![allow(clippy::excessive_precision)] // reference values exactly as PCL printed them
+//! `VoxelGrid<PointXYZRGBA>` (numbers printed by `scripts/references/pcl_voxel_grid.cpp`
+//! over Debian's PCL 1.13; `scripts/references/run.sh` regenerates them: output size,
+//! Σx Σy Σz, Σr Σg Σb, and the first three points), and Gaussian noise's statistics on a
+//! real view.
+#![allow(clippy::excessive_precision)] // reference values exactly as the PCL program prints them
 
 use lense::io::{PointCloud, read_cloud};
 use lense::perturb::{gaussian_noise, voxel_downsample};
@@ -30,9 +31,9 @@ const PCL: [PclVoxelGrid; 3] = [
         xyz_sum: [226.265226, -318.818843, 1298.16376],
         rgb_sum: [216028, 191018, 222190],
         first: [
-            [0.19485715, -0.39555999, 1.023],
-            [0.19680572, -0.39555999, 1.023],
-            [0.20070286, -0.39555999, 1.023],
+            [0.19485715, -0.395559996, 1.023],
+            [0.196805716, -0.395559996, 1.023],
+            [0.200702861, -0.395559996, 1.023],
         ],
         first_rgb: [[101, 85, 44], [134, 91, 74], [128, 95, 67]],
     },
@@ -43,9 +44,9 @@ const PCL: [PclVoxelGrid; 3] = [
         xyz_sum: [-44.8937411, -94.3381615, 579.005921],
         rgb_sum: [64308, 64453, 64032],
         first: [
-            [-0.082574606, -0.19328192, 0.71813327],
-            [-0.07515905, -0.19282472, 0.71705866],
-            [-0.06861315, -0.1921442, 0.71899998],
+            [-0.0825746059, -0.193281919, 0.718133271],
+            [-0.0751590505, -0.192824721, 0.717058659],
+            [-0.0686131492, -0.1921442, 0.718999982],
         ],
         first_rgb: [[131, 120, 147], [192, 212, 225], [128, 168, 251]],
     },
@@ -56,9 +57,9 @@ const PCL: [PclVoxelGrid; 3] = [
         xyz_sum: [1397.8311, -47.3530823, 3294.50082],
         rgb_sum: [350668, 417958, 498205],
         first: [
-            [0.37781334, -0.079146668, 0.78400004],
-            [0.3793067, -0.079146668, 0.78400004],
-            [0.37333336, -0.076906666, 0.78400004],
+            [0.377813339, -0.0791466683, 0.784000039],
+            [0.379306704, -0.0791466683, 0.784000039],
+            [0.373333365, -0.0769066662, 0.784000039],
         ],
         first_rgb: [[233, 233, 243], [231, 233, 243], [226, 235, 248]],
     },
