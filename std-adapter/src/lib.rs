@@ -6,14 +6,18 @@
 
 pub use lense_core as core;
 pub mod agent_file;
+pub mod bounded_read;
 pub mod dataset;
 pub mod deep;
 pub mod demo;
 pub mod eval;
+pub mod file_guard;
 pub mod io;
+pub mod label_check;
 pub mod memory;
 pub mod memory_file;
 pub mod perturb;
 pub mod representation;
 pub mod surface;
 pub mod synth;
+pub mod view_limits;

@@ -4,11 +4,7 @@
 //! read back with errors that name the file.
 
 use lense_core::persist::SavedState;
-use std::{
-    fs,
-    io::Write,
-    path::{Path, PathBuf},
-};
+use std::path::{Path, PathBuf};
 
 /// Why a memory file could not be read or written. Each message quotes its cause, which is
 /// therefore not also chained as `source()`: the CLI's report states the problem once.
@@ -32,9 +28,10 @@ pub enum MemoryFileError {
     },
 }
 
-/// Reads `path` whole.
+/// Reads `path` whole: a regular file, to the length its header declares
+/// ([`crate::file_guard::read_memory`]: trailing bytes and special files refused).
 pub fn read(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
-    fs::read(path).map_err(|cause| MemoryFileError::Io {
+    crate::file_guard::read_memory(path).map_err(|cause| MemoryFileError::Io {
         path: path.to_owned(),
         cause,
     })
@@ -51,36 +48,16 @@ pub fn read_verified(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
 }
 
 /// Replaces `path` by `bytes` atomically: readers see the old file or the new one, never a
-/// mixture, and on any error the old file is untouched.
+/// mixture, and on any error the old file is untouched. Takes the file's lock (or reuses
+/// this thread's) and replaces it safely ([`crate::file_guard`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryFileError> {
-    let io = |cause| MemoryFileError::Io {
+    use crate::file_guard::{DEFAULT_LOCK_TIMEOUT, MemoryFileLock};
+    let replaced =
+        MemoryFileLock::acquire(path, DEFAULT_LOCK_TIMEOUT).and_then(|l| l.replace(bytes));
+    replaced.map_err(|cause| MemoryFileError::Io {
         path: path.to_owned(),
         cause,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut file = fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        fs::rename(&tmp, path)?;
-        // Persist the rename itself; not every platform can open a folder, so best effort.
-        if let Ok(d) = fs::File::open(&dir) {
-            d.sync_all().ok();
-        }
-        Ok(())
-    })();
-    if result.is_err() {
-        fs::remove_file(&tmp).ok();
-    }
-    result.map_err(io)
+    })
 }
 
 /// A readable table of a saved state: settings, then one row per category with its
@@ -155,6 +132,7 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::fs;
 
     #[test]
     fn atomic_write_replaces_and_leaves_no_temporary() {
@@ -163,11 +141,12 @@ mod tests {
         write_atomic(&path, b"first").unwrap();
         write_atomic(&path, b"second").unwrap();
         assert_eq!(read(&path).unwrap(), b"second");
-        let names: Vec<_> = fs::read_dir(dir.path())
+        let mut names: Vec<_> = fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name())
             .collect();
-        assert_eq!(names.len(), 1, "{names:?}");
+        names.sort();
+        assert_eq!(names, [".agent.lense.lock", "agent.lense"]);
     }
 
     #[test]
@@ -180,11 +159,17 @@ mod tests {
         fs::create_dir_all(blocked.join("inner")).unwrap();
         assert!(write_atomic(&blocked, b"new").is_err());
         assert_eq!(read(&path).unwrap(), b"old");
-        assert!(
-            !dir.path()
-                .join(".blocked.tmp-".to_owned() + &std::process::id().to_string())
-                .exists()
-        );
+        let temporaries = fs::read_dir(dir.path())
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .contains("tmp")
+            })
+            .count();
+        assert_eq!(temporaries, 0);
     }
 
     #[test]

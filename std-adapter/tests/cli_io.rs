@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed unwrap is a failed test
 
 mod common;
-use common::lense;
+use common::{lense, lense_within};
 
 use std::path::Path;
 
@@ -135,49 +135,6 @@ fn dataset_info_reports_layout_views_and_points() {
         !ok && text.contains("no views in the Washington RGB-D layout found"),
         "{text}"
     );
-}
-
-/// Runs `lense args`, failing the test if it has not finished within `secs` seconds (a hung
-/// reader must fail, not stall the suite); returns success, the exit code and the output.
-fn lense_within(secs: u64, args: &[&str]) -> (bool, Option<i32>, String) {
-    use std::io::Read as _;
-    use std::process::{Command, Stdio};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_lense"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the lense binary starts");
-    let started = std::time::Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("wait for lense") {
-            break status;
-        }
-        if started.elapsed().as_secs() >= secs {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("lense {args:?} still running after {secs} s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    };
-    let mut text = String::new();
-    for stream in [
-        child
-            .stdout
-            .take()
-            .map(|s| Box::new(s) as Box<dyn std::io::Read>),
-        child
-            .stderr
-            .take()
-            .map(|s| Box::new(s) as Box<dyn std::io::Read>),
-    ]
-    .into_iter()
-    .flatten()
-    {
-        let mut stream = stream;
-        stream.read_to_string(&mut text).expect("read lense output");
-    }
-    (status.success(), status.code(), text)
 }
 
 /// Issue 3's malformed inputs, end to end: each file is refused with exit code 1 (an error,

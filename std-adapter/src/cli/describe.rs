@@ -17,7 +17,7 @@ use clap::{Args as ClapArgs, ValueEnum};
 use lense::core::descriptor::{esf, good, grsd, vfh};
 use lense::core::normals::{Normal, NormalParams};
 use lense::io::{self, PointCloud};
-use lense::surface;
+use lense::{surface, view_limits};
 
 /// Print one global descriptor of a point cloud.
 #[derive(Debug, ClapArgs)]
@@ -51,6 +51,10 @@ pub struct Args {
     /// Divide the output by its L1 norm (for k-NN; the reference values are raw).
     #[arg(long)]
     normalize: bool,
+    /// Voxel-downsample (and say so) views of more points than this, bounding the time
+    /// (0: describe every view as it is).
+    #[arg(long, default_value_t = view_limits::DEFAULT_MAX_POINTS)]
+    max_points: usize,
 }
 
 /// The `--descriptor` values.
@@ -94,11 +98,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// The descriptor's label and values for `args`.
 fn compute(args: &Args) -> anyhow::Result<(&'static str, Vec<f32>)> {
-    let pc = io::read_cloud(&args.file)?;
-    let cloud = pc
-        .cloud()
-        .with_context(|| format!("{}: no points", args.file.display()))?;
-    let ctx = || format!("{}: {:?}", args.file.display(), args.descriptor);
+    let (pc, downsampled) =
+        view_limits::bound_density(io::read_cloud(&args.file)?, args.max_points)
+            .with_context(|| args.file.display().to_string())?;
+    if let Some(d) = downsampled {
+        eprintln!("lense: {}: {d}", args.file.display());
+    }
+    let ctx = || {
+        format!(
+            "{}: {:?} ({})",
+            args.file.display(),
+            args.descriptor,
+            view_limits::diagnose(&pc)
+        )
+    };
+    let cloud = pc.cloud().with_context(ctx)?;
     let (name, mut values) = match args.descriptor {
         Descriptor::Good => {
             let params = good::GoodParams {

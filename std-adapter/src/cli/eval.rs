@@ -76,8 +76,8 @@ pub(super) struct DataArgs {
 struct OpenEndedArgs {
     #[command(flatten)]
     data: DataArgs,
-    /// Independent runs (experiments).
-    #[arg(long, default_value_t = 10)]
+    /// Independent runs (experiments), at least 1.
+    #[arg(long, default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     runs: usize,
     /// Protocol threshold τ.
     #[arg(long, default_value_t = 0.67)]
@@ -189,6 +189,10 @@ pub(super) fn load(data: &DataArgs, extra_representations: &[String]) -> anyhow:
         {
             clouds[c].push(cloud);
         }
+    }
+    let counts: Vec<usize> = clouds.iter().map(Vec::len).collect();
+    for warning in lense::eval::data_warnings(&categories, &counts, dataset.ignored()) {
+        eprintln!("lense: warning: {warning}");
     }
     Ok(Loaded {
         categories,

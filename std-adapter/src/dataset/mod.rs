@@ -260,10 +260,12 @@ impl Dataset {
     /// The bytes of one view's file (for an archive member, decodes the archive up to it).
     pub fn read_bytes(&self, view: &ViewRef) -> Result<Vec<u8>, DatasetError> {
         match &view.source {
-            ViewSource::File(path) => std::fs::read(path).map_err(|cause| DatasetError::Os {
-                path: path.clone(),
-                cause,
-            }),
+            ViewSource::File(path) => {
+                crate::bounded_read::read_file(path, u64::MAX).map_err(|cause| DatasetError::Os {
+                    path: path.clone(),
+                    cause,
+                })
+            }
             ViewSource::Archive {
                 archive: path,
                 member,

@@ -289,6 +289,58 @@ pub fn build_agent(set: &FeatureSet, method: &Method) -> Result<HostAgent<Featur
     })
 }
 
+/// What makes an evaluation's figures misleading without failing it, one sentence each:
+/// a single category (every answer is right, ACA 1.0 says nothing), categories with a
+/// single view (no fold can both teach and test them), and cloud files the dataset layout
+/// skipped (`ignored_files`, e.g. misnamed views). `views[c]` counts the views of
+/// `categories[c]` that will be evaluated.
+pub fn data_warnings(categories: &[String], views: &[usize], ignored_files: usize) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if let [only] = categories {
+        warnings.push(format!(
+            "only one category (`{only}`): every answer is right, so accuracies of 1.0 say \
+             nothing about recognition"
+        ));
+    }
+    let single: Vec<&str> = categories
+        .iter()
+        .zip(views)
+        .filter(|&(_, &n)| n == 1)
+        .map(|(c, _)| c.as_str())
+        .collect();
+    if !single.is_empty() {
+        let shown: Vec<&str> = single.iter().take(5).copied().collect();
+        let more = single.len() - shown.len();
+        warnings.push(format!(
+            "{} {} a single view ({}{}): it cannot be both taught and tested",
+            single.len(),
+            if single.len() == 1 {
+                "category has"
+            } else {
+                "categories have"
+            },
+            shown.join(", "),
+            if more > 0 {
+                format!(", and {more} more")
+            } else {
+                String::new()
+            }
+        ));
+    }
+    if ignored_files > 0 {
+        warnings.push(format!(
+            "{ignored_files} point-cloud {} the dataset layout were skipped \
+             (`lense dataset info` lists the layout)",
+            if ignored_files == 1 {
+                "file outside"
+            } else {
+                "files outside"
+            }
+        ));
+    }
+    warnings
+}
+
 /// A seeded random generator for the evaluations (one seed, one sequence, on every platform).
 pub(crate) fn rng(seed: u64) -> rand::rngs::Xoshiro256PlusPlus {
     rand::SeedableRng::seed_from_u64(seed)
@@ -297,6 +349,25 @@ pub(crate) fn rng(seed: u64) -> rand::rngs::Xoshiro256PlusPlus {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn misleading_data_are_warned_about() {
+        let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert!(data_warnings(&names(&["a", "b"]), &[3, 4], 0).is_empty());
+        let one = data_warnings(&names(&["mug"]), &[5], 0);
+        assert_eq!(one.len(), 1);
+        assert!(one[0].contains("only one category (`mug`)"), "{one:?}");
+        let single = data_warnings(&names(&["a", "b", "c"]), &[1, 4, 1], 2);
+        assert_eq!(single.len(), 2, "{single:?}");
+        assert!(
+            single[0].starts_with("2 categories have a single view (a, c)"),
+            "{single:?}"
+        );
+        assert!(
+            single[1].starts_with("2 point-cloud files outside"),
+            "{single:?}"
+        );
+    }
 
     /// A set of 1-d "features" `value` per view: categories far apart on a line.
     pub(crate) fn line_set(per_category: &[&[f32]]) -> FeatureSet {

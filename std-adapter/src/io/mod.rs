@@ -88,7 +88,7 @@ pub enum IoError {
 
 /// Reads a `.pcd` or `.ply` file (by extension, case-insensitive).
 pub fn read_cloud(path: &Path) -> Result<PointCloud, IoError> {
-    let bytes = std::fs::read(path).map_err(|cause| IoError::Os {
+    let bytes = crate::bounded_read::read_file(path, u64::MAX).map_err(|cause| IoError::Os {
         path: path.into(),
         cause,
     })?;

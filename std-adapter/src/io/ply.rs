@@ -41,7 +41,7 @@ pub enum PlyError {
         problem: String,
     },
     /// The data section is shorter than the header announces, or holds a bad value.
-    #[error("PLY data, element {element:?} #{index}: {problem}")]
+    #[error("PLY data, element {} #{index}: {problem}", crate::bounded_read::excerpt(.element.as_bytes()))]
     Data {
         /// Element name (`vertex`, `face`, ...).
         element: String,
@@ -54,7 +54,7 @@ pub enum PlyError {
 
 /// Reads a PLY file as a mesh.
 pub fn read_mesh(path: &Path) -> Result<Mesh, IoError> {
-    let bytes = std::fs::read(path).map_err(|cause| IoError::Os {
+    let bytes = crate::bounded_read::read_file(path, u64::MAX).map_err(|cause| IoError::Os {
         path: path.into(),
         cause,
     })?;
@@ -258,9 +258,12 @@ impl Cursor<'_> {
             let token = rest.get(start..start + len).unwrap_or_default();
             self.pos += start + len;
             let text = std::str::from_utf8(token).map_err(|_| "not text")?;
-            return text
-                .parse()
-                .map_err(|_| format!("{text:?} is not a number"));
+            return text.parse().map_err(|_| {
+                format!(
+                    "{} is not a number",
+                    crate::bounded_read::excerpt(text.as_bytes())
+                )
+            });
         }
         let size = ty.size();
         let raw = self

@@ -5,6 +5,7 @@ use lense_core::Point;
 
 use super::header::{Field, Header, Kind};
 use super::{Encoding, PcdError};
+use crate::bounded_read::excerpt;
 use crate::io::{PointCloud, lzf};
 
 /// Largest output an LZF stream can give per input byte: a 3-byte back reference yields at
@@ -162,6 +163,12 @@ pub fn decode(header: &Header, bytes: &[u8], start: usize) -> Result<PointCloud,
                     "{compressed} compressed bytes cannot hold {raw} bytes"
                 )));
             }
+            let limit = crate::bounded_read::read_limit();
+            if raw as u64 > limit {
+                let error =
+                    crate::bounded_read::too_large("the decompressed data", raw as u64, limit);
+                return Err(PcdError::CompressedSizes(error.to_string()));
+            }
             packed(
                 header,
                 &lzf::decompress(stream, raw).map_err(PcdError::Lzf)?,
@@ -270,7 +277,13 @@ fn ascii(header: &Header, whole: &[u8], data: &[u8]) -> Result<PointCloud, PcdEr
                 Kind::Uint => t.parse::<u64>().ok().map(|v| v as f32),
                 Kind::Int => t.parse::<i64>().ok().map(|v| v as f32),
             }
-            .ok_or_else(|| bad(format!("{t:?} is not a {:?} number", slot.kind)))
+            .ok_or_else(|| {
+                bad(format!(
+                    "{} is not a {:?} number",
+                    excerpt(t.as_bytes()),
+                    slot.kind
+                ))
+            })
         };
         let bits = |slot: Slot| {
             let t = token(slot);
@@ -279,7 +292,7 @@ fn ascii(header: &Header, whole: &[u8], data: &[u8]) -> Result<PointCloud, PcdEr
                 Kind::Uint => t.parse::<u32>().ok(),
                 Kind::Int => t.parse::<i32>().ok().map(|v| v as u32),
             }
-            .ok_or_else(|| bad(format!("{t:?} is not a packed colour")))
+            .ok_or_else(|| bad(format!("{} is not a packed colour", excerpt(t.as_bytes()))))
         };
         builder.push(&layout, value, bits)?;
     }

@@ -2,6 +2,7 @@
 //! checked for consistency before any data is touched.
 
 use super::{Encoding, PcdError};
+use crate::bounded_read::excerpt;
 
 /// How a field's bytes are to be read (`TYPE` letter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,16 +102,27 @@ pub fn parse(bytes: &[u8]) -> Result<(Header, usize), PcdError> {
         match key {
             "VERSION" => {}
             "FIELDS" | "COLUMNS" => names = Some(values.iter().map(|s| s.to_string()).collect()),
-            "SIZE" => sizes = Some(numbers(&values).map_err(|v| bad(format!("bad SIZE {v:?}")))?),
+            "SIZE" => {
+                sizes = Some(
+                    numbers(&values)
+                        .map_err(|v| bad(format!("bad SIZE {}", excerpt(v.as_bytes()))))?,
+                )
+            }
             "COUNT" => {
-                counts = Some(numbers(&values).map_err(|v| bad(format!("bad COUNT {v:?}")))?)
+                counts = Some(
+                    numbers(&values)
+                        .map_err(|v| bad(format!("bad COUNT {}", excerpt(v.as_bytes()))))?,
+                )
             }
             "TYPE" => {
                 let parsed = values.iter().map(|t| match *t {
                     "I" => Ok(Kind::Int),
                     "U" => Ok(Kind::Uint),
                     "F" => Ok(Kind::Float),
-                    other => Err(bad(format!("unknown TYPE {other:?} (expected I, U or F)"))),
+                    other => Err(bad(format!(
+                        "unknown TYPE {} (expected I, U or F)",
+                        excerpt(other.as_bytes())
+                    ))),
                 });
                 kinds = Some(parsed.collect::<Result<_, _>>()?);
             }
@@ -128,7 +140,10 @@ pub fn parse(bytes: &[u8]) -> Result<(Header, usize), PcdError> {
                     Some("ascii") => Encoding::Ascii,
                     Some("binary") => Encoding::Binary,
                     Some("binary_compressed") => Encoding::BinaryCompressed,
-                    other => return Err(bad(format!("unknown DATA encoding {other:?}"))),
+                    other => {
+                        let other = other.unwrap_or_default().as_bytes();
+                        return Err(bad(format!("unknown DATA encoding {}", excerpt(other))));
+                    }
                 };
                 let header = assemble(
                     names,
@@ -142,7 +157,12 @@ pub fn parse(bytes: &[u8]) -> Result<(Header, usize), PcdError> {
                 .map_err(bad)?;
                 return Ok((header, pos));
             }
-            other => return Err(bad(format!("unknown header key {other:?}"))),
+            other => {
+                return Err(bad(format!(
+                    "unknown header key {}",
+                    excerpt(other.as_bytes())
+                )));
+            }
         }
     }
 }
@@ -180,11 +200,12 @@ fn assemble(
         };
         if !valid {
             return Err(format!(
-                "field {name:?}: SIZE {size} is not valid for TYPE {kind:?}"
+                "field {}: SIZE {size} is not valid for TYPE {kind:?}",
+                excerpt(name.as_bytes())
             ));
         }
         if count == 0 {
-            return Err(format!("field {name:?}: COUNT 0"));
+            return Err(format!("field {}: COUNT 0", excerpt(name.as_bytes())));
         }
         let bytes = size.checked_mul(count).ok_or("field too large")?;
         fields.push(Field {

@@ -52,7 +52,7 @@ pub enum PcdError {
         problem: String,
     },
     /// A field lense reads has a layout it cannot read (e.g. a 2-byte `rgb`).
-    #[error("PCD field {field:?}: {problem}")]
+    #[error("PCD field {}: {problem}", crate::bounded_read::excerpt(.field.as_bytes()))]
     Field {
         /// The field name.
         field: String,
@@ -115,7 +115,7 @@ pub fn parse(bytes: &[u8]) -> Result<PointCloud, PcdError> {
 
 /// Reads a PCD file.
 pub fn read(path: &Path) -> Result<PointCloud, IoError> {
-    let bytes = std::fs::read(path).map_err(|cause| IoError::Os {
+    let bytes = crate::bounded_read::read_file(path, u64::MAX).map_err(|cause| IoError::Os {
         path: path.into(),
         cause,
     })?;
