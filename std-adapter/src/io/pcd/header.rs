@@ -60,6 +60,10 @@ impl Header {
     }
 }
 
+/// Longest header line accepted (64 KiB: a FIELDS line of thousands of fields fits): a
+/// file that is not a PCD fails on its first line without scanning it whole.
+pub const MAX_HEADER_LINE: usize = 64 << 10;
+
 /// Parses the header at the start of `bytes`; returns it and the offset where data starts.
 pub fn parse(bytes: &[u8]) -> Result<(Header, usize), PcdError> {
     let mut names: Option<Vec<String>> = None;
@@ -79,10 +83,20 @@ pub fn parse(bytes: &[u8]) -> Result<(Header, usize), PcdError> {
                 problem: "no DATA line".into(),
             });
         }
-        let end = rest
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(rest.len(), |i| i + 1);
+        let window = rest.get(..MAX_HEADER_LINE).unwrap_or(rest);
+        let end = match window.iter().position(|&b| b == b'\n') {
+            Some(i) => i + 1,
+            None if rest.len() > MAX_HEADER_LINE => {
+                return Err(PcdError::Header {
+                    line: line_no,
+                    problem: format!(
+                        "longer than {MAX_HEADER_LINE} bytes (not a PCD header): {}",
+                        excerpt(rest)
+                    ),
+                });
+            }
+            None => rest.len(),
+        };
         let raw = rest.get(..end).unwrap_or_default();
         pos += end;
         let text = std::str::from_utf8(raw).map_err(|_| PcdError::Header {

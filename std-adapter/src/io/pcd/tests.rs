@@ -244,7 +244,7 @@ fn malformed_headers_say_what_is_wrong() {
     assert_eq!(h("WIDTH 1"), "PCD header line 6: no DATA line");
     assert_eq!(
         h("WIDTH 1\nDATA zip"),
-        "PCD header line 6: unknown DATA encoding Some(\"zip\")"
+        "PCD header line 6: unknown DATA encoding \"zip\""
     );
     assert_eq!(h("WIDTH x\nDATA ascii"), "PCD header line 5: bad WIDTH");
     assert_eq!(
@@ -278,6 +278,29 @@ fn malformed_headers_say_what_is_wrong() {
         error(b"HELLO 1\n"),
         "PCD header line 1: unknown header key \"HELLO\""
     );
+}
+
+/// Issue 17: a 100 MB file of zero bytes named `.pcd` gave a 200 MB message (the header line
+/// quoted whole, after scanning all of it); a long token is quoted as a short excerpt.
+#[test]
+fn errors_quote_a_short_excerpt_of_the_offending_input() {
+    let zeros = error(&vec![0u8; 100 << 20]);
+    assert!(zeros.len() < 300, "{} bytes", zeros.len());
+    assert!(
+        zeros.starts_with("PCD header line 1: longer than 65536 bytes (not a PCD header): \"\\x00")
+            && zeros.ends_with("(104857600 bytes)"),
+        "{zeros}"
+    );
+    let mut long = b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nDATA ".to_vec();
+    long.extend(vec![b'q'; 60_000]);
+    long.push(b'\n');
+    let message = error(&long);
+    assert!(
+        message.len() < 200 && message.contains("(60000 bytes)"),
+        "{message}"
+    );
+    let escape = error(b"\x1b[2J\x1b[31mEVIL 1\n");
+    assert!(!escape.contains('\x1b'), "{escape}");
 }
 
 #[test]
