@@ -412,3 +412,62 @@ fn special_files_as_memory_are_refused() {
     let err = read_memory(&fifo).unwrap_err().to_string();
     assert!(err.contains("FIFO"), "{err}");
 }
+
+/// A real saved agent (GOOD, two categories), as `lense teach` writes it.
+fn saved_agent() -> Vec<u8> {
+    use lense_core::{Point, agent::AgentConfig, knn::KnnParams};
+    let good = crate::representation::Descriptor::from_name("good").unwrap();
+    let mut agent =
+        crate::agent_file::new_agent(&[(good, KnnParams::default())], AgentConfig::default())
+            .unwrap();
+    let arc = |r: f32| -> Vec<Point> {
+        (0..200)
+            .map(|i| {
+                let a = i as f32 * 0.0157;
+                Point::xyz(r * a.cos(), (i % 10) as f32 * 0.01, 0.8 - r * a.sin())
+            })
+            .collect()
+    };
+    let (a, b) = (arc(0.03), arc(0.1));
+    agent.teach("can", &[&a]).unwrap();
+    agent.teach("plate", &[&b]).unwrap();
+    let mut buf = vec![0u8; agent.saved_len().unwrap()];
+    let n = agent.save(&mut buf).unwrap();
+    buf.truncate(n);
+    buf
+}
+
+proptest::proptest! {
+    // `$PROPTEST_CASES` for a long fuzzing run (RELIABILITY.md), else 300.
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300)
+    ))]
+
+    /// A memory file with any bytes changed, cut or appended is read and loaded, or refused
+    /// with a short message naming the file; never a panic.
+    #[test]
+    fn mutated_memory_files_are_refused_or_loaded_never_panic(
+        edits in proptest::collection::vec((proptest::prelude::any::<proptest::sample::Index>(), proptest::prelude::any::<u8>()), 0..6),
+        cut in proptest::prelude::any::<proptest::sample::Index>(),
+        truncate in proptest::prelude::any::<bool>(),
+        tail in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..4),
+    ) {
+        let mut bytes = saved_agent();
+        for (at, byte) in edits {
+            let i = at.index(bytes.len());
+            bytes[i] = byte;
+        }
+        if truncate {
+            bytes.truncate(cut.index(bytes.len()));
+        }
+        bytes.extend(tail);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("agent.lense");
+        fs::write(&path, &bytes).unwrap();
+        if let Err(e) = crate::agent_file::load(&path) {
+            let message = e.to_string();
+            proptest::prop_assert!(message.contains("agent.lense"), "{message}");
+            proptest::prop_assert!(message.len() < 400, "{message}");
+        }
+    }
+}

@@ -384,7 +384,8 @@ fn cases(default: u32) -> u32 {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(cases(2000)))]
 
-    /// Mutating any bytes of a valid file gives a cloud or an error, never a panic.
+    /// Mutating any bytes of a valid file gives a cloud or an error, never a panic, and the
+    /// error quotes no more than a short excerpt of the input.
     #[test]
     fn mutated_files_never_panic(
         encoding in prop::sample::select(ENCODINGS.to_vec()),
@@ -400,7 +401,10 @@ proptest! {
         if truncate {
             bytes.truncate(cut.index(bytes.len()));
         }
-        let _ = parse(&bytes);
+        if let Err(e) = parse(&bytes) {
+            let message = e.to_string();
+            prop_assert!(message.len() < 400, "{} bytes: {message}", message.len());
+        }
     }
 
     /// Arbitrary numbers in the size-bearing header lines never panic or over-allocate.
