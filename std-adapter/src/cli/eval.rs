@@ -2,24 +2,21 @@
 //! ([`lense::eval`]) on a dataset of views. Features are computed once per view; results are
 //! printed as tables and, with `--out DIR`, written as `results.json`, CSV and PNG files.
 
-use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use lense::{
-    dataset::{Dataset, Layout},
     deep::Pooling,
     eval::{
         FeatureSet,
         classifiers::{self, Classifier},
+        data::{DataSpec, EvalData},
         features::{self, OnFailure},
         method::Method,
         offline::{self, OfflineConfig},
         open_ended::{self, OpenEndedConfig},
         report::{self, OfflineReport},
-        robustness,
+        robustness::{self, Perturbation},
     },
-    io::PointCloud,
-    perturb,
-    representation::{Context, ViewRepresentation},
+    representation::Context,
 };
 use lense_core::learning::distance::Distance;
 use std::path::PathBuf;
@@ -140,14 +137,6 @@ fn bar(len: u64, what: &str) -> ProgressBar {
         .with_message(what.to_string())
 }
 
-/// The dataset's clouds grouped by category, and the methods and representations they need.
-pub(super) struct Loaded {
-    categories: Vec<String>,
-    pub(super) clouds: Vec<Vec<PointCloud>>,
-    pub(super) methods: Vec<Method>,
-    representations: Vec<ViewRepresentation>,
-}
-
 impl DataArgs {
     /// What building the representations needs: the models and the embedding cache.
     pub(super) fn context(&self, cache: bool) -> Context {
@@ -170,7 +159,7 @@ impl DataArgs {
     }
 }
 
-pub(super) fn load(data: &DataArgs) -> anyhow::Result<Loaded> {
+pub(super) fn load(data: &DataArgs) -> anyhow::Result<EvalData> {
     let methods: Vec<Method> = data
         .methods
         .iter()
@@ -179,35 +168,20 @@ pub(super) fn load(data: &DataArgs) -> anyhow::Result<Loaded> {
         .into_iter()
         .flatten()
         .collect();
-    let (methods, representations) =
-        features::prepare(&methods, &data.defaults(), &data.context(true))?;
-    let dataset = Dataset::open(&data.dataset, Layout::Auto)?;
-    let categories = dataset.categories().to_vec();
-    let limit = data.views_per_category.unwrap_or(usize::MAX);
-    let mut clouds: Vec<Vec<PointCloud>> = vec![Vec::new(); categories.len()];
-    let all = dataset
-        .load_all()
-        .with_context(|| format!("loading {}", data.dataset.display()))?;
-    for (view, cloud) in dataset.views().iter().zip(all) {
-        if let Some(c) = categories.iter().position(|n| n == &view.category)
-            && clouds[c].len() < limit
-        {
-            clouds[c].push(cloud);
-        }
-    }
-    let counts: Vec<usize> = clouds.iter().map(Vec::len).collect();
-    for warning in lense::eval::data_warnings(&categories, &counts, dataset.ignored()) {
+    let loaded = EvalData::load(&DataSpec {
+        dataset: &data.dataset,
+        methods: &methods,
+        defaults: &data.defaults(),
+        context: &data.context(true),
+        views_per_category: data.views_per_category,
+    })?;
+    for warning in &loaded.warnings {
         eprintln!("lense: warning: {warning}");
     }
-    Ok(Loaded {
-        categories,
-        clouds,
-        methods,
-        representations,
-    })
+    Ok(loaded)
 }
 
-pub(super) fn clean_features(l: &Loaded) -> anyhow::Result<features::Computed> {
+pub(super) fn clean_features(l: &EvalData) -> anyhow::Result<features::Computed> {
     let n: usize = l.clouds.iter().map(Vec::len).sum();
     let progress = bar((n * l.representations.len()) as u64, "features");
     let computed = features::compute(
@@ -317,31 +291,37 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
             &progress,
         )?;
     }
-    let perturbed = |kind: &str, levels: &[f64]| -> anyhow::Result<Vec<(f64, FeatureSet)>> {
-        levels
-            .iter()
-            .map(|&mm| {
-                Ok((
-                    mm,
-                    perturbed_set(&loaded, &computed, kind, mm, args.data.seed)?,
-                ))
-            })
-            .collect()
-    };
+    let perturbed =
+        |kind: Perturbation, levels: &[f64]| -> anyhow::Result<Vec<(f64, FeatureSet)>> {
+            levels
+                .iter()
+                .map(|&mm| {
+                    let (set, failures) =
+                        robustness::perturbed_set(&loaded, &computed, kind, mm, args.data.seed)?;
+                    if failures > 0 {
+                        eprintln!(
+                            "lense: {kind:?} {mm} mm: {failures} test views have no features \
+                         (counted as they fall)"
+                        );
+                    }
+                    Ok((mm, set))
+                })
+                .collect()
+        };
     if !args.noise.is_empty() || !args.downsample.is_empty() {
         progress.suspend(|| eprintln!("computing the features of perturbed test views"));
     }
     if !args.noise.is_empty() {
         report.noise = robustness::run(
             set,
-            &perturbed("noise", &args.noise)?,
+            &perturbed(Perturbation::Noise, &args.noise)?,
             &loaded.methods,
             &config,
             &progress,
         )?;
     }
     if !args.downsample.is_empty() {
-        let levels = perturbed("voxel", &args.downsample)?;
+        let levels = perturbed(Perturbation::Downsampling, &args.downsample)?;
         report.downsampling = robustness::run(set, &levels, &loaded.methods, &config, &progress)?;
     }
     progress.finish_and_clear();
@@ -351,47 +331,6 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
         println!("results written to {}", dir.display());
     }
     Ok(())
-}
-
-/// The kept views perturbed at `mm` (noise σ or voxel leaf), with their features; views
-/// whose perturbed features fail are zero-filled so the set stays aligned with the clean one.
-fn perturbed_set(
-    loaded: &Loaded,
-    clean: &features::Computed,
-    kind: &str,
-    mm: f64,
-    seed: u64,
-) -> anyhow::Result<FeatureSet> {
-    let metres = (mm / 1000.0) as f32;
-    let mut clouds: Vec<Vec<PointCloud>> = Vec::new();
-    for (c, kept) in clean.kept.iter().enumerate() {
-        let mut list = Vec::new();
-        for &v in kept {
-            let cloud = &loaded.clouds[c][v];
-            let view_seed = seed ^ ((c as u64) << 40) ^ ((v as u64) << 20) ^ mm.to_bits();
-            let p = if kind == "noise" {
-                perturb::gaussian_noise(cloud, metres, view_seed)?
-            } else {
-                perturb::voxel_downsample(cloud, metres)?
-            };
-            list.push(p);
-        }
-        clouds.push(list);
-    }
-    let computed = features::compute(
-        &loaded.categories,
-        &clouds,
-        &loaded.representations,
-        OnFailure::Zero,
-        &lense::eval::NoProgress,
-    )?;
-    if computed.failures > 0 {
-        eprintln!(
-            "lense: {kind} {mm} mm: {} test views have no features (counted as they fall)",
-            computed.failures
-        );
-    }
-    Ok(computed.set)
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@
 //! firmware runs.
 
 pub mod classifiers;
+pub mod data;
 pub mod features;
 pub mod method;
 pub mod metrics;

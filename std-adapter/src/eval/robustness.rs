@@ -4,11 +4,76 @@
 //! this module gives one accuracy curve per method.
 
 use super::{
-    EvalError, FeatureSet, Progress,
+    EvalError, FeatureSet, NoProgress, Progress,
+    data::EvalData,
+    features::{self, OnFailure},
     method::Method,
     offline::{self, OfflineConfig},
 };
+use crate::{io::PointCloud, perturb};
 use serde::Serialize;
+
+/// How the test views are perturbed (paper §4.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Perturbation {
+    /// Gaussian noise of standard deviation σ on every coordinate.
+    Noise,
+    /// PCL `VoxelGrid` downsampling with a cubic leaf.
+    Downsampling,
+}
+
+impl Perturbation {
+    /// `cloud` perturbed at `metres` (σ or leaf); `seed` draws the noise.
+    pub fn apply(
+        self,
+        cloud: &PointCloud,
+        metres: f32,
+        seed: u64,
+    ) -> Result<PointCloud, EvalError> {
+        let result = match self {
+            Perturbation::Noise => perturb::gaussian_noise(cloud, metres, seed),
+            Perturbation::Downsampling => perturb::voxel_downsample(cloud, metres),
+        };
+        result.map_err(|e| EvalError::Data(e.to_string()))
+    }
+}
+
+/// The views of `clean` (the ones kept of `data`) perturbed at `mm` millimetres, with their
+/// features, and how many of them have no features: those are zero-filled, so that the set
+/// stays aligned with the clean one (such a view is then almost surely misrecognised, as the
+/// robot would misrecognise it). View `v` of category `c` is perturbed with a seed derived
+/// from `seed`, `c`, `v` and `mm`, so every level and method sees the same noise.
+pub fn perturbed_set(
+    data: &EvalData,
+    clean: &features::Computed,
+    kind: Perturbation,
+    mm: f64,
+    seed: u64,
+) -> Result<(FeatureSet, usize), EvalError> {
+    let metres = (mm / 1000.0) as f32;
+    let mut clouds: Vec<Vec<PointCloud>> = Vec::new();
+    for (c, kept) in clean.kept.iter().enumerate() {
+        let mut list = Vec::new();
+        for &v in kept {
+            let cloud = data
+                .clouds
+                .get(c)
+                .and_then(|views| views.get(v))
+                .ok_or_else(|| EvalError::Data(format!("view {v} of category {c} is missing")))?;
+            let view_seed = seed ^ ((c as u64) << 40) ^ ((v as u64) << 20) ^ mm.to_bits();
+            list.push(kind.apply(cloud, metres, view_seed)?);
+        }
+        clouds.push(list);
+    }
+    let computed = features::compute(
+        &data.categories,
+        &clouds,
+        &data.representations,
+        OnFailure::Zero,
+        &NoProgress,
+    )?;
+    Ok((computed.set, computed.failures))
+}
 
 /// One point of a curve.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
