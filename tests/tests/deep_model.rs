@@ -6,6 +6,7 @@
 use image::RgbImage;
 use lense::agent;
 use lense::deep::{DeepError, DeepRepresentation, EmbeddingCache, Model, ModelConfig, Pooling};
+use lense::eval::{features, method::Method};
 use lense::representation::{Context, MemberSpec, split_outside_parentheses};
 use lense_core::geometry::views::{ViewOrder, ViewParams};
 use lense_core::{Cloud, Point};
@@ -391,6 +392,20 @@ fn deep_members_of_two_models_share_one_memory_file() {
             assert_eq!(agent.ask(&q).unwrap(), back.ask(&q).unwrap());
         }
     }
+
+    // In an evaluation: two networks in one ensemble, each representation computed once.
+    let methods = Method::parse_list(&format!(
+        "ensemble:deep(model={tiny},resolution=16)+deep(model={other},resolution=16):cosine,\
+         deep(model={tiny},resolution=16):euclidean"
+    ))
+    .unwrap();
+    let (methods, reps) = features::prepare(&methods, &[], &Context::default()).unwrap();
+    assert_eq!((methods.len(), reps.len()), (2, 2));
+    let embedded: Vec<Vec<f32>> = reps
+        .iter()
+        .map(|r| r.describe(&a, [0.0; 3]).unwrap())
+        .collect();
+    assert_ne!(embedded[0], embedded[1], "two models, two embeddings");
 
     // A memory made with `tiny` is refused with only `other`: the error names both.
     let err = agent::load(&file, &Context::with_models(vec![other.clone().into()]))
