@@ -38,18 +38,23 @@ impl MemoryArg {
         Ok(agent)
     }
 
-    /// `--model` given for an agent without a member that uses a model is an error (it
-    /// would be ignored).
+    /// `--model` or `--embedding-cache` given for an agent without a member that uses a
+    /// model is an error (it would be ignored).
     fn check_model(&self, agent: &ViewAgent) -> anyhow::Result<()> {
         let uses_model = agent.members().0.iter().any(|l| {
             let params = l.representation.spec().kind().params;
             params.iter().any(|p| p.key == "model")
         });
-        if !self.model.is_empty() && !uses_model {
-            bail!(
-                "{}: --model given, but no member of the memory uses a model",
-                self.memory.display()
-            );
+        for (flag, given) in [
+            ("--model", !self.model.is_empty()),
+            ("--embedding-cache", self.embedding_cache.is_some()),
+        ] {
+            if given && !uses_model {
+                bail!(
+                    "{}: {flag} given, but no member of the memory uses a model",
+                    self.memory.display()
+                );
+            }
         }
         Ok(())
     }
