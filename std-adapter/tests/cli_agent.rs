@@ -133,6 +133,11 @@ fn help_lists_the_agent_commands() {
             "`{command}` missing from --help: {text}"
         );
     }
+    let (ok, text) = lense(&["teach", "--help"]);
+    assert!(
+        ok && text.contains("good(bins=9): GOOD") && text.contains("deep(model=…,resolution=100"),
+        "the registry's catalogue: {text}"
+    );
     let (ok, text) = lense(&["memory", "--help"]);
     assert!(ok && text.contains("show"), "{text}");
     let (ok, text) = lense(&["memory", "show", "--help"]);

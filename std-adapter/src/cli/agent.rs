@@ -63,6 +63,17 @@ impl MemoryArg {
 /// The members of a memory `teach` creates when none is given.
 const DEFAULT_REPRESENTATIONS: &str = "good+esf+vfh+grsd";
 
+/// `--representations`' long help: the syntax, then every representation with its defaults.
+fn representations_help() -> String {
+    format!(
+        "Members of a new memory, `+`-separated, each \
+         `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep` \
+         [default: {DEFAULT_REPRESENTATIONS}]. Refused for an existing memory. \
+         Representations and their defaults:\n{}",
+        lense::representation::catalogue()
+    )
+}
+
 /// `lense teach`: store views as instances of a category.
 #[derive(Debug, clap::Args)]
 pub struct TeachArgs {
@@ -74,7 +85,7 @@ pub struct TeachArgs {
     /// Members of a new memory, `+`-separated, each
     /// `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep`
     /// [default: good+esf+vfh+grsd]. Refused for an existing memory.
-    #[arg(long)]
+    #[arg(long, long_help = representations_help())]
     representations: Option<String>,
     /// Distance function of a new memory's members that do not name one [default: motyka].
     #[arg(long)]

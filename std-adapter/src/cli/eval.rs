@@ -24,6 +24,18 @@ use lense::{
 use lense_core::learning::distance::Distance;
 use std::path::PathBuf;
 
+/// `--method`'s long help: the syntax, then every representation with its defaults.
+fn method_help() -> String {
+    format!(
+        "A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, `good(bins=15)`, ... \
+         (repeat, or separate with commas). Members are \
+         `representation[(key=value,...)][:distance[:k]]`; a value list `a|b` is a grid, one \
+         method per value (`good(bins=5|9|15)`, `ensemble:esf+good(bins=5|9)`). \
+         Representations and their defaults:\n{}",
+        lense::representation::catalogue()
+    )
+}
+
 /// Arguments of `lense eval`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -48,9 +60,8 @@ pub(super) struct DataArgs {
     /// A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, `good(bins=15)`, ...
     /// (repeat, or separate with commas). Members are
     /// `representation[(key=value,...)][:distance[:k]]`; a value list `a|b` is a grid, one
-    /// method per value (`good(bins=5|9|15)`). Representations: good(bins), esf(seed),
-    /// vfh(radius), grsd(radius,grsd_radius), deep(model,resolution,pooling,order).
-    #[arg(long = "method", required = true)]
+    /// method per value (`good(bins=5|9|15)`).
+    #[arg(long = "method", required = true, long_help = method_help())]
     methods: Vec<String>,
     /// Use only the first N views of each category (dataset order).
     #[arg(long)]

@@ -56,6 +56,30 @@ pub fn kind_names() -> String {
     names.join(", ")
 }
 
+/// Every kind with its parameters and their defaults, one per line (for `--help`):
+/// `good(bins=9): GOOD, ...`.
+pub fn catalogue() -> String {
+    let mut lines = Vec::new();
+    for kind in KINDS {
+        let params: Vec<String> = kind
+            .params
+            .iter()
+            .filter(|p| !matches!(p.default, DefaultValue::Derived))
+            .map(|p| match p.default {
+                DefaultValue::Value(v) => format!("{}={v}", p.key),
+                _ => format!("{}=…", p.key),
+            })
+            .collect();
+        let spec = if params.is_empty() {
+            kind.name.to_string()
+        } else {
+            format!("{}({})", kind.name, params.join(","))
+        };
+        lines.push(format!("  {spec}: {}", kind.about));
+    }
+    lines.join("\n")
+}
+
 /// A kind of representation: its name, typed parameters and how to build it.
 pub struct Kind {
     /// Lower-case name, as written in a member.
