@@ -1,7 +1,8 @@
-//! `lense describe FILE --descriptor good|esf|vfh|grsd`: one global descriptor of one view
-//! (paper §3.1, `../shared/spec/descriptors.md`), printed as one line of space-separated numbers, each
-//! the shortest decimal that reads back as the same f32 (the reference harness's lines are
-//! the same numbers after their `NAME` field).
+//! `lense describe FILE --descriptor good|esf|vfh|grsd[(key=value,...)]`: one global
+//! descriptor of one view (paper §3.1, `../shared/spec/descriptors.md`), as the registry
+//! ([`lense::representation::describe_raw`]) computes it, printed as one line of
+//! space-separated numbers, each the shortest decimal that reads back as the same f32 (the
+//! reference harness's lines are the same numbers after their `NAME` field).
 //!
 //! VFH and GRSD need normals: estimated with PCL `NormalEstimation` semantics at
 //! `--normal-radius` (viewpoint: `--viewpoint`, else the file's sensor origin), or read
@@ -15,30 +16,33 @@ use anyhow::{Context, bail};
 use clap::{Args as ClapArgs, ValueEnum};
 
 use lense::io::{self, PointCloud};
+use lense::representation::{self as registry, Normals, Spec};
 use lense::surface;
-use lense_core::descriptor::{esf, good, grsd, vfh};
-use lense_core::geometry::normals::{Normal, NormalParams};
+use lense_core::descriptor::{grsd, normalize_l1};
+use lense_core::geometry::normals::Normal;
 
 /// Print one global descriptor of a point cloud.
 #[derive(Debug, ClapArgs)]
 pub struct Args {
     /// The view (.pcd or .ply).
     file: PathBuf,
-    /// Which descriptor.
-    #[arg(long, value_enum)]
-    descriptor: Descriptor,
-    /// GOOD: bins per side of each projection (3·n² values).
-    #[arg(long = "bins", alias = "good-bins", default_value_t = good::GoodParams::default().bins)]
-    good_bins: usize,
-    /// ESF: seed of the glibc-compatible `rand()` (1704067200 = the reference's frozen clock).
-    #[arg(long = "seed", alias = "esf-seed", default_value_t = esf::REFERENCE_SEED)]
-    esf_seed: u32,
-    /// VFH/GRSD: normal-estimation radius, metres.
-    #[arg(long, default_value_t = 0.03)]
-    normal_radius: f64,
-    /// GRSD: voxel size and RSD radius, metres.
-    #[arg(long, default_value_t = 0.05)]
-    grsd_radius: f64,
+    /// Which descriptor, with parameters if wanted: good, esf, vfh, grsd, `good(bins=5)`,
+    /// `vfh(radius=0.02)`, `grsd(radius=0.03,grsd_radius=0.05)`.
+    #[arg(long, value_parser = parse_spec)]
+    descriptor: Spec,
+    /// GOOD: bins per side of each projection (3·n² values) [default: 9].
+    #[arg(long = "bins", alias = "good-bins")]
+    good_bins: Option<usize>,
+    /// ESF: seed of the glibc-compatible `rand()` [default: 1704067200, the reference's
+    /// frozen clock].
+    #[arg(long = "seed", alias = "esf-seed")]
+    esf_seed: Option<u32>,
+    /// VFH/GRSD: normal-estimation radius, metres [default: 0.03].
+    #[arg(long)]
+    normal_radius: Option<f64>,
+    /// GRSD: voxel size and RSD radius, metres [default: 0.05].
+    #[arg(long)]
+    grsd_radius: Option<f64>,
     /// GRSD: which neighbour's normal is each cell's RSD reference.
     #[arg(long, value_enum, default_value_t = GrsdOrder::NearestFirst)]
     grsd_order: GrsdOrder,
@@ -53,17 +57,9 @@ pub struct Args {
     normalize: bool,
 }
 
-/// The `--descriptor` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Descriptor {
-    /// GOOD (Kasaei et al. 2016), 3·n² values.
-    Good,
-    /// ESF (Wohlkinger & Vincze 2011), 640 values.
-    Esf,
-    /// VFH (Rusu et al. 2010), 308 values.
-    Vfh,
-    /// GRSD (Marton et al.), 21 transition counts.
-    Grsd,
+fn parse_spec(text: &str) -> Result<Spec, String> {
+    text.parse()
+        .map_err(|e: registry::RepresentationError| e.to_string())
 }
 
 /// The `--grsd-order` values ([`grsd::NeighbourOrder`]).
@@ -92,58 +88,47 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The descriptor's label and values for `args`.
-fn compute(args: &Args) -> anyhow::Result<(&'static str, Vec<f32>)> {
-    let pc = io::read_cloud(&args.file)?;
-    let cloud = pc
-        .cloud()
-        .with_context(|| format!("{}: no points", args.file.display()))?;
-    let ctx = || format!("{}: {:?}", args.file.display(), args.descriptor);
-    let (name, mut values) = match args.descriptor {
-        Descriptor::Good => {
-            let params = good::GoodParams {
-                bins: args.good_bins,
-                ..good::GoodParams::default()
-            };
-            let mut out = vec![0.0; good::len(args.good_bins)];
-            good::describe(&cloud, &params, &mut out).with_context(ctx)?;
-            ("GOOD", out)
+/// `--descriptor` with the parameter flags given set where it does not say.
+fn spec(args: &Args) -> anyhow::Result<Spec> {
+    let flags = [
+        ("bins", args.good_bins.map(|v| v.to_string())),
+        ("seed", args.esf_seed.map(|v| v.to_string())),
+        ("radius", args.normal_radius.map(|v| v.to_string())),
+        ("grsd_radius", args.grsd_radius.map(|v| v.to_string())),
+    ];
+    let mut spec = args.descriptor.clone();
+    for (key, value) in flags {
+        if let Some(value) = value {
+            spec = spec.or_default(key, &value)?;
         }
-        Descriptor::Esf => {
-            let mut scratch = vec![0u32; esf::FAST_SCRATCH_LEN];
-            let mut out = [0.0; esf::LEN];
-            esf::describe(&cloud, args.esf_seed, &mut scratch, &mut out).with_context(ctx)?;
-            ("ESF", out.to_vec())
-        }
-        Descriptor::Vfh => {
-            let normals = normals_for(args, &pc)?;
-            let params = vfh::VfhParams {
-                viewpoint: viewpoint(args, &pc),
-            };
-            (
-                "VFH",
-                surface::vfh(&cloud, &normals, &params)
-                    .with_context(ctx)?
-                    .to_vec(),
-            )
-        }
-        Descriptor::Grsd => {
-            let normals = normals_for(args, &pc)?;
-            let params = grsd::GrsdParams {
-                radius_m: args.grsd_radius,
-            };
-            (
-                "GRSD",
-                surface::grsd_ordered(&cloud, &normals, &params, args.grsd_order.into())
-                    .with_context(ctx)?
-                    .to_vec(),
-            )
-        }
-    };
-    if args.normalize {
-        lense_core::descriptor::normalize_l1(&mut values).with_context(ctx)?;
     }
-    Ok((name, values))
+    Ok(spec)
+}
+
+/// The descriptor's label (its name in capitals) and values for `args`.
+fn compute(args: &Args) -> anyhow::Result<(String, Vec<f32>)> {
+    let pc = io::read_cloud(&args.file)?;
+    let spec = spec(args)?;
+    let ctx = || format!("{}: {spec}", args.file.display());
+    let file_normals;
+    let normals = if args.normals_from_file {
+        file_normals = normals_from_file(args, &pc)?;
+        Normals::Given(&file_normals)
+    } else {
+        Normals::Estimated
+    };
+    let mut values = registry::describe_raw(
+        &spec,
+        &pc.points,
+        viewpoint(args, &pc),
+        normals,
+        args.grsd_order.into(),
+    )
+    .with_context(ctx)?;
+    if args.normalize {
+        normalize_l1(&mut values).with_context(ctx)?;
+    }
+    Ok((spec.name().to_uppercase(), values))
 }
 
 fn viewpoint(args: &Args, pc: &PointCloud) -> [f32; 3] {
@@ -153,27 +138,15 @@ fn viewpoint(args: &Args, pc: &PointCloud) -> [f32; 3] {
     }
 }
 
-/// The normals VFH and GRSD use: from the file, or estimated.
-fn normals_for(args: &Args, pc: &PointCloud) -> anyhow::Result<Vec<Normal>> {
-    if args.normals_from_file {
-        return match surface::normals_from_file(pc) {
-            Some(n) => Ok(n),
-            None => bail!(
-                "{}: --normals-from-file, but the file has no normal_x/y/z",
-                args.file.display()
-            ),
-        };
+/// The normals stored in the file.
+fn normals_from_file(args: &Args, pc: &PointCloud) -> anyhow::Result<Vec<Normal>> {
+    match surface::normals_from_file(pc) {
+        Some(n) => Ok(n),
+        None => bail!(
+            "{}: --normals-from-file, but the file has no normal_x/y/z",
+            args.file.display()
+        ),
     }
-    let cloud = pc
-        .cloud()
-        .with_context(|| format!("{}: no points", args.file.display()))?;
-    let params = NormalParams {
-        radius_m: args.normal_radius,
-        viewpoint: viewpoint(args, pc),
-    };
-    let (normals, _) = surface::estimate_normals(&cloud, &params)
-        .with_context(|| format!("{}: normal estimation", args.file.display()))?;
-    Ok(normals)
 }
 
 #[cfg(test)]
@@ -231,7 +204,7 @@ mod tests {
         // sheet at (2, 0.1, 1.1): normals +z, n·dv = 0.1/√4.62 = 0.0465 → bin 66.
         let peak = |args: &[&str]| {
             let (name, v) = compute(&parse(args)).unwrap();
-            assert_eq!((name, v.len()), ("VFH", 308));
+            assert_eq!((name.as_str(), v.len()), ("VFH", 308));
             let block = &v[180..];
             assert!(block.iter().sum::<f32>() > 99.9);
             block.iter().position(|&b| b > 99.9).unwrap()
@@ -283,7 +256,7 @@ mod tests {
         let file = sheet(dir.path(), false);
         let f = file.to_str().unwrap();
         let (name, v) = compute(&parse(&[f, "--descriptor", "good", "--bins", "5"])).unwrap();
-        assert_eq!((name, v.len()), ("GOOD", 75));
+        assert_eq!((name.as_str(), v.len()), ("GOOD", 75));
         for block in v.chunks_exact(25) {
             assert!((block.iter().sum::<f32>() - 1.0).abs() < 1e-5);
         }
@@ -295,10 +268,26 @@ mod tests {
             243
         );
         let (name, a) = compute(&parse(&[f, "--descriptor", "esf"])).unwrap();
-        assert_eq!((name, a.len()), ("ESF", 640));
+        assert_eq!((name.as_str(), a.len()), ("ESF", 640));
         assert!((a.iter().sum::<f32>() - 1.0).abs() < 1e-5);
         let (_, b) = compute(&parse(&[f, "--descriptor", "esf", "--seed", "7"])).unwrap();
         assert_ne!(a, b);
+        // Parameters in the registry's syntax, the same as the flags; the spec wins.
+        let (_, c) = compute(&parse(&[f, "--descriptor", "esf(seed=7)"])).unwrap();
+        assert_eq!(b, c);
+        let five = compute(&parse(&[f, "--descriptor", "good", "--bins", "5"])).unwrap();
+        let spec = compute(&parse(&[f, "--descriptor", "good(bins=5)", "--bins", "7"])).unwrap();
+        assert_eq!(five, spec);
+        let err = Cli::try_parse_from(["describe", f, "--descriptor", "sift"])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains("good, esf, vfh, grsd"), "{err}");
+        let deep = compute(&parse(&[f, "--descriptor", "deep"])).unwrap_err();
+        assert!(
+            format!("{deep:#}").contains("not a handcrafted descriptor"),
+            "{deep:#}"
+        );
     }
 
     #[test]

@@ -1,11 +1,16 @@
 //! The four handcrafted global descriptors of the paper (§3.1) as registry kinds: GOOD,
 //! ESF, VFH and GRSD, each with its parameters (`../shared/spec/descriptors.md`).
-//! [`Handcrafted::describe`] is the one place the host computes them.
+//! `Handcrafted` is the one place the host computes them: as ensemble members (the core's
+//! representations, VFH and GRSD L1-normalised) and raw for `lense describe`
+//! ([`describe_raw`]).
 
-use super::{DefaultValue, Describe, Kind, Param, ParamType, RepresentationError};
+use std::borrow::Cow;
+
+use super::{DefaultValue, Describe, Kind, Param, ParamType, RepresentationError, Spec};
+use crate::surface;
 use lense_core::{
-    Error, Esf, EsfParams, Good, GoodParams, Grsd, GrsdParams, NormalParams, Point, Representation,
-    SurfaceScratch, Vfh,
+    Cloud, Error, Esf, EsfParams, Good, GoodParams, Grsd, GrsdParams, NormalParams, Point,
+    Representation, SurfaceScratch, Vfh,
     descriptor::{esf, good, grsd, vfh},
     geometry::{
         normals::Normal,
@@ -24,10 +29,7 @@ pub static GOOD: Kind = Kind {
         legacy: Some("9"),
         about: "bins per side of each projection",
     }],
-    build: |spec, _| {
-        let bins = spec.count("bins")? as usize;
-        Ok(Box::new(Handcrafted::Good { bins }))
-    },
+    build: |spec, _| Ok(Box::new(Handcrafted::of(spec)?)),
 };
 
 /// ESF (Wohlkinger & Vincze 2011): its triangle sampling seeded with `seed`.
@@ -44,10 +46,7 @@ pub static ESF: Kind = Kind {
         legacy: Some("1704067200"),
         about: "seed of the glibc-compatible rand() (the reference's frozen clock)",
     }],
-    build: |spec, _| {
-        let seed = u32::try_from(spec.count("seed")?).unwrap_or(esf::REFERENCE_SEED);
-        Ok(Box::new(Handcrafted::Esf { seed }))
-    },
+    build: |spec, _| Ok(Box::new(Handcrafted::of(spec)?)),
 };
 
 /// The normal-estimation radius of VFH and GRSD.
@@ -64,10 +63,7 @@ pub static VFH: Kind = Kind {
     name: "vfh",
     about: "VFH, 308 values, L1-normalised",
     params: &[NORMAL_RADIUS],
-    build: |spec, _| {
-        let normal_radius_m = spec.metres("radius")?;
-        Ok(Box::new(Handcrafted::Vfh { normal_radius_m }))
-    },
+    build: |spec, _| Ok(Box::new(Handcrafted::of(spec)?)),
 };
 
 /// GRSD (Marton et al.) over normals estimated at `radius`, voxel and RSD radius
@@ -85,12 +81,7 @@ pub static GRSD: Kind = Kind {
             about: "GRSD voxel size and RSD radius, metres",
         },
     ],
-    build: |spec, _| {
-        Ok(Box::new(Handcrafted::Grsd {
-            normal_radius_m: spec.metres("radius")?,
-            grsd_radius_m: spec.metres("grsd_radius")?,
-        }))
-    },
+    build: |spec, _| Ok(Box::new(Handcrafted::of(spec)?)),
 };
 
 /// A handcrafted descriptor with its parameters.
@@ -109,6 +100,95 @@ enum Handcrafted {
         normal_radius_m: f64,
         grsd_radius_m: f64,
     },
+}
+
+/// Where `lense describe` takes VFH's and GRSD's normals from.
+#[derive(Debug, Clone, Copy)]
+pub enum Normals<'a> {
+    /// Estimated at the representation's radius, with the sensor at the viewpoint.
+    Estimated,
+    /// Given (e.g. read from the file), one per point.
+    Given(&'a [Normal]),
+}
+
+/// The raw values of the handcrafted descriptor `spec` of `points` (sensor at `viewpoint`),
+/// as the reference outputs give them: VFH and GRSD not normalised, over `normals`, GRSD's
+/// RSD reference neighbour in `order` (`../shared/spec/descriptors.md` §4.3). For `lense
+/// describe`; GOOD and ESF are the same values a member computes.
+pub fn describe_raw(
+    spec: &Spec,
+    points: &[Point],
+    viewpoint: [f32; 3],
+    normals: Normals<'_>,
+    order: grsd::NeighbourOrder,
+) -> Result<Vec<f32>, RepresentationError> {
+    let h = Handcrafted::of(spec)?;
+    let mut out = vec![0.0; h.dim()];
+    let cloud = Cloud::new(points)?;
+    let normals_at = |radius_m| -> Result<Cow<'_, [Normal]>, Error> {
+        match normals {
+            Normals::Given(n) => Ok(Cow::Borrowed(n)),
+            Normals::Estimated => {
+                let params = NormalParams {
+                    radius_m,
+                    viewpoint,
+                };
+                Ok(Cow::Owned(surface::estimate_normals(&cloud, &params)?.0))
+            }
+        }
+    };
+    match h {
+        Handcrafted::Good { .. } | Handcrafted::Esf { .. } => {
+            h.describe(points, viewpoint, &mut out)?
+        }
+        Handcrafted::Vfh { normal_radius_m } => {
+            let normals = normals_at(normal_radius_m)?;
+            let params = vfh::VfhParams { viewpoint };
+            out.copy_from_slice(&surface::vfh(&cloud, &normals, &params)?);
+        }
+        Handcrafted::Grsd {
+            normal_radius_m,
+            grsd_radius_m,
+        } => {
+            let normals = normals_at(normal_radius_m)?;
+            let params = GrsdParams {
+                radius_m: grsd_radius_m,
+            };
+            out.copy_from_slice(&surface::grsd_ordered(&cloud, &normals, &params, order)?);
+        }
+    }
+    Ok(out)
+}
+
+impl Handcrafted {
+    /// The descriptor `spec` names (an error for a kind that is not handcrafted).
+    fn of(spec: &Spec) -> Result<Handcrafted, RepresentationError> {
+        let kind = spec.kind();
+        if std::ptr::eq(kind, &GOOD) {
+            Ok(Handcrafted::Good {
+                bins: spec.count("bins")? as usize,
+            })
+        } else if std::ptr::eq(kind, &ESF) {
+            let seed = spec.count("seed")?;
+            Ok(Handcrafted::Esf {
+                seed: u32::try_from(seed).unwrap_or(esf::REFERENCE_SEED),
+            })
+        } else if std::ptr::eq(kind, &VFH) {
+            Ok(Handcrafted::Vfh {
+                normal_radius_m: spec.metres("radius")?,
+            })
+        } else if std::ptr::eq(kind, &GRSD) {
+            Ok(Handcrafted::Grsd {
+                normal_radius_m: spec.metres("radius")?,
+                grsd_radius_m: spec.metres("grsd_radius")?,
+            })
+        } else {
+            Err(RepresentationError::Syntax {
+                text: spec.to_string(),
+                reason: "not a handcrafted descriptor".into(),
+            })
+        }
+    }
 }
 
 impl Describe for Handcrafted {

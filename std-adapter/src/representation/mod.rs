@@ -20,6 +20,7 @@ mod member;
 #[cfg(test)]
 mod toy;
 
+pub use handcrafted::{Normals, describe_raw};
 pub use member::{DEFAULT_DISTANCE, DEFAULT_K, MemberSpec, split_outside_parentheses};
 
 use crate::{deep::DeepError, io::PointCloud};
