@@ -23,7 +23,7 @@ pub enum MemoryFileError {
         /// The cause.
         cause: std::io::Error,
     },
-    /// The bytes are not a valid agent state (bad magic, version, truncation, checksum...).
+    /// The bytes are not a valid memory file (bad magic, version, truncation, checksum...).
     #[error("{path}: not a valid lense memory file: {cause}")]
     Invalid {
         /// The file.
@@ -62,7 +62,7 @@ pub fn read(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
     })
 }
 
-/// Reads `path` and verifies it is a complete, uncorrupted agent state.
+/// Reads `path` and verifies it is a complete, uncorrupted memory file.
 pub fn read_verified(path: &Path) -> Result<Vec<u8>, MemoryFileError> {
     let bytes = read(path)?;
     SavedState::parse(&bytes).map_err(|cause| MemoryFileError::Invalid {
@@ -105,7 +105,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryFileError> {
     result.map_err(io)
 }
 
-/// A readable table of a saved state: settings, then one row per category with its
+/// A readable table of a memory file: settings, then one row per category with its
 /// instance count in every member (representation).
 pub fn summary_table(state: &SavedState<'_>) -> String {
     use std::fmt::Write as _;

@@ -1,10 +1,10 @@
-//! `lense memory show FILE`: what a saved agent knows.
+//! `lense memory show FILE`: what the agent of a memory file knows.
 
 use clap::Subcommand;
 use lense::agent::memory_file;
 use std::path::PathBuf;
 
-/// Inspect saved agent memories.
+/// Inspect memory files.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(subcommand)]
@@ -13,7 +13,7 @@ pub struct Args {
 
 #[derive(Debug, Subcommand)]
 enum Action {
-    /// Print the categories of a saved agent with instance counts per representation.
+    /// Print the members and categories of a memory file with instance counts per member.
     Show {
         /// The memory file (written by `lense teach` or any lense agent).
         file: PathBuf,

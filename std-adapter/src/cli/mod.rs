@@ -42,7 +42,7 @@ enum Command {
     Bench(bench::Args),
     /// Per-object recognition latency of each method against memory size (100 .. 10 000).
     BenchRecognition(bench_recognition::Args),
-    /// Inspect saved agent memories.
+    /// Inspect memory files (what an agent has learnt).
     #[command(subcommand_value_name = "ACTION")]
     Memory(memory::Args),
     /// Render the synthetic RGB-D dataset (procedural objects or meshes) into PCD views.
