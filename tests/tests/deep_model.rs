@@ -406,6 +406,18 @@ fn deep_members_of_two_models_share_one_memory_file() {
         .map(|r| r.describe(&a, [0.0; 3]).unwrap())
         .collect();
     assert_ne!(embedded[0], embedded[1], "two models, two embeddings");
+    // `deep` with the context's model is `deep(model=...)` of that model: one representation.
+    let same = Method::parse_list(&format!(
+        "deep(model={tiny},resolution=16),deep(resolution=16):cosine"
+    ))
+    .unwrap();
+    let context = Context::with_models(vec![tiny.clone().into()]);
+    let (same, reps) = features::prepare(&same, &[], &context).unwrap();
+    assert_eq!(reps.len(), 1);
+    assert_eq!(
+        same[1].members[0].representation,
+        same[0].members[0].representation
+    );
 
     // A memory made with `tiny` is refused with only `other`: the error names both.
     let err = agent::load(&file, &Context::with_models(vec![other.clone().into()]))

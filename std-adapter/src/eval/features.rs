@@ -13,7 +13,9 @@ use crate::{
 /// `methods` with every member's representation resolved in the registry — parameters in
 /// `defaults` (`("pooling", "max")`, say) set where a member's kind has them and does not
 /// give them — and written canonically, and the distinct representations they use, each
-/// built once in `context` (in order of first use).
+/// built once in `context` (in order of first use). Two specifications that build the same
+/// representation (`deep` and `deep(model=M)` when `M` is the context's model) are one, named
+/// as first written.
 pub fn prepare(
     methods: &[Method],
     defaults: &[(&str, String)],
@@ -33,11 +35,32 @@ pub fn prepare(
                 spec = spec.or_default(key, value).map_err(bad)?;
             }
             let name = spec.to_string();
-            if !representations.iter().any(|r| r.spec().to_string() == name) {
-                representations.push(spec.build(context).map_err(bad)?);
-            }
+            let index = match representations
+                .iter()
+                .position(|r| r.spec().to_string() == name)
+            {
+                Some(i) => i,
+                None => {
+                    // `deep` and `deep(model=M)` with `--model M` are one representation.
+                    let built = spec.build(context).map_err(bad)?;
+                    let full = built.resolved().full();
+                    match representations
+                        .iter()
+                        .position(|r| r.resolved().full() == full)
+                    {
+                        Some(i) => i,
+                        None => {
+                            representations.push(built);
+                            representations.len() - 1
+                        }
+                    }
+                }
+            };
+            let representation = representations
+                .get(index)
+                .map_or(name, |r| r.spec().to_string());
             members.push(MemberSpec {
-                representation: name,
+                representation,
                 ..member.clone()
             });
         }
