@@ -161,10 +161,15 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
         .collect();
         if !ignored.is_empty() {
             bail!(
-                "{}: the memory exists and keeps its members; {} only shape a new memory \
-                 (see them with `lense memory show`)",
+                "{}: the memory exists and keeps its members (see them with `lense memory \
+                 show`); {} {} only to a new memory",
                 path.display(),
-                ignored.join(", ")
+                ignored.join(", "),
+                if ignored.len() == 1 {
+                    "applies"
+                } else {
+                    "apply"
+                }
             );
         }
         args.memory.load()?
