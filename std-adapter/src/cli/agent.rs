@@ -38,18 +38,23 @@ impl MemoryArg {
         Ok(agent)
     }
 
-    /// `--model` given for an agent without a member that uses a model is an error (it
-    /// would be ignored).
+    /// `--model` or `--embedding-cache` given for an agent without a member that uses a
+    /// model is an error (it would be ignored).
     fn check_model(&self, agent: &ViewAgent) -> anyhow::Result<()> {
         let uses_model = agent.members().0.iter().any(|l| {
             let params = l.representation.spec().kind().params;
             params.iter().any(|p| p.key == "model")
         });
-        if !self.model.is_empty() && !uses_model {
-            bail!(
-                "{}: --model given, but no member of the memory uses a model",
-                self.memory.display()
-            );
+        for (flag, given) in [
+            ("--model", !self.model.is_empty()),
+            ("--embedding-cache", self.embedding_cache.is_some()),
+        ] {
+            if given && !uses_model {
+                bail!(
+                    "{}: {flag} given, but no member of the memory uses a model",
+                    self.memory.display()
+                );
+            }
         }
         Ok(())
     }
@@ -57,6 +62,17 @@ impl MemoryArg {
 
 /// The members of a memory `teach` creates when none is given.
 const DEFAULT_REPRESENTATIONS: &str = "good+esf+vfh+grsd";
+
+/// `--representations`' long help: the syntax, then every representation with its defaults.
+fn representations_help() -> String {
+    format!(
+        "Members of a new memory, `+`-separated, each \
+         `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep` \
+         [default: {DEFAULT_REPRESENTATIONS}]. Refused for an existing memory. \
+         Representations and their defaults:\n{}",
+        lense::representation::catalogue()
+    )
+}
 
 /// `lense teach`: store views as instances of a category.
 #[derive(Debug, clap::Args)]
@@ -69,7 +85,7 @@ pub struct TeachArgs {
     /// Members of a new memory, `+`-separated, each
     /// `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep`
     /// [default: good+esf+vfh+grsd]. Refused for an existing memory.
-    #[arg(long)]
+    #[arg(long, long_help = representations_help())]
     representations: Option<String>,
     /// Distance function of a new memory's members that do not name one [default: motyka].
     #[arg(long)]
@@ -145,10 +161,15 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
         .collect();
         if !ignored.is_empty() {
             bail!(
-                "{}: the memory exists and keeps its members; {} only shape a new memory \
-                 (see them with `lense memory show`)",
+                "{}: the memory exists and keeps its members (see them with `lense memory \
+                 show`); {} {} only to a new memory",
                 path.display(),
-                ignored.join(", ")
+                ignored.join(", "),
+                if ignored.len() == 1 {
+                    "applies"
+                } else {
+                    "apply"
+                }
             );
         }
         args.memory.load()?

@@ -20,6 +20,7 @@ mod member;
 #[cfg(test)]
 mod toy;
 
+pub use handcrafted::{Normals, describe_raw};
 pub use member::{DEFAULT_DISTANCE, DEFAULT_K, MemberSpec, split_outside_parentheses};
 
 use crate::{deep::DeepError, io::PointCloud};
@@ -54,6 +55,30 @@ pub fn kind(name: &str) -> Option<&'static Kind> {
 pub fn kind_names() -> String {
     let names: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
     names.join(", ")
+}
+
+/// Every kind with its parameters and their defaults, one per line (for `--help`):
+/// `good(bins=9): GOOD, ...`.
+pub fn catalogue() -> String {
+    let mut lines = Vec::new();
+    for kind in KINDS {
+        let params: Vec<String> = kind
+            .params
+            .iter()
+            .filter(|p| !matches!(p.default, DefaultValue::Derived))
+            .map(|p| match p.default {
+                DefaultValue::Value(v) => format!("{}={v}", p.key),
+                _ => format!("{}=…", p.key),
+            })
+            .collect();
+        let spec = if params.is_empty() {
+            kind.name.to_string()
+        } else {
+            format!("{}({})", kind.name, params.join(","))
+        };
+        lines.push(format!("  {spec}: {}", kind.about));
+    }
+    lines.join("\n")
 }
 
 /// A kind of representation: its name, typed parameters and how to build it.
