@@ -1,23 +1,34 @@
 //! What a view must be to be described, and the bound on what describing it costs.
 //!
 //! * **Cost.** The descriptors' time grows with density: normals (VFH, GRSD) search a 3 cm
-//!   ball around every point, so a dense 10⁶-point cloud takes minutes. A view of more than
-//!   [`DEFAULT_MAX_POINTS`] points is therefore voxel-downsampled, as a robot pipeline would
-//!   do, with the smallest grid (from [`MIN_LEAF_M`], doubling) that leaves at most that many
-//!   points, and the caller reports it ([`Downsampled`]'s `Display`). Below the bound a view
-//!   is described as it is, so the time is bounded by the bound's: `RELIABILITY.md` has the
-//!   figures on 10⁶ and 10⁷ points. The voxel grid is PCL's `VoxelGrid`
-//!   ([`crate::perturb::voxel_downsample`]).
+//!   ball around every point, so a dense 10⁶-point cloud takes minutes, and even 50 000
+//!   points inside one ball take a minute. A view is therefore voxel-downsampled, as a robot
+//!   pipeline would do, when it has more than [`DEFAULT_MAX_POINTS`] points or more than
+//!   [`MAX_PER_CELL`] points in some 3 cm cube ([`CELL_M`], the normal radius), with the
+//!   smallest grid (from [`MIN_LEAF_M`], doubling) after which both hold; the caller
+//!   reports it ([`Downsampled`]'s `Display`). Both bounds are twice the densest real views
+//!   lense has seen (the shared fixtures: 13 704 points, 486 per 3 cm cube; restaurant
+//!   views: at most 5 071 and 201), so real views are described as they are. Within the
+//!   bounds each point has at most 27 × [`MAX_PER_CELL`] neighbours, so the time is bounded:
+//!   `RELIABILITY.md` has the figures on 10⁶ and 10⁷ points. The voxel grid is PCL's
+//!   `VoxelGrid` ([`crate::perturb::voxel_downsample`]).
 //! * **Diagnosis.** When a view cannot be described, [`diagnose`] says how many points it
 //!   has, how many were dropped as NaN, how large it is, and what looks wrong (too few
 //!   points, a size that suggests millimetres or another unit instead of metres).
 
 use crate::io::PointCloud;
 use crate::perturb::{PerturbError, voxel_downsample};
+use std::collections::HashMap;
 use std::fmt;
 
 /// Views with more points than this are downsampled before they are described.
-pub const DEFAULT_MAX_POINTS: usize = 50_000;
+pub const DEFAULT_MAX_POINTS: usize = 30_000;
+
+/// Side of the cubes in which density is bounded, metres: the default normal radius.
+pub const CELL_M: f32 = 0.03;
+
+/// Views with more points than this in one [`CELL_M`] cube are downsampled.
+pub const MAX_PER_CELL: usize = 1_000;
 
 /// The first voxel leaf tried, in metres (1 mm; then 2, 4, 8 ... mm).
 pub const MIN_LEAF_M: f32 = 0.001;
@@ -27,11 +38,13 @@ pub const MIN_LEAF_M: f32 = 0.001;
 pub struct Downsampled {
     /// Points before.
     pub before: usize,
+    /// Points in the densest [`CELL_M`] cube before.
+    pub densest: usize,
     /// Points after.
     pub after: usize,
     /// The voxel leaf used, metres.
     pub leaf_m: f32,
-    /// The bound that triggered it.
+    /// The bound on points.
     pub max_points: usize,
 }
 
@@ -39,9 +52,11 @@ impl fmt::Display for Downsampled {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} points, above the {}-point bound on a view's description cost: \
-             voxel-downsampled with a {} mm grid to {} points",
+            "{} points, {} in the densest 3 cm cube: above the bound on a view's description \
+             cost ({} points, {MAX_PER_CELL} per 3 cm cube), so voxel-downsampled with a {} mm \
+             grid to {} points",
             self.before,
+            self.densest,
             self.max_points,
             self.leaf_m * 1000.0,
             self.after
@@ -49,15 +64,33 @@ impl fmt::Display for Downsampled {
     }
 }
 
-/// `cloud` itself when it has at most `max_points` points; otherwise its voxel
-/// downsampling with the smallest leaf `MIN_LEAF_M · 2ᵏ` that leaves at most `max_points`,
-/// and what was done. `max_points == 0` means no bound.
+/// Points in the densest cube of side [`CELL_M`] (cells ⌊coord / CELL_M⌋).
+pub fn densest_cell(cloud: &PointCloud) -> usize {
+    let mut counts: HashMap<[i64; 3], usize> = HashMap::new();
+    let mut densest = 0;
+    for p in &cloud.points {
+        let cell = p.position().map(|v| (v / CELL_M).floor() as i64);
+        let c = counts.entry(cell).or_insert(0);
+        *c += 1;
+        densest = densest.max(*c);
+    }
+    densest
+}
+
+/// `cloud` itself when it has at most `max_points` points and at most [`MAX_PER_CELL`] in
+/// every [`CELL_M`] cube; otherwise its voxel downsampling with the smallest leaf
+/// `MIN_LEAF_M · 2ᵏ` after which both hold, and what was done. `max_points == 0` means no
+/// bound at all.
 pub fn bound_density(
     cloud: PointCloud,
     max_points: usize,
 ) -> Result<(PointCloud, Option<Downsampled>), PerturbError> {
     let before = cloud.points.len();
-    if max_points == 0 || before <= max_points {
+    if max_points == 0 {
+        return Ok((cloud, None));
+    }
+    let densest = densest_cell(&cloud);
+    if before <= max_points && densest <= MAX_PER_CELL {
         return Ok((cloud, None));
     }
     // A surface of extent E sampled at leaf L keeps about (E / L)² points: start near the
@@ -77,12 +110,14 @@ pub fn bound_density(
         };
         if let Some(reduced) = reduced
             && reduced.points.len() <= max_points
+            && densest_cell(&reduced) <= MAX_PER_CELL
         {
             let after = reduced.points.len();
             return Ok((
                 reduced,
                 Some(Downsampled {
                     before,
+                    densest,
                     after,
                     leaf_m: leaf,
                     max_points,
@@ -183,6 +218,18 @@ mod tests {
     }
 
     #[test]
+    fn views_dense_in_one_cube_are_downsampled_below_the_count_bound() {
+        // 4 900 points 0.2 mm apart: few points, but all in one 3 cm cube.
+        let dense = grid(4900, 0.0002);
+        assert_eq!(densest_cell(&dense), 4900);
+        let (out, report) = bound_density(dense, DEFAULT_MAX_POINTS).unwrap();
+        let report = report.unwrap();
+        assert!(densest_cell(&out) <= MAX_PER_CELL);
+        assert_eq!((report.before, report.densest), (4900, 4900));
+        assert_eq!(report.leaf_m, MIN_LEAF_M, "14 × 14 cells of 1 mm");
+    }
+
+    #[test]
     fn dense_views_are_downsampled_to_the_bound_and_reported() {
         // 40 000 points 0.1 mm apart: a 2 cm square far denser than any sensor.
         let (out, report) = bound_density(grid(40_000, 0.0001), 1000).unwrap();
@@ -194,7 +241,8 @@ mod tests {
         assert!(half.points.len() > 1000, "{}", half.points.len());
         let text = report.to_string();
         assert!(
-            text.contains("40000 points") && text.contains("1000-point bound"),
+            text.contains("40000 points, 40000 in the densest 3 cm cube")
+                && text.contains("(1000 points, 1000 per 3 cm cube)"),
             "{text}"
         );
     }
