@@ -434,3 +434,37 @@ fn concurrent_teaches_keep_every_acknowledged_label() {
     assert_eq!(labels_of(&memory), acknowledged);
     assert_eq!(strays(dir.path()), Vec::<String>::new());
 }
+
+/// A view far denser than any sensor gives is downsampled before description, and the
+/// command says so; `--max-points 0` describes it as it is.
+#[test]
+fn a_dense_view_is_downsampled_and_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    // 4 900 points 0.2 mm apart: all in one 3 cm cube.
+    let points: Vec<Point> = (0..4900)
+        .map(|i| Point::xyz((i % 70) as f32 * 2e-4, (i / 70) as f32 * 2e-4, 0.8))
+        .collect();
+    let path = dir.path().join("dense.pcd");
+    pcd::write(
+        &path,
+        &PointCloud::from_points(points),
+        pcd::Encoding::Binary,
+    )
+    .unwrap();
+    let (ok, text) = lense(&["describe", s(&path), "--descriptor", "good"]);
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("dense.pcd: 4900 points, 4900 in the densest 3 cm cube")
+            && text.contains("voxel-downsampled with a 1 mm grid to 196 points"),
+        "{text}"
+    );
+    let (ok, text) = lense(&[
+        "describe",
+        s(&path),
+        "--descriptor",
+        "good",
+        "--max-points",
+        "0",
+    ]);
+    assert!(ok && !text.contains("downsampled"), "{text}");
+}
