@@ -404,3 +404,38 @@ fn mixed_ensemble_esf_good_deep_end_to_end_on_restaurant_views() {
         );
     }
 }
+
+/// A label the agent would echo raw, or could confuse with its own answer, is refused before
+/// anything is read or written; the view a member cannot describe is named in the error.
+#[test]
+fn bad_labels_are_refused_and_the_failing_view_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let memory = d.join("agent.lense");
+    let m = memory.to_string_lossy().into_owned();
+    let can = half_cylinder(d, "can.pcd", 0.03, 0.12);
+    for label in ["unknown", "mug\nbowl", "red\u{1b}[31m", ""] {
+        let (ok, text) = lense(&["teach", "--memory", &m, "--label", label, &can]);
+        assert!(!ok, "label {label:?} was accepted: {text}");
+        assert!(!memory.exists(), "a refused label wrote the memory file");
+    }
+    // Three points in a line: GOOD and ESF cannot describe it.
+    let line = d.join("line.pcd");
+    let points = (0..3).map(|i| Point::xyz(i as f32 * 0.01, 0.0, 0.8)).collect();
+    pcd::write(&line, &PointCloud::from_points(points), pcd::Encoding::Ascii).unwrap();
+    let l = line.to_string_lossy().into_owned();
+    let (ok, text) = lense(&[
+        "teach",
+        "--memory",
+        &m,
+        "--label",
+        "can",
+        "--representations",
+        "good+esf",
+        &can,
+        &l,
+    ]);
+    assert!(!ok, "{text}");
+    assert!(text.contains("line.pcd") && text.contains("3 points"), "{text}");
+    assert!(!memory.exists(), "a failed teach wrote the memory file");
+}

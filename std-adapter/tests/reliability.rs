@@ -396,7 +396,6 @@ fn kill_9_during_teach_leaves_the_old_or_the_new_memory_and_no_temporary() {
 /// Concurrent `lense teach` processes on one memory: every one that exits 0 has its label in
 /// the file (before the lock, one of two was lost 20 times out of 20).
 #[test]
-#[ignore = "needs the memory lock held across teach's read–modify–write (cli/agent.rs)"]
 fn concurrent_teaches_keep_every_acknowledged_label() {
     const WRITERS: usize = 8;
     let dir = tempfile::tempdir().unwrap();

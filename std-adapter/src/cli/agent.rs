@@ -4,11 +4,17 @@
 use anyhow::{Context as _, bail};
 use lense::{
     agent::{self, ViewAgent},
-    io,
+    file_guard::{DEFAULT_LOCK_TIMEOUT, MemoryFileLock},
+    io::{self, PointCloud},
+    label_check::check_label,
     representation::{Context, MemberSpec, split_outside_parentheses},
+    view_limits,
 };
-use lense_core::{learning::agent::AgentConfig, learning::distance::Distance};
-use std::path::{Path, PathBuf};
+use lense_core::{AgentConfig, Distance, Member};
+use std::{
+    path::{Path, PathBuf},
+    time::Duration,
+};
 
 /// Arguments shared by the three commands.
 #[derive(Debug, clap::Args)]
@@ -24,9 +30,25 @@ pub struct MemoryArg {
     /// Cache CNN embeddings in this folder.
     #[arg(long)]
     embedding_cache: Option<PathBuf>,
+    /// Seconds to wait for another program that is changing the same memory file (a
+    /// `lense teach` or the service) before giving up with its name.
+    #[arg(long, default_value_t = DEFAULT_LOCK_TIMEOUT.as_secs_f64())]
+    lock_timeout: f64,
 }
 
 impl MemoryArg {
+    /// Holds the memory file for one read–modify–write: no other writer changes it until
+    /// the returned lock is dropped.
+    fn lock(&self) -> anyhow::Result<MemoryFileLock> {
+        let timeout = Duration::try_from_secs_f64(self.lock_timeout).map_err(|_| {
+            anyhow::anyhow!(
+                "--lock-timeout: {} is not a duration in seconds",
+                self.lock_timeout
+            )
+        })?;
+        Ok(MemoryFileLock::acquire(&self.memory, timeout)?)
+    }
+
     fn context(&self) -> Context {
         Context::new(self.model.clone(), self.embedding_cache.clone())
     }
@@ -120,8 +142,32 @@ pub struct CorrectArgs {
     view: PathBuf,
 }
 
-fn read_view(path: &Path) -> anyhow::Result<Vec<lense_core::Point>> {
-    Ok(io::read_cloud(path)?.points)
+/// Reads a view, bounding its density for the descriptors' time ([`view_limits`], reported).
+fn read_view(path: &Path) -> anyhow::Result<PointCloud> {
+    let (cloud, downsampled) =
+        view_limits::bound_density(io::read_cloud(path)?, view_limits::DEFAULT_MAX_POINTS)
+            .with_context(|| path.display().to_string())?;
+    if let Some(d) = downsampled {
+        eprintln!("lense: {}: {d}", path.display());
+    }
+    Ok(cloud)
+}
+
+/// The first of `views` (with its file) that a member cannot describe, and why, as a
+/// message naming the file and saying what looks wrong with the view.
+fn failing_view(agent: &mut ViewAgent, views: &[(&PathBuf, PointCloud)]) -> Option<String> {
+    for (path, cloud) in views {
+        for member in agent.members_mut().0.iter_mut() {
+            if let Err(e) = member.describe(&cloud.points) {
+                return Some(format!(
+                    "{}: {e} ({})",
+                    path.display(),
+                    view_limits::diagnose(cloud)
+                ));
+            }
+        }
+    }
+    None
 }
 
 /// The members `args` asks for a new memory.
@@ -149,7 +195,14 @@ fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
 
 /// Runs `lense teach`.
 pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
+    check_label(&args.label)?;
     let path = &args.memory.memory;
+    let views = args
+        .views
+        .iter()
+        .map(|v| Ok((v, read_view(v)?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let _lock = args.memory.lock()?;
     let mut agent = if path.exists() {
         let ignored: Vec<&str> = [
             ("--representations", args.representations.is_some()),
@@ -179,20 +232,21 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
         args.memory.check_model(&agent)?;
         agent
     };
-    let views = args
-        .views
-        .iter()
-        .map(|v| read_view(v))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let refs: Vec<&[_]> = views.iter().map(Vec::as_slice).collect();
-    agent
-        .teach(&args.label, &refs)
-        .with_context(|| format!("teaching `{}` from {} views", args.label, refs.len()))?;
+    let refs: Vec<&[_]> = views.iter().map(|(_, c)| c.points.as_slice()).collect();
+    if let Err(e) = agent.teach(&args.label, &refs) {
+        // Nothing was stored; name the view that failed.
+        let which = failing_view(&mut agent, &views);
+        return Err(anyhow::Error::new(e).context(match which {
+            Some(view) => format!("teaching `{}`: {view}", args.label),
+            None => format!("teaching `{}` from {} views", args.label, refs.len()),
+        }));
+    }
     agent::save(path, &agent)?;
     println!(
-        "taught `{}` with {} views; memory {}",
+        "taught `{}` with {} {}; memory {}",
         args.label,
         refs.len(),
+        if refs.len() == 1 { "view" } else { "views" },
         path.display()
     );
     Ok(())
@@ -203,10 +257,14 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     let mut agent = args.memory.load()?;
     let labels = agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
     for view in &args.views {
-        let points = read_view(view)?;
-        let r = agent
-            .ask(&points)
-            .with_context(|| format!("{}: recognising", view.display()))?;
+        let cloud = read_view(view)?;
+        let r = agent.ask(&cloud.points).with_context(|| {
+            format!(
+                "{}: recognising ({})",
+                view.display(),
+                view_limits::diagnose(&cloud)
+            )
+        })?;
         let name = r
             .verdict
             .label
@@ -237,10 +295,19 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
 
 /// Runs `lense correct`.
 pub fn correct(args: CorrectArgs) -> anyhow::Result<()> {
+    check_label(&args.label)?;
     let path = &args.memory.memory;
+    let cloud = read_view(&args.view)?;
+    let _lock = args.memory.lock()?;
     let mut agent = args.memory.load()?;
-    let points = read_view(&args.view)?;
-    agent.correct(&points, &args.label)?;
+    agent.correct(&cloud.points, &args.label).with_context(|| {
+        format!(
+            "{}: storing as `{}` ({})",
+            args.view.display(),
+            args.label,
+            view_limits::diagnose(&cloud)
+        )
+    })?;
     agent::save(path, &agent)?;
     println!("stored {} as `{}`", args.view.display(), args.label);
     Ok(())
