@@ -421,8 +421,15 @@ fn bad_labels_are_refused_and_the_failing_view_is_named() {
     }
     // Three points in a line: GOOD and ESF cannot describe it.
     let line = d.join("line.pcd");
-    let points = (0..3).map(|i| Point::xyz(i as f32 * 0.01, 0.0, 0.8)).collect();
-    pcd::write(&line, &PointCloud::from_points(points), pcd::Encoding::Ascii).unwrap();
+    let points = (0..3)
+        .map(|i| Point::xyz(i as f32 * 0.01, 0.0, 0.8))
+        .collect();
+    pcd::write(
+        &line,
+        &PointCloud::from_points(points),
+        pcd::Encoding::Ascii,
+    )
+    .unwrap();
     let l = line.to_string_lossy().into_owned();
     let (ok, text) = lense(&[
         "teach",
@@ -436,6 +443,9 @@ fn bad_labels_are_refused_and_the_failing_view_is_named() {
         &l,
     ]);
     assert!(!ok, "{text}");
-    assert!(text.contains("line.pcd") && text.contains("3 points"), "{text}");
+    assert!(
+        text.contains("line.pcd") && text.contains("3 points"),
+        "{text}"
+    );
     assert!(!memory.exists(), "a failed teach wrote the memory file");
 }

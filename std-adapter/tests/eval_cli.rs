@@ -225,7 +225,7 @@ fn a_parameter_grid_is_one_method_per_value() {
         "offline",
         data.to_str().unwrap(),
         "--method",
-        "good(bins=5|9),vfh(radius=0.02|0.03),ensemble:esf+good(bins=5|9)",
+        "good(bins=5|9),vfh(radius=0.02|0.006),ensemble:esf+good(bins=5|9)",
         "--folds",
         "2",
     ]);

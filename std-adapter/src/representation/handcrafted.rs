@@ -49,30 +49,38 @@ pub static ESF: Kind = Kind {
     build: |spec, _| Ok(Box::new(Handcrafted::of(spec)?)),
 };
 
-/// The normal-estimation radius of VFH and GRSD.
-const NORMAL_RADIUS: Param = Param {
-    key: "radius",
-    ty: ParamType::Metres,
-    default: DefaultValue::Value("0.03"),
-    legacy: Some("0.03"),
-    about: "normal-estimation radius, metres (the authors' experiments: 0.03)",
-};
-
-/// VFH (Rusu et al. 2010) over normals estimated at `radius`, L1-normalised.
+/// VFH (Rusu et al. 2010) over normals estimated at `radius`, L1-normalised. The default
+/// radius, 0.006 m, is the paper's best (§4.3) and ours on the simulated restaurant set
+/// (REPRODUCTION.md, "Parameters": 0.7692 ACA against 0.7617 at 0.03 m, the radius of the
+/// reference outputs and of memory files written before the radius was a parameter).
 pub static VFH: Kind = Kind {
     name: "vfh",
     about: "VFH, 308 values, L1-normalised",
-    params: &[NORMAL_RADIUS],
+    params: &[Param {
+        key: "radius",
+        ty: ParamType::Metres,
+        default: DefaultValue::Value("0.006"),
+        legacy: Some("0.03"),
+        about: "normal-estimation radius, metres (paper's best and ours: 0.006)",
+    }],
     build: |spec, _| Ok(Box::new(Handcrafted::of(spec)?)),
 };
 
 /// GRSD (Marton et al.) over normals estimated at `radius`, voxel and RSD radius
-/// `grsd_radius`, L1-normalised.
+/// `grsd_radius`, L1-normalised. The default normal radius stays 0.03 m: on the simulated
+/// restaurant set it is GRSD's best (REPRODUCTION.md, "Parameters": 0.5233 ACA, 0.4400 at
+/// the paper's 0.006 m).
 pub static GRSD: Kind = Kind {
     name: "grsd",
     about: "GRSD, 21 values, L1-normalised",
     params: &[
-        NORMAL_RADIUS,
+        Param {
+            key: "radius",
+            ty: ParamType::Metres,
+            default: DefaultValue::Value("0.03"),
+            legacy: Some("0.03"),
+            about: "normal-estimation radius, metres (our best for GRSD: 0.03)",
+        },
         Param {
             key: "grsd_radius",
             ty: ParamType::Metres,

@@ -35,11 +35,8 @@ fn specs_print_canonically_and_parse_back() {
         ("good", "good", "good(bins=9)"),
         ("good(bins=9)", "good", "good(bins=9)"),
         (" good( bins = 15 ) ", "good(bins=15)", "good(bins=15)"),
-        (
-            "vfh(radius=0.0060)",
-            "vfh(radius=0.006)",
-            "vfh(radius=0.006)",
-        ),
+        ("vfh(radius=0.0060)", "vfh", "vfh(radius=0.006)"),
+        ("vfh(radius=0.030)", "vfh(radius=0.03)", "vfh(radius=0.03)"),
         (
             "grsd(grsd_radius=0.04)",
             "grsd(grsd_radius=0.04)",
@@ -65,7 +62,8 @@ fn specs_print_canonically_and_parse_back() {
     );
     assert_eq!(spec("deep(model=m/a.toml)").short(), "deep");
     assert_eq!(spec("good(bins=15)").count("bins").unwrap(), 15);
-    assert_eq!(spec("vfh").metres("radius").unwrap(), 0.03);
+    assert_eq!(spec("vfh").metres("radius").unwrap(), 0.006);
+    assert_eq!(spec("grsd").metres("radius").unwrap(), 0.03);
 }
 
 #[test]
@@ -188,7 +186,7 @@ fn handcrafted_names_dims_and_agreement_with_the_core() {
         [
             "good(bins=9)",
             "esf(seed=1704067200)",
-            "vfh(radius=0.03)",
+            "vfh(radius=0.006)",
             "grsd(radius=0.03,grsd_radius=0.05)"
         ]
     );
@@ -219,7 +217,7 @@ fn vfh_and_grsd_are_normalised_and_their_radius_matters() {
             .describe(&pts, [0.0; 3])
             .unwrap()
     };
-    assert_ne!(of("vfh(radius=0.006)"), of("vfh"));
+    assert_ne!(of("vfh(radius=0.03)"), of("vfh"));
     assert_ne!(of("grsd(grsd_radius=0.02)"), of("grsd"));
 }
 
