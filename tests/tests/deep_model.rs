@@ -1,7 +1,8 @@
 //! CNN embeddings (`lense::deep`): a tiny ONNX model this test writes itself proves that a
 //! second model works by config alone (layout, channel order, normalisation, outputs), the
-//! cache, the batch path and the view order of the concatenation; the real EfficientNet-Lite0 (installed by
-//! `scripts/setup-model.sh`) is checked against onnxruntime's golden values and on photos.
+//! cache, the batch path and the view order of the concatenation; the real EfficientNet-Lite0,
+//! Lite1 and Lite2 (installed by `scripts/setup-model.sh`) are checked against onnxruntime's
+//! golden values and on photos.
 
 use image::RgbImage;
 use lense::core::views::{ViewOrder, ViewParams};
@@ -325,19 +326,26 @@ fn concatenation_follows_the_view_order_and_one_cache_entry_serves_every_order()
 
 // ---------------------------------------------------------------- the real model
 
-/// The real model's config: `$LENSE_MODEL` or models/efficientnet_lite0.toml. A missing model
-/// fails loudly: these tests only run when asked for (CI installs the model first).
-fn real_model(input_size: usize) -> Model {
-    let path = std::env::var_os("LENSE_MODEL").map_or_else(
-        || repo().join("models/efficientnet_lite0.toml"),
-        PathBuf::from,
-    );
+/// The ImageNet networks `scripts/setup-model.sh` converts, by file stem (`models/<stem>.toml`,
+/// `tests/fixtures/<stem>_golden.json`).
+const LITE0: &str = "efficientnet_lite0";
+const LITE1: &str = "efficientnet_lite1";
+const LITE2: &str = "efficientnet_lite2";
+
+/// The config of a real network. A missing model fails loudly: these tests only run when
+/// asked for (CI installs the models first).
+fn real_config(stem: &str) -> ModelConfig {
+    let path = repo().join(format!("models/{stem}.toml"));
     assert!(
         path.is_file(),
         "{} is missing: run scripts/setup-model.sh",
         path.display()
     );
-    let mut cfg = ModelConfig::load(&path).unwrap();
+    ModelConfig::load(&path).unwrap()
+}
+
+fn real_model(stem: &str, input_size: usize) -> Model {
+    let mut cfg = real_config(stem);
     cfg.input_size = input_size;
     Model::load(cfg).unwrap()
 }
@@ -349,18 +357,22 @@ fn golden_image(size: u32, k: u32) -> RgbImage {
     })
 }
 
-#[test]
-#[ignore = "needs the real model: scripts/setup-model.sh"]
-fn tract_features_equal_onnxruntime_golden_values() {
+/// tract's `features` of network `stem` equal onnxruntime's (scripts/golden.py) within 1e-4,
+/// at the network's native input size (the one its config names) and at 100.
+fn assert_matches_onnxruntime(stem: &str) {
     let text =
-        std::fs::read_to_string(repo().join("tests/fixtures/efficientnet_lite0_golden.json"))
-            .unwrap();
+        std::fs::read_to_string(repo().join(format!("tests/fixtures/{stem}_golden.json"))).unwrap();
     let golden: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cases = golden["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
+    assert_eq!(
+        cases[0]["size"].as_u64(),
+        Some(real_config(stem).input_size as u64),
+        "{stem}: the config's input size is the network's native one"
+    );
     for case in cases {
         let size = case["size"].as_u64().unwrap() as u32;
-        let model = real_model(size as usize);
+        let model = real_model(stem, size as usize);
         assert_eq!(model.dim(), 1280);
         let images: Vec<RgbImage> = case["k"]
             .as_array()
@@ -382,38 +394,74 @@ fn tract_features_equal_onnxruntime_golden_values() {
                 worst = worst.max((g - w).abs());
             }
         }
-        assert!(worst <= 1e-4, "{size}: max |tract − onnxruntime| = {worst}");
+        assert!(
+            worst <= 1e-4,
+            "{stem} at {size}: max |tract − onnxruntime| = {worst}"
+        );
     }
 }
 
-/// Resize the shorter side to 256 and centre-crop 224 (the ImageNet evaluation protocol).
-fn imagenet_crop(path: &Path) -> RgbImage {
+#[test]
+#[ignore = "needs the real model: scripts/setup-model.sh"]
+fn lite0_features_equal_onnxruntime_golden_values() {
+    assert_matches_onnxruntime(LITE0);
+}
+
+#[test]
+#[ignore = "needs the real model: scripts/setup-model.sh"]
+fn lite1_features_equal_onnxruntime_golden_values() {
+    assert_matches_onnxruntime(LITE1);
+}
+
+#[test]
+#[ignore = "needs the real model: scripts/setup-model.sh"]
+fn lite2_features_equal_onnxruntime_golden_values() {
+    assert_matches_onnxruntime(LITE2);
+}
+
+/// The ImageNet evaluation protocol at input size `size`: resize the shorter side to
+/// size · 256 / 224 and centre-crop `size` (256 and 224 for Lite0).
+fn imagenet_crop(path: &Path, size: u32) -> RgbImage {
     let img = image::open(path)
         .unwrap_or_else(|e| panic!("{}: {e} (run scripts/setup-model.sh)", path.display()))
         .to_rgb8();
     let (w, h) = img.dimensions();
-    let scale = 256.0 / w.min(h) as f32;
+    let scale = (size as f32 * 256.0 / 224.0).round() / w.min(h) as f32;
     let (nw, nh) = (
         (w as f32 * scale).round() as u32,
         (h as f32 * scale).round() as u32,
     );
     let img = image::imageops::resize(&img, nw, nh, image::imageops::FilterType::Triangle);
-    image::imageops::crop_imm(&img, (nw - 224) / 2, (nh - 224) / 2, 224, 224).to_image()
+    image::imageops::crop_imm(&img, (nw - size) / 2, (nh - size) / 2, size, size).to_image()
 }
 
+/// Network `stem`, at its native input size, ranks exactly `classes` (ImageNet indices) as
+/// its top `classes.len()` on each darknet photo.
+fn assert_recognises_photos(stem: &str, expected: &[(&str, &[usize])]) {
+    let model = Model::load(real_config(stem)).unwrap();
+    let photos = repo().join(".cache/darknet/usr/share/darknet/data");
+    for (photo, classes) in expected {
+        let image = imagenet_crop(&photos.join(photo), model.config().input_size as u32);
+        let logits = model.logits(&[image]).unwrap();
+        let mut order: Vec<usize> = (0..logits[0].len()).collect();
+        order.sort_by(|&a, &b| logits[0][b].total_cmp(&logits[0][a]));
+        let mut top = order[..classes.len()].to_vec();
+        top.sort_unstable();
+        assert_eq!(top, *classes, "{stem}, {photo}: top-5 {:?}", &order[..5]);
+    }
+}
+
+/// Classes: 21 kite (the bird), 22 bald eagle, 235 German shepherd, 249 malamute. The photo
+/// of a dog beside a bicycle: Lite0 is surer of the breed (0.40 / 0.28 for its top two),
+/// Lite1 and Lite2 name the malamute first (0.13–0.19) with the tandem bicycle or mountain
+/// bike second (measured with onnxruntime on the same crops).
 #[test]
 #[ignore = "needs the real model: scripts/setup-model.sh"]
 fn imagenet_weights_recognise_the_darknet_photos() {
-    let model = real_model(224);
-    let photos = repo().join(".cache/darknet/usr/share/darknet/data");
-    for (photo, classes) in [("eagle.jpg", [21, 22]), ("dog.jpg", [235, 249])] {
-        let logits = model.logits(&[imagenet_crop(&photos.join(photo))]).unwrap();
-        let mut order: Vec<usize> = (0..logits[0].len()).collect();
-        order.sort_by(|&a, &b| logits[0][b].total_cmp(&logits[0][a]));
-        let mut top2 = [order[0], order[1]];
-        top2.sort_unstable();
-        assert_eq!(top2, classes, "{photo}: top-5 {:?}", &order[..5]);
-    }
+    let eagle = ("eagle.jpg", &[21, 22][..]);
+    assert_recognises_photos(LITE0, &[eagle, ("dog.jpg", &[235, 249])]);
+    assert_recognises_photos(LITE1, &[eagle, ("dog.jpg", &[249])]);
+    assert_recognises_photos(LITE2, &[eagle, ("dog.jpg", &[249])]);
 }
 
 #[test]
