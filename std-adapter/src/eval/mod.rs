@@ -1,7 +1,7 @@
 //! The paper's evaluations (Kasaei & Xiong, §4): offline stratified k-fold cross-validation
 //! with average class accuracy (§4.3), the classifier comparison of Table 1, scalability over
 //! growing category subsets (§4.3.3), robustness to noise and downsampling (§4.4), and the
-//! open-ended simulated-user protocol with QCI/ALC/AIC/GCA/APA (§4.6, spec `protocol.md` §1).
+//! open-ended simulated-user protocol with QCI/ALC/AIC/GCA/APA (§4.6, `../shared/spec/protocol.md` §1).
 //!
 //! Every evaluation works on views whose features were computed once ([`FeatureSet`]); the
 //! learners are the core's [`Agent`](lense_core::learning::agent::Agent) with the host's

@@ -1,4 +1,4 @@
-//! Offline evaluation (paper §4.3, spec `protocol.md` §5): stratified k-fold
+//! Offline evaluation (paper §4.3, `../shared/spec/protocol.md` §5): stratified k-fold
 //! cross-validation; in each fold the agent is taught every training view and asked every
 //! test view, giving a confusion matrix, average class accuracy and instance accuracy. Also
 //! the paper's distance-function comparison and its scalability experiment (§4.3.3).
