@@ -224,10 +224,12 @@ mod tests {
             assert!(block.iter().sum::<f32>() > 99.9);
             block.iter().position(|&b| b > 99.9).unwrap()
         };
-        assert_eq!(peak(&[f, "--descriptor", "vfh"]), 109);
+        // The sheet is sampled every 1 cm: normals need a radius above VFH's default 6 mm.
+        let vfh = "vfh(radius=0.03)";
+        assert_eq!(peak(&[f, "--descriptor", vfh]), 109);
         let beside = ["--viewpoint", "2", "0.1", "1.1"];
         assert_eq!(
-            peak(&[&[f, "--descriptor", "vfh"][..], &beside].concat()),
+            peak(&[&[f, "--descriptor", vfh][..], &beside].concat()),
             66
         );
     }
