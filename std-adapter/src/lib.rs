@@ -15,5 +15,6 @@ pub mod memory;
 pub mod memory_file;
 pub mod perturb;
 pub mod representation;
+pub mod scene;
 pub mod surface;
 pub mod synth;

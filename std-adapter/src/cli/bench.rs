@@ -39,6 +39,8 @@ pub struct Args {
 enum What {
     /// Time the global descriptors on each file, side by side with the PCL peer.
     Descriptors(DescriptorArgs),
+    /// Time the tabletop segmentation per frame, side by side with the PCL tabletop peer.
+    Segmentation(super::bench_segmentation::Args),
 }
 
 #[derive(Debug, clap::Args)]
@@ -67,6 +69,7 @@ struct DescriptorArgs {
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
         What::Descriptors(a) => descriptors(a),
+        What::Segmentation(a) => super::bench_segmentation::run(a),
     }
 }
 

@@ -37,6 +37,9 @@ enum EvalCommand {
     /// Stratified k-fold cross-validation (paper §4.3–4.4), with optional distance sweep,
     /// category subsets, classifier comparison and robustness curves.
     Offline(OfflineArgs),
+    /// Tabletop segmentation against per-point ground truth (mOSD format): P/R/F1 of objects
+    /// matched at IoU >= 0.5, mIoU, over-/under-segmentation, per scene group.
+    Segmentation(super::segment::EvalArgs),
 }
 
 /// What both evaluations need: data, methods, seed, output.
@@ -121,6 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         EvalCommand::OpenEnded(a) => open_ended_cmd(a),
         EvalCommand::Offline(a) => offline_cmd(a),
+        EvalCommand::Segmentation(a) => super::segment::eval(a),
     }
 }
 

@@ -7,6 +7,7 @@ mod agent;
 mod bench;
 mod bench_deep;
 mod bench_recognition;
+mod bench_segmentation;
 mod dataset;
 mod demo;
 mod describe;
@@ -14,6 +15,8 @@ mod embed;
 mod eval;
 mod memory;
 mod perturb;
+mod scene;
+mod segment;
 mod synth;
 mod views;
 
@@ -58,6 +61,11 @@ enum Command {
     Dataset(dataset::Args),
     /// Add Gaussian noise to a view or voxel-downsample it (robustness experiments).
     Perturb(perturb::Args),
+    /// Segment a frame and recognise every object with a memory (`unknown` until taught);
+    /// `--teach INDEX=LABEL` teaches objects from the frame.
+    Scene(scene::Args),
+    /// Segment a whole RGB-D frame: the support plane and every object on it (JSON lines).
+    Segment(segment::Args),
     /// The paper's evaluations: open-ended simulated user, offline k-fold and robustness.
     #[command(subcommand_value_name = "EVALUATION")]
     Eval(eval::Args),
@@ -81,6 +89,8 @@ impl Cli {
             Command::Views(args) => views::run(args),
             Command::Dataset(args) => dataset::run(args),
             Command::Perturb(args) => perturb::run(args),
+            Command::Segment(args) => segment::run(args),
+            Command::Scene(args) => scene::run(args),
             Command::Eval(args) => eval::run(args),
         }
     }

@@ -27,6 +27,7 @@ struct Layout {
     rgb: Option<Slot>,
     normal: Option<[Slot; 3]>,
     curvature: Option<Slot>,
+    label: Option<Slot>,
 }
 
 impl Layout {
@@ -69,17 +70,30 @@ impl Layout {
             rgb: rgb.map(slot),
             normal: three(["normal_x", "normal_y", "normal_z"]),
             curvature: get("curvature"),
+            label: get("label"),
         })
     }
 }
 
-/// Accumulates the finite points and their attributes.
+/// What to keep of the data section.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// The finite points only (an object view).
+    Finite,
+    /// Every point in file order, non-finite ones with NaN coordinates, and the `label`
+    /// field when present (a whole frame, see [`super::parse_frame`]).
+    All,
+}
+
+/// Accumulates the points and their attributes.
 struct Builder {
     cloud: PointCloud,
+    keep: Keep,
+    labels: Option<Vec<u32>>,
 }
 
 impl Builder {
-    fn new(layout: &Layout, capacity: usize, viewpoint: [f32; 7]) -> Self {
+    fn new(layout: &Layout, capacity: usize, viewpoint: [f32; 7], keep: Keep) -> Self {
         let cloud = PointCloud {
             points: Vec::with_capacity(capacity),
             normals: layout.normal.map(|_| Vec::with_capacity(capacity)),
@@ -87,7 +101,15 @@ impl Builder {
             viewpoint: [viewpoint[0], viewpoint[1], viewpoint[2]],
             dropped_non_finite: 0,
         };
-        Builder { cloud }
+        let labels = match (keep, layout.label) {
+            (Keep::All, Some(_)) => Some(Vec::with_capacity(capacity)),
+            _ => None,
+        };
+        Builder {
+            cloud,
+            keep,
+            labels,
+        }
     }
 
     /// Adds one point read through `value` (floats) and `bits` (packed colour).
@@ -102,9 +124,20 @@ impl Builder {
             value(layout.xyz[1])?,
             value(layout.xyz[2])?,
         ];
-        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+        let finite = x.is_finite() && y.is_finite() && z.is_finite();
+        if !finite {
             self.cloud.dropped_non_finite += 1;
-            return Ok(());
+            if self.keep == Keep::Finite {
+                return Ok(());
+            }
+        }
+        let [x, y, z] = if finite {
+            [x, y, z]
+        } else {
+            [f32::NAN; 3]
+        };
+        if let (Some(slot), Some(labels)) = (layout.label, self.labels.as_mut()) {
+            labels.push(value(slot)? as u32);
         }
         let point = match layout.rgb {
             Some(slot) => {
@@ -124,12 +157,18 @@ impl Builder {
     }
 }
 
-/// Decodes the data section of `bytes` starting at `start`.
-pub fn decode(header: &Header, bytes: &[u8], start: usize) -> Result<PointCloud, PcdError> {
+/// Decodes the data section of `bytes` starting at `start`, keeping `keep`; returns the
+/// cloud and, with [`Keep::All`], the `label` field if the file has one.
+pub fn decode(
+    header: &Header,
+    bytes: &[u8],
+    start: usize,
+    keep: Keep,
+) -> Result<(PointCloud, Option<Vec<u32>>), PcdError> {
     let data = bytes.get(start..).unwrap_or_default();
-    match header.encoding {
-        Encoding::Ascii => ascii(header, bytes, data),
-        Encoding::Binary => packed(header, data, false),
+    let builder = match header.encoding {
+        Encoding::Ascii => ascii(header, bytes, data, keep),
+        Encoding::Binary => packed(header, data, false, keep),
         Encoding::BinaryCompressed => {
             let word = |i: usize| -> Result<usize, PcdError> {
                 let b: [u8; 4] = data
@@ -166,13 +205,20 @@ pub fn decode(header: &Header, bytes: &[u8], start: usize) -> Result<PointCloud,
                 header,
                 &lzf::decompress(stream, raw).map_err(PcdError::Lzf)?,
                 true,
+                keep,
             )
         }
-    }
+    }?;
+    Ok((builder.cloud, builder.labels))
 }
 
 /// Binary records, point-major or (decompressed) field-major.
-fn packed(header: &Header, data: &[u8], field_major: bool) -> Result<PointCloud, PcdError> {
+fn packed(
+    header: &Header,
+    data: &[u8],
+    field_major: bool,
+    keep: Keep,
+) -> Result<Builder, PcdError> {
     let needed = header.points.checked_mul(header.point_size);
     if needed.is_none_or(|n| n > data.len()) {
         return Err(PcdError::Truncated {
@@ -183,7 +229,7 @@ fn packed(header: &Header, data: &[u8], field_major: bool) -> Result<PointCloud,
         });
     }
     let layout = Layout::new(header, field_major)?;
-    let mut builder = Builder::new(&layout, header.points, header.viewpoint);
+    let mut builder = Builder::new(&layout, header.points, header.viewpoint, keep);
     for i in 0..header.points {
         let at = |slot: Slot| {
             data.get(slot.start + i * slot.stride..)
@@ -201,7 +247,7 @@ fn packed(header: &Header, data: &[u8], field_major: bool) -> Result<PointCloud,
             |s| Ok(word(at(s)?)),
         )?;
     }
-    Ok(builder.cloud)
+    Ok(builder)
 }
 
 /// A packed little-endian value as f32.
@@ -227,11 +273,11 @@ fn word(b: &[u8]) -> u32 {
 }
 
 /// One text line per point; blank lines are skipped.
-fn ascii(header: &Header, whole: &[u8], data: &[u8]) -> Result<PointCloud, PcdError> {
+fn ascii(header: &Header, whole: &[u8], data: &[u8], keep: Keep) -> Result<Builder, PcdError> {
     let layout = Layout::new(header, false)?;
     // Each value takes at least two bytes ("0 "), which bounds the reservation.
     let capacity = header.points.min(data.len() / (2 * header.values.max(1)));
-    let mut builder = Builder::new(&layout, capacity, header.viewpoint);
+    let mut builder = Builder::new(&layout, capacity, header.viewpoint, keep);
     let first_line = whole.len() - data.len();
     let first_line = whole
         .get(..first_line)
@@ -289,5 +335,5 @@ fn ascii(header: &Header, whole: &[u8], data: &[u8]) -> Result<PointCloud, PcdEr
             got: lines,
         });
     }
-    Ok(builder.cloud)
+    Ok(builder)
 }

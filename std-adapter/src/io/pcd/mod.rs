@@ -107,10 +107,36 @@ pub enum PcdError {
     },
 }
 
-/// Parses the bytes of a PCD file.
+/// Parses the bytes of a PCD file (its finite points).
 pub fn parse(bytes: &[u8]) -> Result<PointCloud, PcdError> {
     let (header, data_start) = header::parse(bytes)?;
-    decode::decode(&header, bytes, data_start)
+    Ok(decode::decode(&header, bytes, data_start, decode::Keep::Finite)?.0)
+}
+
+/// A whole PCD file, every point kept in file order (a frame for segmentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawFrame {
+    /// Every point of the file, in file order; non-finite ones have NaN coordinates (their
+    /// colour kept). `dropped_non_finite` counts them.
+    pub cloud: PointCloud,
+    /// `WIDTH`.
+    pub width: usize,
+    /// `HEIGHT` (1 for an unorganised cloud).
+    pub height: usize,
+    /// The `label` field (any integer or float type), one per point, if the file has one.
+    pub labels: Option<Vec<u32>>,
+}
+
+/// Parses the bytes of a PCD file keeping every point and the `label` field.
+pub fn parse_frame(bytes: &[u8]) -> Result<RawFrame, PcdError> {
+    let (header, data_start) = header::parse(bytes)?;
+    let (cloud, labels) = decode::decode(&header, bytes, data_start, decode::Keep::All)?;
+    Ok(RawFrame {
+        cloud,
+        width: header.width,
+        height: header.height,
+        labels,
+    })
 }
 
 /// Reads a PCD file.

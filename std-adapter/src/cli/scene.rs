@@ -1,0 +1,228 @@
+//! `lense scene FRAME --memory FILE [--out DIR] [--teach INDEX=LABEL ...]`: the paper's
+//! robot loop on one frame (§ "Robotic demonstrations"): segment the table, ask the memory's
+//! ensemble about every object (`unknown` until taught), and teach objects by their index.
+//!
+//! Every call into the agent is in [`Agent`] below, so the agent's API is used in one place.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use lense::agent_file::{self, ViewAgent};
+use lense::core::Point;
+use lense::core::agent::AgentConfig;
+use lense::core::distance::Distance;
+use lense::core::knn::KnnParams;
+use lense::representation::Descriptor;
+use lense::scene::{self, Frame, Segmentation};
+
+use super::segment::{FrameArgs, ParamArgs, report_plane};
+
+/// Arguments of `lense scene`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    frame: FrameArgs,
+    #[command(flatten)]
+    params: ParamArgs,
+    /// The agent's memory file. When it does not exist yet every object is `unknown`, and
+    /// `--teach` creates it with `lense teach`'s default ensemble (good+esf+vfh+grsd,
+    /// Motyka, k = 3).
+    #[arg(long)]
+    memory: PathBuf,
+    /// Write `scene.json` and `preview.png` (objects outlined and named) into this folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Teach object INDEX (as printed) as LABEL, e.g. `--teach 2=mug` (repeatable); all
+    /// are stored in one atomic update of the memory file.
+    #[arg(long = "teach", value_name = "INDEX=LABEL")]
+    teach: Vec<String>,
+}
+
+/// One object's answer.
+#[derive(Debug, Clone, serde::Serialize)]
+struct Answer {
+    label: Option<String>,
+    votes: usize,
+    distance: f32,
+    members: Vec<MemberAnswer>,
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+struct MemberAnswer {
+    member: String,
+    label: Option<String>,
+    votes: usize,
+    distance: f32,
+}
+
+/// The memory's agent, or none yet; the only code here that calls the agent API.
+struct Agent(Option<ViewAgent>);
+
+impl Agent {
+    fn load(path: &Path) -> anyhow::Result<Self> {
+        Ok(Agent(if path.exists() {
+            Some(agent_file::load(path)?)
+        } else {
+            None
+        }))
+    }
+
+    fn ask(&mut self, view: &[Point]) -> anyhow::Result<Answer> {
+        let Some(agent) = self.0.as_mut() else {
+            return Ok(Answer {
+                label: None,
+                votes: 0,
+                distance: f32::INFINITY,
+                members: Vec::new(),
+            });
+        };
+        let r = agent.ask(view)?;
+        let name = |id: Option<_>| id.and_then(|id| agent.labels().name(id)).map(str::to_string);
+        let members = r
+            .answers
+            .iter()
+            .enumerate()
+            .map(|(i, a)| MemberAnswer {
+                member: lense::core::agent::Members::get(agent.members(), i)
+                    .map_or("?", |m| m.name())
+                    .to_string(),
+                label: name(a.label),
+                votes: a.votes,
+                distance: a.distance,
+            })
+            .collect();
+        Ok(Answer {
+            label: name(r.verdict.label),
+            votes: r.verdict.votes,
+            distance: r.verdict.distance,
+            members,
+        })
+    }
+
+    /// Teaches every `(label, view)` and saves once, atomically.
+    fn teach_and_save(&mut self, path: &Path, lessons: &[(String, Vec<Point>)]) -> anyhow::Result<()> {
+        let agent = match &mut self.0 {
+            Some(agent) => agent,
+            empty => {
+                let knn = KnnParams {
+                    k: 3,
+                    distance: Distance::Motyka,
+                    unknown_threshold: None,
+                };
+                let members: Vec<_> = Descriptor::ALL.into_iter().map(|d| (d, knn)).collect();
+                empty.insert(agent_file::new_agent(&members, AgentConfig::default())?)
+            }
+        };
+        for (label, view) in lessons {
+            agent
+                .teach(label, &[view.as_slice()])
+                .with_context(|| format!("teaching `{label}`"))?;
+        }
+        agent_file::save(path, agent)?;
+        Ok(())
+    }
+}
+
+/// The points of object `index` (1-based) as a view.
+fn object_view(frame: &Frame, seg: &Segmentation, index: usize) -> Option<Vec<Point>> {
+    let object = seg.objects.get(index.checked_sub(1)?)?;
+    Some(
+        object
+            .pixels
+            .iter()
+            .map(|&i| {
+                let (p, c) = (frame.points[i as usize], frame.colours[i as usize]);
+                Point::xyz_rgb(p[0], p[1], p[2], c[0], c[1], c[2])
+            })
+            .collect(),
+    )
+}
+
+/// Parses `--teach INDEX=LABEL` items against the objects found.
+fn lessons(items: &[String], objects: usize) -> anyhow::Result<Vec<(usize, String)>> {
+    items
+        .iter()
+        .map(|item| {
+            let (index, label) = item
+                .split_once('=')
+                .with_context(|| format!("--teach {item}: expected INDEX=LABEL, e.g. 2=mug"))?;
+            let index: usize = index
+                .trim()
+                .parse()
+                .with_context(|| format!("--teach {item}: `{index}` is not an object index"))?;
+            if index == 0 || index > objects {
+                anyhow::bail!("--teach {item}: the frame has objects 1..={objects}");
+            }
+            let label = label.trim();
+            if label.is_empty() {
+                anyhow::bail!("--teach {item}: empty label");
+            }
+            Ok((index, label.to_string()))
+        })
+        .collect()
+}
+
+/// Runs `lense scene`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let params = args.params.params()?;
+    let frame = args.frame.read()?;
+    let seg = scene::segment(&frame, &params)?;
+    report_plane(&args.frame.frame, &seg);
+    let lessons = lessons(&args.teach, seg.objects.len())?;
+    let mut agent = Agent::load(&args.memory)?;
+    let mut answers = Vec::with_capacity(seg.objects.len());
+    for object in &seg.objects {
+        let view = object_view(&frame, &seg, object.index as usize).unwrap_or_default();
+        let answer = agent
+            .ask(&view)
+            .with_context(|| format!("{}: object {}", args.frame.frame.display(), object.index))?;
+        println!(
+            "{}: {} (votes {}, distance {:.4}; {} points)",
+            object.index,
+            answer.label.as_deref().unwrap_or("unknown"),
+            answer.votes,
+            answer.distance,
+            object.pixels.len()
+        );
+        answers.push(answer);
+    }
+    if !lessons.is_empty() {
+        let views: Vec<(String, Vec<Point>)> = lessons
+            .iter()
+            .map(|(index, label)| (label.clone(), object_view(&frame, &seg, *index).unwrap_or_default()))
+            .collect();
+        agent.teach_and_save(&args.memory, &views)?;
+        for (index, label) in &lessons {
+            println!("taught object {index} as `{label}`");
+        }
+        eprintln!("memory {}", args.memory.display());
+    }
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        let objects: Vec<serde_json::Value> = seg
+            .objects
+            .iter()
+            .zip(&answers)
+            .map(|(o, a)| {
+                let mut v = scene::object_json(o);
+                v["recognition"] = serde_json::to_value(a).unwrap_or_default();
+                v
+            })
+            .collect();
+        let json = serde_json::json!({
+            "frame": args.frame.frame,
+            "plane": seg.plane,
+            "objects": objects,
+        });
+        let path = out.join("scene.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        let names: Vec<String> = answers
+            .iter()
+            .map(|a| a.label.clone().unwrap_or_else(|| "unknown".into()))
+            .collect();
+        scene::preview::write(&out.join("preview.png"), &frame, &seg, &names)?;
+        eprintln!("wrote {} and preview.png", path.display());
+    }
+    Ok(())
+}
