@@ -26,7 +26,7 @@
 //!    extent (the convex hull of its inliers, widened by `hull_margin`), numbered by
 //!    decreasing size.
 
-use std::collections::VecDeque;
+use std::collections::{HashMap, VecDeque};
 
 use nalgebra::{Matrix3, SymmetricEigen};
 use thiserror::Error;
@@ -64,6 +64,17 @@ pub struct Params {
     pub connect_distance: f32,
     /// Fewest pixels of a component that seeds an object.
     pub min_seed: usize,
+    /// How far (pixels) into each of two touching segments their normals are compared.
+    pub merge_depth: usize,
+    /// Bends up to this many degrees concave still count as flat when merging.
+    pub merge_flat_deg: f32,
+    /// Fewest boundary votes for two segments to merge.
+    pub merge_min_votes: u32,
+    /// Share of convex votes needed to merge, 0..=1.
+    pub merge_convex_share: f32,
+    /// Share of the smaller footprint two neighbouring segments must share to merge as one
+    /// container, 0..=1.
+    pub nest_overlap: f32,
     /// Fewest pixels of an object.
     pub min_object_points: usize,
     /// How far outside the plane's convex hull an object's centroid may lie, metres.
@@ -88,6 +99,11 @@ impl Default for Params {
             concave_angle_deg: 30.0,
             connect_distance: 0.01,
             min_seed: 50,
+            merge_depth: 6,
+            merge_flat_deg: 10.0,
+            merge_min_votes: 5,
+            merge_convex_share: 0.7,
+            nest_overlap: 0.3,
             min_object_points: 200,
             hull_margin: 0.02,
             seed: 0x5eed,
@@ -165,6 +181,10 @@ impl Params {
         int("plane_step", self.plane_step, 1, 64, "must be 1..=64")?;
         int("plane_iterations", self.plane_iterations, 1, 100_000, "must be 1..=100000")?;
         int("crease_step", self.crease_step, 1, 50, "must be 1..=50")?;
+        int("merge_depth", self.merge_depth, 1, 100, "must be 1..=100")?;
+        real("merge_flat_deg", self.merge_flat_deg, 0.0, 90.0, "must be in [0, 90]")?;
+        real("merge_convex_share", self.merge_convex_share, 0.0, 1.0, "must be in [0, 1]")?;
+        real("nest_overlap", self.nest_overlap, 0.0, 1.0, "must be in [0, 1]")?;
         real("max_slope", self.max_slope, 1.0, 1000.0, "must be in [1, 1000]")?;
         real("plane_distance", self.plane_distance, 1e-4, 1.0, "must be in [0.0001, 1] m")?;
         real("plane_angle_deg", self.plane_angle_deg, 0.1, 90.0, "must be in [0.1, 90]")?;
@@ -640,6 +660,7 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
             *l = 0;
         }
     }
+    merge_segments(frame, params, &plane, &normals, &mut labels, next_label);
 
     // Objects: size, footprint inside the plane's hull, numbered by decreasing size.
     let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); next_label as usize + 1];
@@ -693,6 +714,211 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
         labels,
         objects,
     })
+}
+
+/// Joins segments that meet at a convex or flat edge (step 6 of the module docs): for
+/// every pair of 4-neighbours p ∈ A, q ∈ B that connect, the normals `merge_depth` pixels
+/// further into A and into B are compared with LCCP's criterion; A and B merge when at least
+/// `merge_min_votes` pairs voted and a share `merge_convex_share` of them found the edge
+/// convex (within `merge_flat_deg` of flat). The inside and outside of a bowl or cup meet
+/// at a convex rim; stacked and touching objects meet at concave edges.
+///
+/// Segments also merge when they are image neighbours whose footprints on the plane overlap
+/// by at least `nest_overlap` of the smaller one while their height ranges overlap too (one
+/// is not stacked on the other): the two surfaces of a container, whose rim hides the
+/// inner wall's join with the outer one. Distinct objects cannot share a footprint unless one
+/// stands on the other.
+fn merge_segments(
+    frame: &Frame,
+    params: &Params,
+    plane: &Plane,
+    normals: &[[f32; 3]],
+    labels: &mut [u32],
+    count: u32,
+) {
+    let (w, h) = (frame.width, frame.height);
+    let k = params.merge_depth;
+    let flat = 2.0 * (params.merge_flat_deg.to_radians() / 2.0).sin();
+    // (A, B) with A < B -> (convex, concave) votes.
+    let mut votes: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+    // (A, B) -> image-adjacent pixel pairs, connected or not.
+    let mut touching: HashMap<(u32, u32), u32> = HashMap::new();
+    for i in 0..labels.len() {
+        let a = labels[i];
+        if a == 0 {
+            continue;
+        }
+        let (u, v) = (i % w, i / w);
+        for (du, dv) in [(1usize, 0usize), (0, 1)] {
+            let (qu, qv) = (u + du, v + dv);
+            if qu >= w || qv >= h {
+                continue;
+            }
+            let j = qv * w + qu;
+            let b = labels[j];
+            if b == 0 || b == a {
+                continue;
+            }
+            let (p, q) = (frame.points[i], frame.points[j]);
+            let key = (a.min(b), a.max(b));
+            *touching.entry(key).or_default() += 1;
+            if norm(sub(p, q)) >= params.connect_distance * norm(p) {
+                continue;
+            }
+            // p' = p - k·dir (inside A), q' = q + k·dir (inside B).
+            let (Some(pu), Some(pv)) = (u.checked_sub(k * du), v.checked_sub(k * dv)) else {
+                continue;
+            };
+            let (eu, ev) = (qu + k * du, qv + k * dv);
+            if eu >= w || ev >= h {
+                continue;
+            }
+            let (pi, qi) = (pv * w + pu, ev * w + eu);
+            if labels[pi] != a || labels[qi] != b {
+                continue;
+            }
+            let (np, nq) = (normals[pi], normals[qi]);
+            if !(finite(np) && finite(nq)) {
+                continue;
+            }
+            let d = sub(frame.points[qi], frame.points[pi]);
+            let len = norm(d);
+            if len <= 0.0 {
+                continue;
+            }
+            let entry = votes.entry(key).or_default();
+            if dot(sub(nq, np), d) / len > -flat {
+                entry.0 += 1;
+            } else {
+                entry.1 += 1;
+            }
+        }
+    }
+    let mut parent: Vec<u32> = (0..=count).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    let mut pairs: Vec<((u32, u32), u32)> = touching.into_iter().collect();
+    pairs.sort_unstable();
+    let shapes = Footprint::of_segments(frame, plane, labels, count);
+    for ((a, b), adjacent) in pairs {
+        let (convex, concave) = votes.get(&(a, b)).copied().unwrap_or_default();
+        let total = convex + concave;
+        let convex_edge = total >= params.merge_min_votes
+            && convex as f32 >= params.merge_convex_share * total as f32;
+        let nested = adjacent >= params.merge_min_votes
+            && match (&shapes[a as usize], &shapes[b as usize]) {
+                (Some(fa), Some(fb)) => fa.nested(fb, params.nest_overlap),
+                _ => false,
+            };
+        if convex_edge || nested {
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            if ra != rb {
+                parent[ra.max(rb) as usize] = ra.min(rb);
+            }
+        }
+    }
+    for l in labels.iter_mut() {
+        if *l != 0 {
+            *l = root(&mut parent, *l);
+        }
+    }
+}
+
+/// A segment's footprint on the support plane (convex hull of its points' projections)
+/// and its height range (5th to 95th percentile, robust to stray pixels).
+struct Footprint {
+    hull: Vec<[f32; 2]>,
+    area: f32,
+    low: f32,
+    high: f32,
+}
+
+impl Footprint {
+    /// The footprint of each label 1..=count (`None` for labels with under 3 points).
+    fn of_segments(frame: &Frame, plane: &Plane, labels: &[u32], count: u32) -> Vec<Option<Footprint>> {
+        let (e1, e2) = plane_basis(plane.normal);
+        let mut flat: Vec<Vec<[f32; 2]>> = vec![Vec::new(); count as usize + 1];
+        let mut heights: Vec<Vec<f32>> = vec![Vec::new(); count as usize + 1];
+        for (i, &l) in labels.iter().enumerate() {
+            if l != 0 && l <= count {
+                let p = frame.points[i];
+                flat[l as usize].push([dot(p, e1), dot(p, e2)]);
+                heights[l as usize].push(plane.height(p));
+            }
+        }
+        flat.into_iter()
+            .zip(heights)
+            .map(|(pts, mut hs)| {
+                if pts.len() < 3 {
+                    return None;
+                }
+                hs.sort_by(f32::total_cmp);
+                let (low, high) = (hs[hs.len() / 20], hs[hs.len() - 1 - hs.len() / 20]);
+                let hull = convex_hull(pts);
+                let area = polygon_area(&hull);
+                Some(Footprint { hull, area, low, high })
+            })
+            .collect()
+    }
+
+    /// Whether `self` and `other` overlap on the plane by at least `share` of the smaller
+    /// footprint and in height by at least half of the smaller height range.
+    fn nested(&self, other: &Footprint, share: f32) -> bool {
+        let smaller = self.area.min(other.area);
+        if smaller <= 0.0 {
+            return false;
+        }
+        let common = polygon_area(&clip_convex(&self.hull, &other.hull));
+        let overlap = self.high.min(other.high) - self.low.max(other.low);
+        let shorter = (self.high - self.low).min(other.high - other.low);
+        common >= share * smaller && overlap >= 0.5 * shorter
+    }
+}
+
+/// Area of a simple polygon (absolute value of the shoelace sum).
+fn polygon_area(poly: &[[f32; 2]]) -> f32 {
+    let n = poly.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let twice: f32 = (0..n)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            a[0] * b[1] - a[1] * b[0]
+        })
+        .sum();
+    twice.abs() / 2.0
+}
+
+/// The intersection of two counter-clockwise convex polygons (Sutherland–Hodgman).
+fn clip_convex(subject: &[[f32; 2]], clip: &[[f32; 2]]) -> Vec<[f32; 2]> {
+    let mut out = subject.to_vec();
+    let m = clip.len();
+    for i in 0..m {
+        if out.is_empty() {
+            break;
+        }
+        let (a, b) = (clip[i], clip[(i + 1) % m]);
+        let side = |p: [f32; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+        let input = std::mem::take(&mut out);
+        for (k, &p) in input.iter().enumerate() {
+            let q = input[(k + 1) % input.len()];
+            let (sp, sq) = (side(p), side(q));
+            if sp >= 0.0 {
+                out.push(p);
+            }
+            if (sp >= 0.0) != (sq >= 0.0) {
+                let t = sp / (sp - sq);
+                out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+            }
+        }
+    }
+    out
 }
 
 /// The box around `pixels` with one axis along `up` and the other two along the principal
