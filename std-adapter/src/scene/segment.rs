@@ -75,6 +75,8 @@ pub struct Params {
     /// Share of the smaller footprint two neighbouring segments must share to merge as one
     /// container, 0..=1.
     pub nest_overlap: f32,
+    /// Largest radius of a container's circular wall, metres.
+    pub max_radius: f32,
     /// Fewest pixels of an object.
     pub min_object_points: usize,
     /// How far outside the plane's convex hull an object's centroid may lie, metres.
@@ -104,6 +106,7 @@ impl Default for Params {
             merge_min_votes: 5,
             merge_convex_share: 0.7,
             nest_overlap: 0.3,
+            max_radius: 0.25,
             min_object_points: 200,
             hull_margin: 0.02,
             seed: 0x5eed,
@@ -185,6 +188,7 @@ impl Params {
         real("merge_flat_deg", self.merge_flat_deg, 0.0, 90.0, "must be in [0, 90]")?;
         real("merge_convex_share", self.merge_convex_share, 0.0, 1.0, "must be in [0, 1]")?;
         real("nest_overlap", self.nest_overlap, 0.0, 1.0, "must be in [0, 1]")?;
+        real("max_radius", self.max_radius, 0.0, 100.0, "must be in [0, 100] m")?;
         real("max_slope", self.max_slope, 1.0, 1000.0, "must be in [1, 1000]")?;
         real("plane_distance", self.plane_distance, 1e-4, 1.0, "must be in [0.0001, 1] m")?;
         real("plane_angle_deg", self.plane_angle_deg, 0.1, 90.0, "must be in [0.1, 90]")?;
@@ -812,7 +816,11 @@ fn merge_segments(
             && convex as f32 >= params.merge_convex_share * total as f32;
         let nested = adjacent >= params.merge_min_votes
             && match (&shapes[a as usize], &shapes[b as usize]) {
-                (Some(fa), Some(fb)) => fa.nested(fb, params.nest_overlap),
+                (Some(fa), Some(fb)) => {
+                    fa.nested(fb, params.nest_overlap)
+                        || (fa.side_by_side(fb)
+                            && (fa.inside_wall(fb, params) || fb.inside_wall(fa, params)))
+                }
                 _ => false,
             };
         if convex_edge || nested {
@@ -832,10 +840,14 @@ fn merge_segments(
 /// A segment's footprint on the support plane (convex hull of its points' projections)
 /// and its height range (5th to 95th percentile, robust to stray pixels).
 struct Footprint {
+    points: Vec<[f32; 2]>,
     hull: Vec<[f32; 2]>,
     area: f32,
     low: f32,
     high: f32,
+    /// Centre and radius of a circle the footprint lies on, when it is an arc of one: the
+    /// wall of an upright cup, bowl or can.
+    circle: Option<([f32; 2], f32)>,
 }
 
 impl Footprint {
@@ -859,11 +871,45 @@ impl Footprint {
                 }
                 hs.sort_by(f32::total_cmp);
                 let (low, high) = (hs[hs.len() / 20], hs[hs.len() - 1 - hs.len() / 20]);
-                let hull = convex_hull(pts);
+                let hull = convex_hull(pts.clone());
                 let area = polygon_area(&hull);
-                Some(Footprint { hull, area, low, high })
+                let circle = fit_circle(&pts);
+                Some(Footprint {
+                    points: pts,
+                    hull,
+                    area,
+                    low,
+                    high,
+                    circle,
+                })
             })
             .collect()
+    }
+
+    /// Whether the height ranges overlap by at least half of the shorter one (neither
+    /// stands on the other).
+    fn side_by_side(&self, other: &Footprint) -> bool {
+        let overlap = self.high.min(other.high) - self.low.max(other.low);
+        let shorter = (self.high - self.low).min(other.high - other.low);
+        overlap >= 0.5 * shorter
+    }
+
+    /// Whether `other` lies within the circle of `self`'s wall (at most `params.max_radius`):
+    /// 90 % of its points no farther from the centre than the radius plus 10 % and 5 mm.
+    fn inside_wall(&self, other: &Footprint, params: &Params) -> bool {
+        let Some((c, r)) = self.circle else {
+            return false;
+        };
+        if r > params.max_radius {
+            return false;
+        }
+        let limit = 1.1 * r + 0.005;
+        let inside = other
+            .points
+            .iter()
+            .filter(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() <= limit)
+            .count();
+        inside * 10 >= other.points.len() * 9
     }
 
     /// Whether `self` and `other` overlap on the plane by at least `share` of the smaller
@@ -874,10 +920,46 @@ impl Footprint {
             return false;
         }
         let common = polygon_area(&clip_convex(&self.hull, &other.hull));
-        let overlap = self.high.min(other.high) - self.low.max(other.low);
-        let shorter = (self.high - self.low).min(other.high - other.low);
-        common >= share * smaller && overlap >= 0.5 * shorter
+        common >= share * smaller && self.side_by_side(other)
     }
+}
+
+/// The circle the 2-D `points` lie on (Kåsa's algebraic least-squares fit), if they do:
+/// RMS distance to it within 8 % of its radius plus 2 mm.
+fn fit_circle(points: &[[f32; 2]]) -> Option<([f32; 2], f32)> {
+    if points.len() < 10 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mean = points.iter().fold([0.0f64; 2], |m, p| {
+        [m[0] + f64::from(p[0]) / n, m[1] + f64::from(p[1]) / n]
+    });
+    // Solve for x² + y² + D x + E y + F = 0 about the mean (better conditioned).
+    let mut a = Matrix3::<f64>::zeros();
+    let mut b = nalgebra::Vector3::<f64>::zeros();
+    for p in points {
+        let (x, y) = (f64::from(p[0]) - mean[0], f64::from(p[1]) - mean[1]);
+        let row = nalgebra::Vector3::new(x, y, 1.0);
+        a += row * row.transpose();
+        b -= row * (x * x + y * y);
+    }
+    let sol = a.lu().solve(&b)?;
+    let (cx, cy) = (-sol[0] / 2.0, -sol[1] / 2.0);
+    let r2 = cx * cx + cy * cy - sol[2];
+    if !(r2 > 0.0 && r2.is_finite()) {
+        return None;
+    }
+    let r = r2.sqrt();
+    let rms = (points
+        .iter()
+        .map(|p| {
+            let d = ((f64::from(p[0]) - mean[0] - cx).powi(2) + (f64::from(p[1]) - mean[1] - cy).powi(2)).sqrt() - r;
+            d * d
+        })
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    (rms <= 0.08 * r + 0.002).then(|| ([(cx + mean[0]) as f32, (cy + mean[1]) as f32], r as f32))
 }
 
 /// Area of a simple polygon (absolute value of the shoelace sum).
@@ -1006,5 +1088,24 @@ mod tests {
         p.plane_distance = f32::NAN;
         let err = segment(&render(&[], 160, 120, 131.25).0, &p).unwrap_err();
         assert_eq!(err.name, "plane_distance");
+    }
+}
+
+#[cfg(test)]
+mod geometry_tests {
+    use super::*;
+
+    #[test]
+    fn hull_and_clipping_by_hand() {
+        // A unit square with an inner point; and one shifted by (0.5, 0.5): overlap 0.25.
+        let a = convex_hull(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]]);
+        assert_eq!(a.len(), 4);
+        assert!((polygon_area(&a) - 1.0).abs() < 1e-6);
+        let b = convex_hull(vec![[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]]);
+        assert!((polygon_area(&clip_convex(&a, &b)) - 0.25).abs() < 1e-6);
+        let far = convex_hull(vec![[3.0, 3.0], [4.0, 3.0], [4.0, 4.0]]);
+        assert_eq!(polygon_area(&clip_convex(&a, &far)), 0.0);
+        assert!(outside_hull(&a, [0.5, 0.5]) < 0.0);
+        assert!((outside_hull(&a, [2.0, 0.5]) - 1.0).abs() < 1e-6);
     }
 }
