@@ -51,7 +51,11 @@ fn peer_ms(peer: &Path, pipeline: &str, frame: &Path, reps: usize) -> anyhow::Re
         .with_context(|| format!("running {}", peer.display()))?;
     let stderr = String::from_utf8_lossy(&output.stderr);
     if !output.status.success() {
-        bail!("{} --pipeline {pipeline} {}: {stderr}", peer.display(), frame.display());
+        bail!(
+            "{} --pipeline {pipeline} {}: {stderr}",
+            peer.display(),
+            frame.display()
+        );
     }
     stderr
         .split_whitespace()
@@ -100,7 +104,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if peer.is_some() {
         for (pipeline, times) in PIPELINES.iter().zip(theirs) {
             let m = median(times);
-            println!("| PCL {pipeline} | {} | {m:.1} | {:.1} |", args.frames.len(), m / ours);
+            println!(
+                "| PCL {pipeline} | {} | {m:.1} | {:.1} |",
+                args.frames.len(),
+                m / ours
+            );
         }
     }
     Ok(())

@@ -77,7 +77,10 @@ impl Agent {
             });
         };
         let r = agent.ask(view)?;
-        let name = |id: Option<_>| id.and_then(|id| agent.labels().name(id)).map(str::to_string);
+        let name = |id: Option<_>| {
+            id.and_then(|id| agent.labels().name(id))
+                .map(str::to_string)
+        };
         let members = r
             .answers
             .iter()
@@ -100,7 +103,11 @@ impl Agent {
     }
 
     /// Teaches every `(label, view)` and saves once, atomically.
-    fn teach_and_save(&mut self, path: &Path, lessons: &[(String, Vec<Point>)]) -> anyhow::Result<()> {
+    fn teach_and_save(
+        &mut self,
+        path: &Path,
+        lessons: &[(String, Vec<Point>)],
+    ) -> anyhow::Result<()> {
         let agent = match &mut self.0 {
             Some(agent) => agent,
             empty => {
@@ -189,7 +196,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !lessons.is_empty() {
         let views: Vec<(String, Vec<Point>)> = lessons
             .iter()
-            .map(|(index, label)| (label.clone(), object_view(&frame, &seg, *index).unwrap_or_default()))
+            .map(|(index, label)| {
+                (
+                    label.clone(),
+                    object_view(&frame, &seg, *index).unwrap_or_default(),
+                )
+            })
             .collect();
         agent.teach_and_save(&args.memory, &views)?;
         for (index, label) in &lessons {

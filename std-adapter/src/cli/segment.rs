@@ -158,7 +158,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     for object in &seg.objects {
-        writeln!(out, "{}", serde_json::to_string(&scene::object_json(object))?)?;
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string(&scene::object_json(object))?
+        )?;
     }
     if let Some(path) = &args.labels {
         write_labels(path, &seg.point_labels(&frame))?;
@@ -216,7 +220,9 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let style = ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise}")
         .map(|s| s.progress_chars("=> "))
         .unwrap_or_else(|_| ProgressStyle::default_bar());
-    let bar = ProgressBar::new(0).with_style(style).with_message("segmenting");
+    let bar = ProgressBar::new(0)
+        .with_style(style)
+        .with_message("segmenting");
     let labels_dir = match (&args.out, args.write_labels) {
         (Some(out), true) => Some(out.join("labels")),
         _ => None,

@@ -66,7 +66,11 @@ pub fn frames_in(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
         })
         .collect();
     let key = |p: &PathBuf| {
-        let name = p.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string();
+        let name = p
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default()
+            .to_string();
         let digits: String = name.chars().filter(char::is_ascii_digit).collect();
         (digits.parse::<u64>().unwrap_or(u64::MAX), name)
     };
@@ -101,7 +105,11 @@ pub fn evaluate(
             .collect();
         let predicted = seg.point_labels(&frame);
         let score = score_scene(&truth, &predicted);
-        let scene = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string();
+        let scene = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default()
+            .to_string();
         progress(k + 1, files.len(), &scene, &predicted);
         scenes.push(SceneResult {
             group: group_of(&scene),
@@ -117,12 +125,19 @@ pub fn evaluate(
         .chain(["other"])
         .collect();
     for name in names {
-        let rows: Vec<&SceneScore> = scenes.iter().filter(|s| s.group == name).map(|s| &s.score).collect();
+        let rows: Vec<&SceneScore> = scenes
+            .iter()
+            .filter(|s| s.group == name)
+            .map(|s| &s.score)
+            .collect();
         if !rows.is_empty() {
             groups.push((name.to_string(), summarize(rows)));
         }
     }
-    groups.push(("ALL".to_string(), summarize(scenes.iter().map(|s| &s.score))));
+    groups.push((
+        "ALL".to_string(),
+        summarize(scenes.iter().map(|s| &s.score)),
+    ));
     Ok(Report { scenes, groups })
 }
 

@@ -99,9 +99,7 @@ pub enum FrameError {
         problem: String,
     },
     /// The depth and RGB images differ in size.
-    #[error(
-        "depth image {depth_w} x {depth_h} and RGB image {rgb_w} x {rgb_h} differ in size"
-    )]
+    #[error("depth image {depth_w} x {depth_h} and RGB image {rgb_w} x {rgb_h} differ in size")]
     SizeMismatch {
         /// Depth width.
         depth_w: usize,
@@ -238,7 +236,9 @@ impl Frame {
                 .and_then(|r| {
                     let (w, h) = r.into_dimensions().map_err(|e| e.to_string())?;
                     if (w as usize) * (h as usize) > MAX_PIXELS {
-                        return Err(format!("{w} x {h} image exceeds the {MAX_PIXELS}-pixel limit"));
+                        return Err(format!(
+                            "{w} x {h} image exceeds the {MAX_PIXELS}-pixel limit"
+                        ));
                     }
                     image::open(path).map_err(|e| e.to_string())
                 })
@@ -458,20 +458,42 @@ mod tests {
     #[test]
     fn refuses_oversized_frames_before_allocating() {
         let err = Frame::organized(4000, 2500, Vec::new(), Vec::new(), None, None).unwrap_err();
-        assert!(err.to_string().contains("exceeds the 8388608-pixel limit"), "{err}");
-        let err = Frame::organized(4, 3, vec![[0.0; 3]; 11], vec![[0; 3]; 12], None, None).unwrap_err();
+        assert!(
+            err.to_string().contains("exceeds the 8388608-pixel limit"),
+            "{err}"
+        );
+        let err =
+            Frame::organized(4, 3, vec![[0.0; 3]; 11], vec![[0; 3]; 12], None, None).unwrap_err();
         assert!(err.to_string().contains("given 11 points"), "{err}");
     }
 
     #[test]
     fn intrinsics_must_be_sane() {
-        let good = Intrinsics { fx: 525.0, fy: 525.0, cx: 319.5, cy: 239.5, depth_scale: 0.001 };
+        let good = Intrinsics {
+            fx: 525.0,
+            fy: 525.0,
+            cx: 319.5,
+            cy: 239.5,
+            depth_scale: 0.001,
+        };
         good.check(640, 480).unwrap();
         for (bad, what) in [
             (Intrinsics { fx: 0.0, ..good }, "focal lengths"),
-            (Intrinsics { fy: f32::NAN, ..good }, "focal lengths"),
+            (
+                Intrinsics {
+                    fy: f32::NAN,
+                    ..good
+                },
+                "focal lengths",
+            ),
             (Intrinsics { cx: 1e6, ..good }, "principal point"),
-            (Intrinsics { depth_scale: -1.0, ..good }, "depth scale"),
+            (
+                Intrinsics {
+                    depth_scale: -1.0,
+                    ..good
+                },
+                "depth scale",
+            ),
         ] {
             let err = bad.check(640, 480).unwrap_err().to_string();
             assert!(err.contains(what), "{err}");
@@ -487,16 +509,31 @@ mod tests {
         d.put_pixel(2, 3, image::Luma([1000]));
         d.save(&depth).unwrap();
         image::RgbImage::new(8, 5).save(&rgb).unwrap();
-        let k = Intrinsics { fx: 5.0, fy: 5.0, cx: 3.5, cy: 2.5, depth_scale: 0.001 };
-        let err = Frame::from_depth_image(&depth, Some(&rgb), &k).unwrap_err().to_string();
-        assert!(err.contains("depth image 8 x 6 and RGB image 8 x 5 differ"), "{err}");
+        let k = Intrinsics {
+            fx: 5.0,
+            fy: 5.0,
+            cx: 3.5,
+            cy: 2.5,
+            depth_scale: 0.001,
+        };
+        let err = Frame::from_depth_image(&depth, Some(&rgb), &k)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("depth image 8 x 6 and RGB image 8 x 5 differ"),
+            "{err}"
+        );
         // Alone, the depth image back-projects: pixel (2, 3) at 1 m.
         let f = Frame::from_depth_image(&depth, None, &k).unwrap();
         let p = f.points[3 * 8 + 2];
-        assert!((p[0] - (2.0 - 3.5) / 5.0).abs() < 1e-6 && (p[1] - 0.1).abs() < 1e-6 && p[2] == 1.0);
+        assert!(
+            (p[0] - (2.0 - 3.5) / 5.0).abs() < 1e-6 && (p[1] - 0.1).abs() < 1e-6 && p[2] == 1.0
+        );
         assert_eq!(f.points.iter().filter(|p| p[0].is_finite()).count(), 1);
         // An 8-bit image is not a depth image.
-        let err = Frame::from_depth_image(&rgb, None, &k).unwrap_err().to_string();
+        let err = Frame::from_depth_image(&rgb, None, &k)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("16-bit"), "{err}");
     }
 
@@ -519,7 +556,13 @@ mod tests {
     fn unorganized_clouds_are_rasterised_one_pixel_per_point() {
         // A 20 x 20 grid of points on a plane 1 m ahead, shuffled order, one duplicate behind.
         let mut pts: Vec<[f32; 3]> = (0..400)
-            .map(|i| [((i * 7) % 20) as f32 * 0.01, ((i * 7) / 20 % 20) as f32 * 0.01, 1.0])
+            .map(|i| {
+                [
+                    ((i * 7) % 20) as f32 * 0.01,
+                    ((i * 7) / 20 % 20) as f32 * 0.01,
+                    1.0,
+                ]
+            })
             .collect();
         pts.push([0.0, 0.0, 1.5]);
         pts.push([f32::NAN, 0.0, 1.0]);

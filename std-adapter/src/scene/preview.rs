@@ -43,9 +43,14 @@ pub fn image(frame: &Frame, seg: &Segmentation) -> RgbImage {
             base
         } else {
             let k = colour(l);
-            let border = [(i % w > 0).then(|| i - 1), (i % w + 1 < w).then(|| i + 1), i.checked_sub(w), (i + w < w * h).then_some(i + w)]
-                .into_iter()
-                .any(|j| j.is_none_or(|j| seg.labels[j] != l));
+            let border = [
+                (i % w > 0).then(|| i - 1),
+                (i % w + 1 < w).then(|| i + 1),
+                i.checked_sub(w),
+                (i + w < w * h).then_some(i + w),
+            ]
+            .into_iter()
+            .any(|j| j.is_none_or(|j| seg.labels[j] != l));
             if border {
                 k
             } else {
@@ -61,7 +66,12 @@ pub fn image(frame: &Frame, seg: &Segmentation) -> RgbImage {
 }
 
 /// Writes `names[k]` above object k + 1 (with its index), in the plots' TrueType font.
-fn draw_names(img: &mut RgbImage, seg: &Segmentation, names: &[String], w: usize) -> Result<(), String> {
+fn draw_names(
+    img: &mut RgbImage,
+    seg: &Segmentation,
+    names: &[String],
+    w: usize,
+) -> Result<(), String> {
     use plotters::prelude::*;
     crate::eval::plot::font()?;
     let (iw, ih) = img.dimensions();
@@ -73,7 +83,9 @@ fn draw_names(img: &mut RgbImage, seg: &Segmentation, names: &[String], w: usize
             v0 = v0.min(i as usize / w);
         }
         let [r, g, b] = colour(object.index);
-        let style = (crate::eval::plot::FAMILY, 16).into_font().color(&RGBColor(r, g, b));
+        let style = (crate::eval::plot::FAMILY, 16)
+            .into_font()
+            .color(&RGBColor(r, g, b));
         let at = (u0 as i32, v0.saturating_sub(17) as i32);
         root.draw(&Text::new(format!("{} {name}", object.index), at, style))
             .map_err(|e| e.to_string())?;
@@ -83,7 +95,12 @@ fn draw_names(img: &mut RgbImage, seg: &Segmentation, names: &[String], w: usize
 
 /// Writes the preview PNG; names are drawn when a font is found (otherwise a warning on
 /// stderr says why they are missing).
-pub fn write(path: &Path, frame: &Frame, seg: &Segmentation, names: &[String]) -> anyhow::Result<()> {
+pub fn write(
+    path: &Path,
+    frame: &Frame,
+    seg: &Segmentation,
+    names: &[String],
+) -> anyhow::Result<()> {
     let mut img = image(frame, seg);
     if !names.is_empty()
         && let Err(e) = draw_names(&mut img, seg, names, frame.width)

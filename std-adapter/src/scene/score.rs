@@ -161,7 +161,11 @@ pub fn summarize<'a>(scores: impl IntoIterator<Item = &'a SceneScore>) -> Summar
     } else {
         0.0
     };
-    s.miou = if s.tp == 0 { 0.0 } else { iou_sum / s.tp as f64 };
+    s.miou = if s.tp == 0 {
+        0.0
+    } else {
+        iou_sum / s.tp as f64
+    };
     s
 }
 
@@ -186,7 +190,19 @@ mod tests {
     #[test]
     fn hand_worked_scene() {
         let t = |g: u32| Some(g);
-        let truth = [t(1), t(1), t(1), t(1), t(2), t(2), t(2), t(2), t(0), t(0), None];
+        let truth = [
+            t(1),
+            t(1),
+            t(1),
+            t(1),
+            t(2),
+            t(2),
+            t(2),
+            t(2),
+            t(0),
+            t(0),
+            None,
+        ];
         let pred = [7, 7, 7, 7, 8, 8, 9, 9, 7, 0, 9];
         let s = score_scene(&truth, &pred);
         assert_eq!((s.n_gt, s.n_pred, s.tp, s.over, s.under), (2, 3, 2, 1, 0));

@@ -22,9 +22,20 @@
 //!    `connect_distance` × range of each other; components of at least `min_seed` pixels
 //!    seed objects, and the crease and left-over pixels join the nearest seed by a
 //!    breadth-first growth under the same distance rule.
-//! 6. **Objects**: at least `min_object_points` pixels, centroid over the support plane's
+//! 6. **Merges** of segments that belong together (LCCP's second stage, on segments): two
+//!    touching segments merge when the normals `merge_depth` pixels inside each, on either
+//!    side of their common edge, meet convex or flat (within `merge_flat_deg`) for a share
+//!    `merge_convex_share` of the edge; and two neighbouring segments side by side in height
+//!    merge when their footprints on the plane overlap (`nest_overlap`) or one lies within
+//!    the circular wall of the other (radius up to `max_radius`): the inner and outer
+//!    surfaces of a cup or bowl, which its rim separates in the image.
+//! 7. **Objects**: at least `min_object_points` pixels, centroid over the support plane's
 //!    extent (the convex hull of its inliers, widened by `hull_margin`), numbered by
 //!    decreasing size.
+//!
+//! Colour is not used: on mOSD the geometric steps alone separate every group better than
+//! the PCL peer (SCENES.md), so colour edges (box prints) would only add over-segmentation
+//! risk without a measured gain.
 
 use std::collections::{HashMap, VecDeque};
 
@@ -134,8 +145,13 @@ impl Params {
             value: item.to_string(),
             problem,
         };
-        let (name, value) = item.split_once('=').ok_or_else(|| bad("expected NAME=VALUE"))?;
-        let value: f64 = value.trim().parse().map_err(|_| bad("the value is not a number"))?;
+        let (name, value) = item
+            .split_once('=')
+            .ok_or_else(|| bad("expected NAME=VALUE"))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| bad("the value is not a number"))?;
         let mut map = match serde_json::to_value(&*self) {
             Ok(serde_json::Value::Object(map)) => map,
             _ => return Err(bad("parameters are not a map")),
@@ -182,21 +198,99 @@ impl Params {
         };
         int("normal_radius", self.normal_radius, 1, 50, "must be 1..=50")?;
         int("plane_step", self.plane_step, 1, 64, "must be 1..=64")?;
-        int("plane_iterations", self.plane_iterations, 1, 100_000, "must be 1..=100000")?;
+        int(
+            "plane_iterations",
+            self.plane_iterations,
+            1,
+            100_000,
+            "must be 1..=100000",
+        )?;
         int("crease_step", self.crease_step, 1, 50, "must be 1..=50")?;
         int("merge_depth", self.merge_depth, 1, 100, "must be 1..=100")?;
-        real("merge_flat_deg", self.merge_flat_deg, 0.0, 90.0, "must be in [0, 90]")?;
-        real("merge_convex_share", self.merge_convex_share, 0.0, 1.0, "must be in [0, 1]")?;
-        real("nest_overlap", self.nest_overlap, 0.0, 1.0, "must be in [0, 1]")?;
-        real("max_radius", self.max_radius, 0.0, 100.0, "must be in [0, 100] m")?;
-        real("max_slope", self.max_slope, 1.0, 1000.0, "must be in [1, 1000]")?;
-        real("plane_distance", self.plane_distance, 1e-4, 1.0, "must be in [0.0001, 1] m")?;
-        real("plane_angle_deg", self.plane_angle_deg, 0.1, 90.0, "must be in [0.1, 90]")?;
-        real("min_height", self.min_height, 0.0, 1.0, "must be in [0, 1] m")?;
-        real("max_height", self.max_height, self.min_height, 100.0, "must be in [min_height, 100] m")?;
-        real("concave_angle_deg", self.concave_angle_deg, 0.1, 180.0, "must be in [0.1, 180]")?;
-        real("connect_distance", self.connect_distance, 1e-4, 1.0, "must be in [0.0001, 1]")?;
-        real("hull_margin", self.hull_margin, 0.0, 100.0, "must be in [0, 100] m")?;
+        real(
+            "merge_flat_deg",
+            self.merge_flat_deg,
+            0.0,
+            90.0,
+            "must be in [0, 90]",
+        )?;
+        real(
+            "merge_convex_share",
+            self.merge_convex_share,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        real(
+            "nest_overlap",
+            self.nest_overlap,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        real(
+            "max_radius",
+            self.max_radius,
+            0.0,
+            100.0,
+            "must be in [0, 100] m",
+        )?;
+        real(
+            "max_slope",
+            self.max_slope,
+            1.0,
+            1000.0,
+            "must be in [1, 1000]",
+        )?;
+        real(
+            "plane_distance",
+            self.plane_distance,
+            1e-4,
+            1.0,
+            "must be in [0.0001, 1] m",
+        )?;
+        real(
+            "plane_angle_deg",
+            self.plane_angle_deg,
+            0.1,
+            90.0,
+            "must be in [0.1, 90]",
+        )?;
+        real(
+            "min_height",
+            self.min_height,
+            0.0,
+            1.0,
+            "must be in [0, 1] m",
+        )?;
+        real(
+            "max_height",
+            self.max_height,
+            self.min_height,
+            100.0,
+            "must be in [min_height, 100] m",
+        )?;
+        real(
+            "concave_angle_deg",
+            self.concave_angle_deg,
+            0.1,
+            180.0,
+            "must be in [0.1, 180]",
+        )?;
+        real(
+            "connect_distance",
+            self.connect_distance,
+            1e-4,
+            1.0,
+            "must be in [0.0001, 1]",
+        )?;
+        real(
+            "hull_margin",
+            self.hull_margin,
+            0.0,
+            100.0,
+            "must be in [0, 100] m",
+        )?;
         Ok(())
     }
 }
@@ -347,7 +441,13 @@ impl Integral {
 
 /// Normal of pixel (u, v) from the integral images, or `None` (invalid pixel, too few
 /// valid neighbours, or a depth jump inside the boxes).
-fn normal_at(frame: &Frame, integral: &Integral, params: &Params, u: usize, v: usize) -> Option<[f32; 3]> {
+fn normal_at(
+    frame: &Frame,
+    integral: &Integral,
+    params: &Params,
+    u: usize,
+    v: usize,
+) -> Option<[f32; 3]> {
     let (w, h) = (frame.width, frame.height);
     let p = frame.points[v * w + u];
     if !finite(p) {
@@ -377,7 +477,11 @@ fn normal_at(frame: &Frame, integral: &Integral, params: &Params, u: usize, v: u
     if !(len > 0.0 && len.is_finite()) {
         return None;
     }
-    let s = if dot(n, p) > 0.0 { -1.0 / len } else { 1.0 / len };
+    let s = if dot(n, p) > 0.0 {
+        -1.0 / len
+    } else {
+        1.0 / len
+    };
     Some([n[0] * s, n[1] * s, n[2] * s])
 }
 
@@ -407,7 +511,11 @@ fn fit_plane(points: &[[f32; 3]]) -> Option<([f32; 3], f32)> {
     }
     let mut m = Matrix3::<f64>::zeros();
     for p in points {
-        let d = [f64::from(p[0]) - c[0], f64::from(p[1]) - c[1], f64::from(p[2]) - c[2]];
+        let d = [
+            f64::from(p[0]) - c[0],
+            f64::from(p[1]) - c[1],
+            f64::from(p[2]) - c[2],
+        ];
         for i in 0..3 {
             for j in 0..3 {
                 m[(i, j)] += d[i] * d[j];
@@ -423,7 +531,11 @@ fn fit_plane(points: &[[f32; 3]]) -> Option<([f32; 3], f32)> {
 }
 
 /// Finds the support plane on the sparse grid; also returns the grid's inlier points.
-fn find_plane(frame: &Frame, integral: &Integral, params: &Params) -> Option<(Plane, Vec<[f32; 3]>)> {
+fn find_plane(
+    frame: &Frame,
+    integral: &Integral,
+    params: &Params,
+) -> Option<(Plane, Vec<[f32; 3]>)> {
     let (w, h, step) = (frame.width, frame.height, params.plane_step);
     let mut grid: Vec<([f32; 3], [f32; 3])> = Vec::new();
     for v in (0..h).step_by(step) {
@@ -438,8 +550,9 @@ fn find_plane(frame: &Frame, integral: &Integral, params: &Params) -> Option<(Pl
     }
     let cos = params.plane_angle_deg.to_radians().cos();
     let inliers = |normal: [f32; 3], offset: f32| {
-        grid.iter()
-            .filter(move |(p, n)| (dot(normal, *p) + offset).abs() < params.plane_distance && dot(normal, *n).abs() > cos)
+        grid.iter().filter(move |(p, n)| {
+            (dot(normal, *p) + offset).abs() < params.plane_distance && dot(normal, *n).abs() > cos
+        })
     };
     let mut rng = Rng(params.seed | 1);
     let mut best = (0usize, [0.0f32; 3], 0.0f32);
@@ -477,7 +590,11 @@ fn find_plane(frame: &Frame, integral: &Integral, params: &Params) -> Option<(Pl
 
 /// Two unit vectors spanning the plane with normal `n`.
 fn plane_basis(n: [f32; 3]) -> ([f32; 3], [f32; 3]) {
-    let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let a = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let e1 = cross(n, a);
     let l = norm(e1);
     let e1 = [e1[0] / l, e1[1] / l, e1[2] / l];
@@ -503,7 +620,9 @@ fn convex_hull(mut pts: Vec<[f32; 2]>) -> Vec<[f32; 2]> {
             Box::new(pts.iter().rev())
         };
         for &p in iter {
-            while hull.len() >= start + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
@@ -575,7 +694,8 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
     let tau = 2.0 * (params.concave_angle_deg.to_radians() / 2.0).sin();
     let dirs: [(isize, isize); 4] = [(1, 0), (0, 1), (1, 1), (1, -1)];
     let at = |u: isize, v: isize| -> Option<usize> {
-        (u >= 0 && v >= 0 && (u as usize) < w && (v as usize) < h).then(|| v as usize * w + u as usize)
+        (u >= 0 && v >= 0 && (u as usize) < w && (v as usize) < h)
+            .then(|| v as usize * w + u as usize)
     };
     let mut crease = vec![false; n];
     for i in 0..n {
@@ -585,7 +705,8 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
         let (u, v) = ((i % w) as isize, (i / w) as isize);
         let range = norm(frame.points[i]);
         for (du, dv) in dirs {
-            let (Some(a), Some(b)) = (at(u - s * du, v - s * dv), at(u + s * du, v + s * dv)) else {
+            let (Some(a), Some(b)) = (at(u - s * du, v - s * dv), at(u + s * du, v + s * dv))
+            else {
                 continue;
             };
             if labels[a] != CANDIDATE || labels[b] != CANDIDATE {
@@ -650,7 +771,9 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
             next_label -= 1;
         }
     }
-    let mut queue: VecDeque<usize> = (0..n).filter(|&i| labels[i] != CANDIDATE && labels[i] != 0).collect();
+    let mut queue: VecDeque<usize> = (0..n)
+        .filter(|&i| labels[i] != CANDIDATE && labels[i] != 0)
+        .collect();
     while let Some(j) = queue.pop_front() {
         for k in neighbours(j).into_iter().flatten() {
             if labels[k] == CANDIDATE && connects(j, k) {
@@ -674,7 +797,12 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
         }
     }
     let (e1, e2) = plane_basis(plane.normal);
-    let hull = convex_hull(plane_points.iter().map(|p| [dot(*p, e1), dot(*p, e2)]).collect());
+    let hull = convex_hull(
+        plane_points
+            .iter()
+            .map(|p| [dot(*p, e1), dot(*p, e2)])
+            .collect(),
+    );
     let mut kept: Vec<(Vec<u32>, [f32; 3])> = Vec::new();
     for px in pixels.into_iter().skip(1) {
         if px.len() < params.min_object_points {
@@ -852,7 +980,12 @@ struct Footprint {
 
 impl Footprint {
     /// The footprint of each label 1..=count (`None` for labels with under 3 points).
-    fn of_segments(frame: &Frame, plane: &Plane, labels: &[u32], count: u32) -> Vec<Option<Footprint>> {
+    fn of_segments(
+        frame: &Frame,
+        plane: &Plane,
+        labels: &[u32],
+        count: u32,
+    ) -> Vec<Option<Footprint>> {
         let (e1, e2) = plane_basis(plane.normal);
         let mut flat: Vec<Vec<[f32; 2]>> = vec![Vec::new(); count as usize + 1];
         let mut heights: Vec<Vec<f32>> = vec![Vec::new(); count as usize + 1];
@@ -953,7 +1086,10 @@ fn fit_circle(points: &[[f32; 2]]) -> Option<([f32; 2], f32)> {
     let rms = (points
         .iter()
         .map(|p| {
-            let d = ((f64::from(p[0]) - mean[0] - cx).powi(2) + (f64::from(p[1]) - mean[1] - cy).powi(2)).sqrt() - r;
+            let d = ((f64::from(p[0]) - mean[0] - cx).powi(2)
+                + (f64::from(p[1]) - mean[1] - cy).powi(2))
+            .sqrt()
+                - r;
             d * d
         })
         .sum::<f64>()
@@ -1033,7 +1169,11 @@ fn oriented_box(frame: &Frame, pixels: &[u32], centroid: [f32; 3], up: [f32; 3])
             hi[k] = hi[k].max(t);
         }
     }
-    let mid = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
+    let mid = [
+        (lo[0] + hi[0]) / 2.0,
+        (lo[1] + hi[1]) / 2.0,
+        (lo[2] + hi[2]) / 2.0,
+    ];
     let center = [
         centroid[0] + mid[0] * a0[0] + mid[1] * a1[0] + mid[2] * up[0],
         centroid[1] + mid[0] * a0[1] + mid[1] * a1[1] + mid[2] * up[1],
@@ -1053,8 +1193,20 @@ mod tests {
 
     fn two_blocks() -> [Block; 2] {
         [
-            Block { x: (-0.15, -0.03), z: (0.75, 0.87), bottom: 0.0, top: 0.10, label: 1 },
-            Block { x: (0.03, 0.13), z: (0.70, 0.80), bottom: 0.0, top: 0.15, label: 2 },
+            Block {
+                x: (-0.15, -0.03),
+                z: (0.75, 0.87),
+                bottom: 0.0,
+                top: 0.10,
+                label: 1,
+            },
+            Block {
+                x: (0.03, 0.13),
+                z: (0.70, 0.80),
+                bottom: 0.0,
+                top: 0.15,
+                label: 2,
+            },
         ]
     }
 
@@ -1065,13 +1217,24 @@ mod tests {
         let plane = seg.plane.unwrap();
         // Table: y = 0.5 in world; the camera is 0.5 m above it.
         assert!((plane.offset - 0.5).abs() < 0.01, "{plane:?}");
-        assert_eq!(seg.objects.len(), 2, "{:?}", seg.objects.iter().map(|o| o.pixels.len()).collect::<Vec<_>>());
+        assert_eq!(
+            seg.objects.len(),
+            2,
+            "{:?}",
+            seg.objects
+                .iter()
+                .map(|o| o.pixels.len())
+                .collect::<Vec<_>>()
+        );
         for o in &seg.objects {
             let mut votes = [0usize; 3];
             for &i in &o.pixels {
                 votes[truth[i as usize].min(2) as usize] += 1;
             }
-            assert!(votes[0] == 0 && (votes[1] == 0) != (votes[2] == 0), "{votes:?}");
+            assert!(
+                votes[0] == 0 && (votes[1] == 0) != (votes[2] == 0),
+                "{votes:?}"
+            );
         }
     }
 
@@ -1082,9 +1245,24 @@ mod tests {
         assert_eq!(p.concave_angle_deg, 45.0);
         p.set("normal_radius=6").unwrap();
         assert_eq!(p.normal_radius, 6);
-        assert!(p.set("normal_radius=2.5").unwrap_err().to_string().contains("whole number"));
-        assert!(p.set("nope=1").unwrap_err().to_string().contains("no such parameter"));
-        assert!(p.set("min_height").unwrap_err().to_string().contains("NAME=VALUE"));
+        assert!(
+            p.set("normal_radius=2.5")
+                .unwrap_err()
+                .to_string()
+                .contains("whole number")
+        );
+        assert!(
+            p.set("nope=1")
+                .unwrap_err()
+                .to_string()
+                .contains("no such parameter")
+        );
+        assert!(
+            p.set("min_height")
+                .unwrap_err()
+                .to_string()
+                .contains("NAME=VALUE")
+        );
         p.plane_distance = f32::NAN;
         let err = segment(&render(&[], 160, 120, 131.25).0, &p).unwrap_err();
         assert_eq!(err.name, "plane_distance");
@@ -1098,7 +1276,13 @@ mod geometry_tests {
     #[test]
     fn hull_and_clipping_by_hand() {
         // A unit square with an inner point; and one shifted by (0.5, 0.5): overlap 0.25.
-        let a = convex_hull(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]]);
+        let a = convex_hull(vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.5, 0.5],
+        ]);
         assert_eq!(a.len(), 4);
         assert!((polygon_area(&a) - 1.0).abs() < 1e-6);
         let b = convex_hull(vec![[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]]);
@@ -1107,5 +1291,111 @@ mod geometry_tests {
         assert_eq!(polygon_area(&clip_convex(&a, &far)), 0.0);
         assert!(outside_hull(&a, [0.5, 0.5]) < 0.0);
         assert!((outside_hull(&a, [2.0, 0.5]) - 1.0).abs() < 1e-6);
+    }
+}
+
+#[cfg(test)]
+mod bad_input_tests {
+    use super::*;
+    use crate::scene::tabletop::{Block, render};
+
+    #[test]
+    fn all_nan_frame_has_no_plane_and_no_objects() {
+        let frame = Frame::organized(
+            64,
+            48,
+            vec![[f32::NAN; 3]; 64 * 48],
+            vec![[0; 3]; 64 * 48],
+            None,
+            None,
+        )
+        .unwrap();
+        let seg = segment(&frame, &Params::default()).unwrap();
+        assert!(seg.plane.is_none() && seg.objects.is_empty());
+        assert!(seg.labels.iter().all(|&l| l == 0));
+    }
+
+    #[test]
+    fn only_a_table_gives_a_plane_and_no_objects() {
+        let (frame, _) = render(&[], 160, 120, 131.25);
+        let seg = segment(&frame, &Params::default()).unwrap();
+        assert!(seg.plane.is_some());
+        assert!(seg.objects.is_empty());
+    }
+
+    #[test]
+    fn scattered_points_have_no_plane() {
+        // Every pixel at a pseudo-random depth: no surface at all.
+        let mut rng = Rng(7);
+        let (w, h) = (160, 120);
+        let points = (0..w * h)
+            .map(|i| {
+                let z = 0.5 + rng.below(1000) as f32 / 1000.0;
+                [
+                    ((i % w) as f32 - 80.0) * z / 131.0,
+                    ((i / w) as f32 - 60.0) * z / 131.0,
+                    z,
+                ]
+            })
+            .collect();
+        let frame = Frame::organized(w, h, points, vec![[0; 3]; w * h], Some(131.0), None).unwrap();
+        let seg = segment(&frame, &Params::default()).unwrap();
+        assert!(seg.plane.is_none(), "{:?}", seg.plane);
+        assert!(seg.objects.is_empty());
+    }
+
+    #[test]
+    fn a_single_huge_object_ends_without_panic() {
+        // A box filling most of the view: its top face is the largest plane.
+        let huge = [Block {
+            x: (-1.0, 1.0),
+            z: (0.3, 3.0),
+            bottom: 0.0,
+            top: 0.3,
+            label: 1,
+        }];
+        let (frame, _) = render(&huge, 160, 120, 131.25);
+        let seg = segment(&frame, &Params::default()).unwrap();
+        assert!(seg.plane.is_some());
+        assert!(seg.objects.len() <= 1);
+    }
+
+    #[test]
+    fn stacked_boxes_split_at_their_concave_edge() {
+        // A small box on a large one (its own label), and a third box touching the large one.
+        let blocks = [
+            Block {
+                x: (-0.12, 0.06),
+                z: (0.72, 0.86),
+                bottom: 0.0,
+                top: 0.08,
+                label: 1,
+            },
+            Block {
+                x: (-0.08, 0.0),
+                z: (0.76, 0.82),
+                bottom: 0.08,
+                top: 0.16,
+                label: 2,
+            },
+            Block {
+                x: (0.06, 0.14),
+                z: (0.74, 0.84),
+                bottom: 0.0,
+                top: 0.12,
+                label: 3,
+            },
+        ];
+        let (frame, truth) = render(&blocks, 320, 240, 262.5);
+        let seg = segment(&frame, &Params::default()).unwrap();
+        assert_eq!(seg.objects.len(), 3);
+        for o in &seg.objects {
+            let mut votes = [0usize; 4];
+            for &i in &o.pixels {
+                votes[truth[i as usize] as usize] += 1;
+            }
+            let best = *votes.iter().max().unwrap();
+            assert!(best as f64 >= 0.9 * o.pixels.len() as f64, "{votes:?}");
+        }
     }
 }

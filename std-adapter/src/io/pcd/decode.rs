@@ -131,11 +131,7 @@ impl Builder {
                 return Ok(());
             }
         }
-        let [x, y, z] = if finite {
-            [x, y, z]
-        } else {
-            [f32::NAN; 3]
-        };
+        let [x, y, z] = if finite { [x, y, z] } else { [f32::NAN; 3] };
         if let (Some(slot), Some(labels)) = (layout.label, self.labels.as_mut()) {
             labels.push(value(slot)? as u32);
         }
