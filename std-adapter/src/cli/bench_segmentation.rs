@@ -1,6 +1,6 @@
 //! `lense bench segmentation FRAMES... [--reps N] [--peer BIN]`: median time per frame of
 //! lense's tabletop segmentation (segmentation only: the frame is read before timing, one
-//! thread), and in the same run the PCL peer's three pipelines (`../shared/peer/
+//! thread, one [`Segmenter`] reused from frame to frame as in a robot's loop), and in the same run the PCL peer's three pipelines (`../shared/peer/
 //! pcl_tabletop`, which times its own segmentation and prints `median_ms=`) on the same
 //! frames, interleaved frame by frame so machine load hits all alike.
 
@@ -9,7 +9,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use lense::scene::{self, Frame};
+use lense::scene::{Frame, Segmenter};
 
 use super::segment::ParamArgs;
 
@@ -74,17 +74,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .or_else(|| std::env::var_os("LENSE_PCL_TABLETOP").map(PathBuf::from));
     let mut ours = Vec::new();
     let mut theirs: Vec<Vec<f64>> = vec![Vec::new(); PIPELINES.len()];
+    let mut segmenter = Segmenter::new(params)?;
     for path in &args.frames {
         let frame = Frame::read(path)?;
-        scene::segment(&frame, &params)?;
+        segmenter.run(&frame);
         let times: Vec<f64> = (0..reps)
             .map(|_| {
                 let start = Instant::now();
-                let seg = scene::segment(&frame, &params);
-                let ms = start.elapsed().as_secs_f64() * 1e3;
-                std::hint::black_box(seg).map(|_| ms)
+                std::hint::black_box(segmenter.run(&frame));
+                start.elapsed().as_secs_f64() * 1e3
             })
-            .collect::<Result<_, _>>()?;
+            .collect();
         let m = median(times);
         ours.push(m);
         let mut line = format!("{}: lense {m:.1} ms", path.display());

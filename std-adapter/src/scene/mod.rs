@@ -22,7 +22,7 @@ pub mod segment;
 pub mod tabletop;
 
 pub use frame::{Frame, FrameError, Intrinsics};
-pub use segment::{Obb, Object, Params, Plane, Segmentation, segment};
+pub use segment::{Obb, Object, Params, Plane, Segmentation, Segmenter, segment};
 
 /// The JSON of one object as `lense segment` prints it: index, points, centroid and the
 /// oriented bounding box.

@@ -387,6 +387,7 @@ fn finite(p: [f32; 3]) -> bool {
 
 /// Integral images of the valid points' coordinates and counts: entry (v, u) of the
 /// `(w + 1) × (h + 1)` tables sums the pixels above and left of (u, v).
+#[derive(Debug, Default)]
 struct Integral {
     w1: usize,
     sum: Vec<[f64; 3]>,
@@ -394,11 +395,16 @@ struct Integral {
 }
 
 impl Integral {
-    fn new(frame: &Frame) -> Self {
+    /// Fills the tables for `frame`, reusing their memory.
+    fn fill(&mut self, frame: &Frame) {
         let (w, h) = (frame.width, frame.height);
         let w1 = w + 1;
-        let mut sum = vec![[0.0f64; 3]; w1 * (h + 1)];
-        let mut count = vec![0u32; w1 * (h + 1)];
+        let (sum, count) = (&mut self.sum, &mut self.count);
+        sum.clear();
+        count.clear();
+        sum.resize(w1 * (h + 1), [0.0; 3]);
+        count.resize(w1 * (h + 1), 0);
+        self.w1 = w1;
         for v in 0..h {
             let mut row = [0.0f64; 3];
             let mut row_count = 0u32;
@@ -416,7 +422,6 @@ impl Integral {
                 count[at] = count[v * w1 + u + 1] + row_count;
             }
         }
-        Integral { w1, sum, count }
     }
 
     /// Mean point and count of the pixels in columns `u0..u1`, rows `v0..v1`.
@@ -649,9 +654,54 @@ fn outside_hull(hull: &[[f32; 2]], q: [f32; 2]) -> f32 {
     worst
 }
 
-/// Segments `frame` into its support plane and the objects on it.
+/// Segments `frame` into its support plane and the objects on it (a one-off
+/// [`Segmenter`]).
 pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamError> {
-    params.check()?;
+    Ok(Segmenter::new(params.clone())?.run(frame))
+}
+
+/// A segmenter that keeps its per-pixel scratch (integral images, normals, crease flags)
+/// from frame to frame, as a robot's loop over a stream of frames would: after the first
+/// frame of a size it allocates only its results.
+#[derive(Debug)]
+pub struct Segmenter {
+    params: Params,
+    integral: Integral,
+    normals: Vec<[f32; 3]>,
+    crease: Vec<bool>,
+}
+
+impl Segmenter {
+    /// A segmenter with checked `params`.
+    pub fn new(params: Params) -> Result<Self, ParamError> {
+        params.check()?;
+        Ok(Segmenter {
+            params,
+            integral: Integral::default(),
+            normals: Vec::new(),
+            crease: Vec::new(),
+        })
+    }
+
+    /// Segments `frame`.
+    pub fn run(&mut self, frame: &Frame) -> Segmentation {
+        let Segmenter {
+            params,
+            integral,
+            normals,
+            crease,
+        } = self;
+        run(frame, params, integral, normals, crease)
+    }
+}
+
+fn run(
+    frame: &Frame,
+    params: &Params,
+    integral: &mut Integral,
+    normals: &mut Vec<[f32; 3]>,
+    crease: &mut Vec<bool>,
+) -> Segmentation {
     let (w, h) = (frame.width, frame.height);
     let n = frame.len();
     let mut labels = vec![0u32; n];
@@ -661,16 +711,18 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
         objects: Vec::new(),
     };
     if n == 0 || w * h != n {
-        return Ok(empty(None, labels));
+        return empty(None, labels);
     }
-    let integral = Integral::new(frame);
-    let Some((plane, plane_points)) = find_plane(frame, &integral, params) else {
-        return Ok(empty(None, labels));
+    integral.fill(frame);
+    let integral = &*integral;
+    let Some((plane, plane_points)) = find_plane(frame, integral, params) else {
+        return empty(None, labels);
     };
 
     // Candidates and their normals.
     const CANDIDATE: u32 = u32::MAX;
-    let mut normals = vec![[f32::NAN; 3]; n];
+    normals.clear();
+    normals.resize(n, [f32::NAN; 3]);
     let mut any = false;
     for (i, p) in frame.points.iter().enumerate() {
         if !finite(*p) {
@@ -680,13 +732,13 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
         if ht > params.min_height && ht < params.max_height {
             labels[i] = CANDIDATE;
             any = true;
-            if let Some(nm) = normal_at(frame, &integral, params, i % w, i / w) {
+            if let Some(nm) = normal_at(frame, integral, params, i % w, i / w) {
                 normals[i] = nm;
             }
         }
     }
     if !any {
-        return Ok(empty(Some(plane), vec![0; n]));
+        return empty(Some(plane), vec![0; n]);
     }
 
     // Concave creases.
@@ -697,7 +749,8 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
         (u >= 0 && v >= 0 && (u as usize) < w && (v as usize) < h)
             .then(|| v as usize * w + u as usize)
     };
-    let mut crease = vec![false; n];
+    crease.clear();
+    crease.resize(n, false);
     for i in 0..n {
         if labels[i] != CANDIDATE {
             continue;
@@ -787,7 +840,7 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
             *l = 0;
         }
     }
-    merge_segments(frame, params, &plane, &normals, &mut labels, next_label);
+    merge_segments(frame, params, &plane, normals, &mut labels, next_label);
 
     // Objects: size, footprint inside the plane's hull, numbered by decreasing size.
     let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); next_label as usize + 1];
@@ -841,11 +894,11 @@ pub fn segment(frame: &Frame, params: &Params) -> Result<Segmentation, ParamErro
             }
         })
         .collect();
-    Ok(Segmentation {
+    Segmentation {
         plane: Some(plane),
         labels,
         objects,
-    })
+    }
 }
 
 /// Joins segments that meet at a convex or flat edge (step 6 of the module docs): for
@@ -989,8 +1042,10 @@ impl Footprint {
         let (e1, e2) = plane_basis(plane.normal);
         let mut flat: Vec<Vec<[f32; 2]>> = vec![Vec::new(); count as usize + 1];
         let mut heights: Vec<Vec<f32>> = vec![Vec::new(); count as usize + 1];
+        // Every other pixel of every other row: a quarter of the points describe the
+        // footprint as well.
         for (i, &l) in labels.iter().enumerate() {
-            if l != 0 && l <= count {
+            if l != 0 && l <= count && (i % 2 == 0) && (i / frame.width) % 2 == 0 {
                 let p = frame.points[i];
                 flat[l as usize].push([dot(p, e1), dot(p, e2)]);
                 heights[l as usize].push(plane.height(p));
@@ -1002,8 +1057,9 @@ impl Footprint {
                 if pts.len() < 3 {
                     return None;
                 }
-                hs.sort_by(f32::total_cmp);
-                let (low, high) = (hs[hs.len() / 20], hs[hs.len() - 1 - hs.len() / 20]);
+                let (len, tail) = (hs.len(), hs.len() / 20);
+                let high = *hs.select_nth_unstable_by(len - 1 - tail, f32::total_cmp).1;
+                let low = *hs.select_nth_unstable_by(tail, f32::total_cmp).1;
                 let hull = convex_hull(pts.clone());
                 let area = polygon_area(&hull);
                 let circle = fit_circle(&pts);
