@@ -561,10 +561,15 @@ fn find_plane(
     };
     let mut rng = Rng(params.seed | 1);
     let mut best = (0usize, [0.0f32; 3], 0.0f32);
+    // Hypotheses are scored on every third grid point, the winner refined on all of them.
+    let sample: Vec<([f32; 3], [f32; 3])> = grid.iter().step_by(3).copied().collect();
     for _ in 0..params.plane_iterations {
         let (p, n) = grid[rng.below(grid.len())];
         let offset = -dot(n, p);
-        let count = inliers(n, offset).count();
+        let count = sample
+            .iter()
+            .filter(|(q, m)| (dot(n, *q) + offset).abs() < params.plane_distance && dot(n, *m).abs() > cos)
+            .count();
         if count > best.0 {
             best = (count, n, offset);
         }
