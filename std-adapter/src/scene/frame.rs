@@ -305,7 +305,7 @@ impl Frame {
         focal: Option<f32>,
         labels: Option<Vec<u32>>,
     ) -> Result<Self, FrameError> {
-        let n = width.checked_mul(height).unwrap_or(usize::MAX);
+        let n = width.saturating_mul(height);
         if n > MAX_PIXELS {
             return Err(FrameError::Size(format!(
                 "{width} x {height} frame exceeds the {MAX_PIXELS}-pixel limit"

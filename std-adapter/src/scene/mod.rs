@@ -1,10 +1,12 @@
 //! Scenes: from a whole RGB-D frame to every object on the table.
 //!
 //! A [`Frame`] is read from an organized PCD, an unorganized PCD/PLY cloud (rasterised into a
-//! virtual camera) or a depth + RGB image pair with pinhole intrinsics; [`segment`] finds
-//! the support plane and the objects on it, separating touching and stacked objects at
-//! concave creases (see [`segment`]'s module for the steps); [`score`] and [`evaluate`]
-//! score a segmentation against per-point ground truth as the PCL peer's scorer does.
+//! virtual camera) or a depth + RGB image pair with pinhole intrinsics; [`segment()`] (or a
+//! reusable [`Segmenter`]) finds the support plane and the objects on it, separating touching
+//! and stacked objects at concave creases and joining the surfaces of containers (the steps
+//! are in [`mod@segment`]); [`score`] and [`evaluate`] score a segmentation against
+//! per-point ground truth as the PCL peer's scorer does; [`tabletop`] renders hand-made
+//! frames for tests. Results on mOSD and the PCL frames: `SCENES.md`.
 //!
 //! **Why in the host crate, not `lense-core`.** The algorithm is heap-free in principle —
 //! every buffer is one value per pixel, sized by the frame — but a 640 × 480 frame needs about
@@ -12,7 +14,8 @@
 //! orders of magnitude beyond the microcontrollers the core targets, whereas any robot
 //! controller that receives RGB-D frames runs an operating system with `std`. The frame
 //! readers (PCD/PLY/PNG/TIFF), the rasteriser and the evaluation need `std` anyway. So the
-//! segmentation lives here, allocating its per-pixel buffers once per call.
+//! segmentation lives here; a [`Segmenter`] allocates its per-pixel scratch once and reuses
+//! it for every frame of the same size.
 
 pub mod evaluate;
 pub mod frame;

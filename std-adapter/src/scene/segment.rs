@@ -568,7 +568,9 @@ fn find_plane(
         let offset = -dot(n, p);
         let count = sample
             .iter()
-            .filter(|(q, m)| (dot(n, *q) + offset).abs() < params.plane_distance && dot(n, *m).abs() > cos)
+            .filter(|(q, m)| {
+                (dot(n, *q) + offset).abs() < params.plane_distance && dot(n, *m).abs() > cos
+            })
             .count();
         if count > best.0 {
             best = (count, n, offset);
@@ -1050,7 +1052,7 @@ impl Footprint {
         // Every other pixel of every other row: a quarter of the points describe the
         // footprint as well.
         for (i, &l) in labels.iter().enumerate() {
-            if l != 0 && l <= count && (i % 2 == 0) && (i / frame.width) % 2 == 0 {
+            if l != 0 && l <= count && i.is_multiple_of(2) && (i / frame.width).is_multiple_of(2) {
                 let p = frame.points[i];
                 flat[l as usize].push([dot(p, e1), dot(p, e2)]);
                 heights[l as usize].push(plane.height(p));
