@@ -553,6 +553,24 @@ mod tests {
     }
 
     #[test]
+    fn ascii_frame_with_any_layout_keeps_nan_pixels_and_labels() {
+        // 2 x 2 organized, label first, a padding field, one NaN pixel, colour as rgba.
+        let text = "VERSION 0.7\nFIELDS label _ x y z rgba\nSIZE 4 2 4 4 4 4\nTYPE U I F F F U\n\
+                    COUNT 1 1 1 1 1 1\nWIDTH 2\nHEIGHT 2\nPOINTS 4\nDATA ascii\n\
+                    1 0 0 0 1 255\n20 0 0.1 0 1 65280\n0 0 nan nan nan 0\n31 0 0.1 0.1 1 16711680\n";
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.pcd");
+        std::fs::write(&path, text).unwrap();
+        let f = Frame::read(&path).unwrap();
+        assert_eq!((f.width, f.height, f.len()), (2, 2, 4));
+        assert_eq!(f.labels, Some(vec![1, 20, 0, 31]));
+        assert!(f.points[2][0].is_nan());
+        assert_eq!(f.source, vec![0, 1, u32::MAX, 3]);
+        assert_eq!(f.colours[0], [0, 0, 255]);
+        assert_eq!(f.colours[3], [255, 0, 0]);
+    }
+
+    #[test]
     fn unorganized_clouds_are_rasterised_one_pixel_per_point() {
         // A 20 x 20 grid of points on a plane 1 m ahead, shuffled order, one duplicate behind.
         let mut pts: Vec<[f32; 3]> = (0..400)
