@@ -16,6 +16,7 @@ pub mod io;
 pub mod label_check;
 pub mod perturb;
 pub mod representation;
+pub mod scene;
 pub mod surface;
 pub mod synth;
 pub mod view_limits;
