@@ -170,6 +170,14 @@ fn failing_view(agent: &mut ViewAgent, views: &[(&PathBuf, PointCloud)]) -> Opti
     None
 }
 
+/// The members of a memory created with no `--representations` (by `teach` or `scene`).
+pub(super) fn default_members() -> anyhow::Result<Vec<MemberSpec>> {
+    split_outside_parentheses(DEFAULT_REPRESENTATIONS, '+')
+        .into_iter()
+        .map(|m| Ok(m.parse()?))
+        .collect()
+}
+
 /// The members `args` asks for a new memory.
 fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
     let name = args.distance.as_deref().unwrap_or("motyka");

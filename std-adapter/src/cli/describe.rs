@@ -228,10 +228,7 @@ mod tests {
         let vfh = "vfh(radius=0.03)";
         assert_eq!(peak(&[f, "--descriptor", vfh]), 109);
         let beside = ["--viewpoint", "2", "0.1", "1.1"];
-        assert_eq!(
-            peak(&[&[f, "--descriptor", vfh][..], &beside].concat()),
-            66
-        );
+        assert_eq!(peak(&[&[f, "--descriptor", vfh][..], &beside].concat()), 66);
     }
 
     #[test]

@@ -7,13 +7,12 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use lense::agent_file::{self, ViewAgent};
-use lense::core::Point;
-use lense::core::agent::AgentConfig;
-use lense::core::distance::Distance;
-use lense::core::knn::KnnParams;
-use lense::representation::Descriptor;
+use lense::agent::{self, ViewAgent};
+use lense::file_guard::{DEFAULT_LOCK_TIMEOUT, MemoryFileLock};
+use lense::label_check::check_label;
+use lense::representation::Context as ModelContext;
 use lense::scene::{self, Frame, Segmentation};
+use lense_core::{AgentConfig, Point};
 
 use super::segment::{FrameArgs, ParamArgs, report_plane};
 
@@ -61,7 +60,7 @@ struct Agent(Option<ViewAgent>);
 impl Agent {
     fn load(path: &Path) -> anyhow::Result<Self> {
         Ok(Agent(if path.exists() {
-            Some(agent_file::load(path)?)
+            Some(agent::load(path, &ModelContext::default())?)
         } else {
             None
         }))
@@ -81,14 +80,13 @@ impl Agent {
             id.and_then(|id| agent.labels().name(id))
                 .map(str::to_string)
         };
+        let names = agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
         let members = r
             .answers
             .iter()
-            .enumerate()
-            .map(|(i, a)| MemberAnswer {
-                member: lense::core::agent::Members::get(agent.members(), i)
-                    .map_or("?", |m| m.name())
-                    .to_string(),
+            .zip(names)
+            .map(|(a, member)| MemberAnswer {
+                member,
                 label: name(a.label),
                 votes: a.votes,
                 distance: a.distance,
@@ -102,30 +100,35 @@ impl Agent {
         })
     }
 
-    /// Teaches every `(label, view)` and saves once, atomically.
+    /// Teaches every `(label, view)` and saves once, atomically, holding the memory file's
+    /// lock across the read–modify–write (the file is read again under the lock, so a
+    /// change another program made since the objects were asked about is kept).
     fn teach_and_save(
         &mut self,
         path: &Path,
         lessons: &[(String, Vec<Point>)],
     ) -> anyhow::Result<()> {
-        let agent = match &mut self.0 {
-            Some(agent) => agent,
-            empty => {
-                let knn = KnnParams {
-                    k: 3,
-                    distance: Distance::Motyka,
-                    unknown_threshold: None,
-                };
-                let members: Vec<_> = Descriptor::ALL.into_iter().map(|d| (d, knn)).collect();
-                empty.insert(agent_file::new_agent(&members, AgentConfig::default())?)
-            }
+        for (label, _) in lessons {
+            check_label(label)?;
+        }
+        let _lock = MemoryFileLock::acquire(path, DEFAULT_LOCK_TIMEOUT)?;
+        let context = ModelContext::default();
+        let mut agent = if path.exists() {
+            agent::load(path, &context)?
+        } else {
+            agent::new_agent(
+                &super::agent::default_members()?,
+                AgentConfig::default(),
+                &context,
+            )?
         };
         for (label, view) in lessons {
             agent
                 .teach(label, &[view.as_slice()])
                 .with_context(|| format!("teaching `{label}`"))?;
         }
-        agent_file::save(path, agent)?;
+        agent::save(path, &agent)?;
+        self.0 = Some(agent);
         Ok(())
     }
 }
