@@ -278,7 +278,12 @@ fn the_files_viewpoint_is_the_sensor_origin_of_vfh() {
             .contains("\nVIEWPOINT 0.8 0.05 1.2 1 0 0 0\n")
     );
     let vfh = |file: &Path, extra: &[&str]| {
-        let args = [&["describe", s(file), "--descriptor", "vfh"][..], extra].concat();
+        // Points 1 cm apart: a normal radius above VFH's default 6 mm.
+        let args = [
+            &["describe", s(file), "--descriptor", "vfh(radius=0.03)"][..],
+            extra,
+        ]
+        .concat();
         let (ok, text) = lense(&args);
         assert!(ok, "{text}");
         text

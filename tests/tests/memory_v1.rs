@@ -108,9 +108,13 @@ fn answers_as_the_release_that_wrote_it() {
                 .find(|v| matches!(&v.source, ViewSource::Archive { member, .. } if member == name))
                 .unwrap_or_else(|| panic!("{name} not in the restaurant set"));
             let points = dataset.load(view).unwrap().points;
+            // The same answers and distances to the last digit. Only VFH's member label
+            // differs: that release's VFH radius (0.03 m) is no longer the default (0.006 m),
+            // so its member is now named with it.
+            let expected = line.replace(", vfh=", ", vfh(radius=0.03)=");
             assert_eq!(
                 recognise(&mut agent, name, &points),
-                line,
+                expected,
                 "{}",
                 file.display()
             );
