@@ -4,19 +4,38 @@
 //! they allocate the scratch the core asks for, so host code (the `describe` and `bench`
 //! commands, tests) need not.
 
-use lense_core::Cloud;
 use lense_core::descriptor::grsd::NeighbourOrder;
 use lense_core::descriptor::{grsd, vfh};
 use lense_core::geometry::flann_kdtree::{self, Frame, KdTree, Node};
 use lense_core::geometry::normals::{self, Normal, NormalParams};
 use lense_core::geometry::spatial::{Cell, Slot};
+use lense_core::{Cloud, SurfaceScratch};
 
 use crate::io::PointCloud;
 
-/// Working memory for a grid over `n` points.
-fn scratch(n: usize) -> (Vec<Slot>, Vec<Cell>) {
-    let len = lense_core::geometry::spatial::scratch_len(n);
-    (vec![Slot::default(); len], vec![Cell::default(); len])
+/// Vec-backed working memory of normal estimation and the surface descriptors for a view of
+/// `n` points: one normal, one grid slot and one grid cell per point.
+pub(crate) struct SurfaceBuffers {
+    pub(crate) normals: Vec<Normal>,
+    pub(crate) slots: Vec<Slot>,
+    pub(crate) cells: Vec<Cell>,
+}
+
+impl SurfaceBuffers {
+    /// Buffers for `n` points (at least one, so an empty view reaches the core's own error).
+    pub(crate) fn new(n: usize) -> Self {
+        let len = SurfaceScratch::len(n).max(1);
+        SurfaceBuffers {
+            normals: vec![Normal::INVALID; len],
+            slots: vec![Slot::default(); len],
+            cells: vec![Cell::default(); len],
+        }
+    }
+
+    /// The buffers as the core's [`SurfaceScratch`].
+    pub(crate) fn scratch(&mut self) -> Result<SurfaceScratch<'_>, lense_core::Error> {
+        SurfaceScratch::new(&mut self.normals, &mut self.slots, &mut self.cells)
+    }
 }
 
 /// Estimates the normals of `cloud` (spec §5); returns them and the count of valid ones.
@@ -24,10 +43,10 @@ pub fn estimate_normals(
     cloud: &Cloud<'_>,
     params: &NormalParams,
 ) -> Result<(Vec<Normal>, usize), lense_core::Error> {
-    let (mut slots, mut cells) = scratch(cloud.len());
-    let mut out = vec![Normal::INVALID; cloud.len()];
-    let valid = normals::estimate(cloud, params, &mut slots, &mut cells, &mut out)?;
-    Ok((out, valid))
+    let mut b = SurfaceBuffers::new(cloud.len());
+    let valid = normals::estimate(cloud, params, &mut b.slots, &mut b.cells, &mut b.normals)?;
+    b.normals.truncate(cloud.len());
+    Ok((b.normals, valid))
 }
 
 /// The normals stored in a file (`normal_x/y/z`, curvature if present), or `None` if the
@@ -83,7 +102,11 @@ pub fn grsd_ordered(
     params: &grsd::GrsdParams,
     order: NeighbourOrder,
 ) -> Result<[f32; grsd::LEN], lense_core::Error> {
-    let (mut slots, mut cells) = scratch(cloud.len());
+    let SurfaceBuffers {
+        mut slots,
+        mut cells,
+        ..
+    } = SurfaceBuffers::new(cloud.len());
     let mut out = [0.0; grsd::LEN];
     match order {
         NeighbourOrder::NearestFirst => {

@@ -209,6 +209,19 @@ pub fn describe_in_frame(
 
 /// Validates parameters and the output length.
 fn check(params: &GoodParams, out: &[f32]) -> Result<(), Error> {
+    check_params(params)?;
+    let expected = len(params.bins);
+    if out.len() != expected {
+        return Err(Error::DimensionMismatch {
+            expected,
+            got: out.len(),
+        });
+    }
+    Ok(())
+}
+
+/// The parameters alone: at least one bin, a finite non-negative threshold.
+fn check_params(params: &GoodParams) -> Result<(), Error> {
     if params.bins == 0 {
         return Err(Error::InvalidParameter("GOOD bins must be at least 1"));
     }
@@ -216,13 +229,6 @@ fn check(params: &GoodParams, out: &[f32]) -> Result<(), Error> {
         return Err(Error::InvalidParameter(
             "GOOD threshold must be finite and non-negative",
         ));
-    }
-    let expected = len(params.bins);
-    if out.len() != expected {
-        return Err(Error::DimensionMismatch {
-            expected,
-            got: out.len(),
-        });
     }
     Ok(())
 }
@@ -312,12 +318,7 @@ pub struct Good {
 impl Good {
     /// GOOD with `params`; fails on zero bins or a negative or non-finite threshold.
     pub fn new(params: GoodParams) -> Result<Self, Error> {
-        check(&params, &[])
-            .or_else(|e| match e {
-                Error::DimensionMismatch { .. } => Ok(()),
-                other => Err(other),
-            })
-            .map(|()| Good { params })
+        check_params(&params).map(|()| Good { params })
     }
 
     /// The parameters.

@@ -7,15 +7,12 @@
 use std::borrow::Cow;
 
 use super::{DefaultValue, Describe, Kind, Param, ParamType, RepresentationError, Spec};
-use crate::surface;
+use crate::surface::{self, SurfaceBuffers};
 use lense_core::{
     Cloud, Error, Esf, EsfParams, Good, GoodParams, Grsd, GrsdParams, NormalParams, Point,
-    Representation, SurfaceScratch, Vfh,
+    Representation, Vfh,
     descriptor::{esf, good, grsd, vfh},
-    geometry::{
-        normals::Normal,
-        spatial::{Cell, Slot},
-    },
+    geometry::normals::Normal,
 };
 
 /// GOOD (Kasaei et al. 2016): `bins` per side of each of its three projections.
@@ -236,14 +233,14 @@ impl Describe for Handcrafted {
                 Esf::new(EsfParams { seed }, &mut words)?.describe(points, out)?;
             }
             Handcrafted::Vfh { normal_radius_m } => {
-                let mut s = SurfaceBuffers::new(vfh::scratch_len(n));
+                let mut s = SurfaceBuffers::new(n);
                 Vfh::new(normals(normal_radius_m), s.scratch()?)?.describe(points, out)?;
             }
             Handcrafted::Grsd {
                 normal_radius_m,
                 grsd_radius_m,
             } => {
-                let mut s = SurfaceBuffers::new(grsd::scratch_len(n));
+                let mut s = SurfaceBuffers::new(n);
                 let params = GrsdParams {
                     radius_m: grsd_radius_m,
                 };
@@ -251,27 +248,5 @@ impl Describe for Handcrafted {
             }
         }
         Ok(())
-    }
-}
-
-/// Vec-backed [`SurfaceScratch`] slices for a view of `n` points.
-struct SurfaceBuffers {
-    normals: Vec<Normal>,
-    slots: Vec<Slot>,
-    cells: Vec<Cell>,
-}
-
-impl SurfaceBuffers {
-    fn new(n: usize) -> Self {
-        let n = n.max(1);
-        SurfaceBuffers {
-            normals: vec![Normal::INVALID; n],
-            slots: vec![Slot::default(); n],
-            cells: vec![Cell::default(); n],
-        }
-    }
-
-    fn scratch(&mut self) -> Result<SurfaceScratch<'_>, Error> {
-        SurfaceScratch::new(&mut self.normals, &mut self.slots, &mut self.cells)
     }
 }
