@@ -86,11 +86,12 @@ pub use geometry::normals::NormalParams;
 pub use learning::{
     agent::{Agent, AgentConfig, Members, Recognition},
     distance::Distance,
-    ensemble::Verdict,
+    ensemble::{Fusion, Verdict},
     knn::{Answer, KnnParams},
     labels::CategoryId,
     learner::{Learner, Member},
     memory::{EvictionPolicy, FixedMemory, Storage},
     persist::SavedState,
+    unknown::{Calibration, UnknownThreshold},
 };
 pub use representation::Representation;

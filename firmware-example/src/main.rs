@@ -15,7 +15,7 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use lense_core::{
     Agent, AgentConfig, Distance, Error, Esf, EsfParams, FixedMemory, Good, GoodParams, KnnParams,
-    Learner, Member, NormalParams, Point, SurfaceScratch, Vfh,
+    Learner, Member, NormalParams, Point, SurfaceScratch, UnknownThreshold, Vfh,
     descriptor::{esf, good, vfh},
     geometry::{
         normals::Normal,
@@ -128,7 +128,7 @@ fn new_learners(s: &mut Scratch) -> Result<(GoodLearner, EsfLearner<'_>, VfhLear
     let params = KnnParams {
         k: 3,
         distance: Distance::Motyka,
-        unknown_threshold: None,
+        unknown: UnknownThreshold::Off,
     };
     let good = Learner::new(
         Good::new(GoodParams::default())?,

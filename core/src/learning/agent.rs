@@ -2,16 +2,18 @@
 //! category name table, taught, asked and corrected by a user, never retrained.
 //!
 //! `teach(label, views)` stores every view in every member; `ask(view)` lets each member
-//! answer by k-NN and the ensemble vote; `correct(view, true_label)` stores the view under
-//! its true label. In self-supervised mode an object that every member judges *unknown*
-//! becomes a new category "category m+1", which the user can rename later.
+//! answer by k-NN and the ensemble fuse the answers ([`super::ensemble`]);
+//! `correct(view, true_label)` stores the view under its true label. In self-supervised mode
+//! an object the ensemble judges *unknown* becomes a new category "category m+1", which the
+//! user can rename later.
 
 use super::{
-    ensemble::{self, Verdict},
+    ensemble::{self, Evidence, Fusion, Verdict},
     knn::Answer,
     labels::{CategoryId, Labels},
     learner::Member,
     memory::EvictionPolicy,
+    unknown::{Calibration, UnknownThreshold},
 };
 use crate::Error;
 use core::fmt::Write;
@@ -23,9 +25,11 @@ pub const MAX_MEMBERS: usize = 8;
 /// Agent-wide settings, saved with its state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct AgentConfig {
-    /// When true, an object judged unknown by every member becomes a new category
+    /// When true, an object the ensemble judges unknown becomes a new category
     /// "category m+1" (paper §3.2).
     pub self_supervised: bool,
+    /// How the members' answers are combined.
+    pub fusion: Fusion,
 }
 
 /// A collection of ensemble members. Implemented for slices and arrays of
@@ -117,6 +121,11 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         self.config
     }
 
+    /// Changes how the members' answers are combined (saved with the state).
+    pub fn set_fusion(&mut self, fusion: Fusion) {
+        self.config.fusion = fusion;
+    }
+
     /// The members.
     pub fn members(&self) -> &M {
         &self.members
@@ -135,18 +144,21 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
     pub fn teach(&mut self, name: &str, views: &[&V]) -> Result<CategoryId, MemberError<V, M>> {
         let existed = self.labels.find(name);
         let id = self.labels.get_or_insert(name)?;
-        let mut before: heapless::Vec<usize, MAX_MEMBERS> = heapless::Vec::new();
+        let mut before: heapless::Vec<(usize, Calibration), MAX_MEMBERS> = heapless::Vec::new();
         for i in 0..self.members.count() {
-            let len = self.members.get(i).map_or(0, |m| m.storage().len());
-            before.push(len).map_err(|_| Error::CapacityExceeded {
+            let state = self.members.get(i).map_or((0, Calibration::new()), |m| {
+                (m.storage().len(), *m.calibration())
+            });
+            before.push(state).map_err(|_| Error::CapacityExceeded {
                 capacity: MAX_MEMBERS,
             })?;
         }
         let result = self.store_all(id, views);
         if result.is_err() {
-            for (i, &len) in before.iter().enumerate() {
+            for (i, &(len, calibration)) in before.iter().enumerate() {
                 if let Some(m) = self.members.get_mut(i) {
                     m.storage_mut().truncate(len);
+                    *m.calibration_mut() = calibration;
                 }
             }
             if existed.is_none() {
@@ -169,12 +181,29 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
                 return Err(Error::CapacityExceeded { capacity }.into());
             }
         }
+        let ask_first = self.config.fusion == Fusion::Accuracy;
         for view in views {
             for i in 0..self.members.count() {
-                self.describe_with(i, view)?.store_described(id)?;
+                self.describe_with(i, view)?
+                    .store_described(id, ask_first)?;
             }
         }
+        self.recalibrate(false);
         Ok(())
+    }
+
+    /// Rebuilds the calibration of every member that uses it (an `Auto` unknown threshold,
+    /// or the `Distance` fusion) when it is stale or `force` is set; teaching, forgetting and
+    /// loading call it, and a host after changing thresholds or fusion.
+    pub fn recalibrate(&mut self, force: bool) {
+        let fusion_needs = self.config.fusion == Fusion::Distance;
+        for i in 0..self.members.count() {
+            if let Some(m) = self.members.get_mut(i)
+                && (fusion_needs || m.knn().unknown == UnknownThreshold::Auto)
+            {
+                m.recalibrate(force);
+            }
+        }
     }
 
     /// Member `i`, after it has described `view`.
@@ -187,17 +216,27 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         Ok(m)
     }
 
-    /// Recognises `view`: every member answers by k-NN, the ensemble votes. In self-supervised
-    /// mode an object no member recognises is stored as a new category "category m+1".
+    /// Recognises `view`: every member answers by k-NN, the ensemble fuses the answers by
+    /// the configured rule. In self-supervised mode an object the ensemble judges unknown is
+    /// stored as a new category "category m+1".
     pub fn ask(&mut self, view: &V) -> Result<Recognition, MemberError<V, M>> {
         let mut answers: heapless::Vec<Answer, MAX_MEMBERS> = heapless::Vec::new();
+        let mut evidence: heapless::Vec<Evidence, MAX_MEMBERS> = heapless::Vec::new();
+        let full = || Error::CapacityExceeded {
+            capacity: MAX_MEMBERS,
+        };
         for i in 0..self.members.count() {
-            let answer = self.describe_with(i, view)?.answer_described()?;
-            answers.push(answer).map_err(|_| Error::CapacityExceeded {
-                capacity: MAX_MEMBERS,
-            })?;
+            let m = self.describe_with(i, view)?;
+            let calibration = m.calibration();
+            let e = Evidence {
+                accuracy: calibration.accuracy(),
+                weight: calibration.separation().unwrap_or(1.0),
+                floor: m.knn().distance.floor(),
+            };
+            answers.push(m.answer_described()?).map_err(|_| full())?;
+            evidence.push(e).map_err(|_| full())?;
         }
-        let verdict = ensemble::vote(&answers);
+        let verdict = ensemble::fuse(&answers, &evidence, self.config.fusion, self.labels.len());
         let mut new_category = None;
         if verdict.label.is_none() && self.config.self_supervised {
             let name = self.new_category_name()?;
@@ -247,6 +286,7 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
                 removed += m.storage_mut().forget_category(id);
             }
         }
+        self.recalibrate(true);
         Ok(removed)
     }
 
@@ -265,7 +305,10 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
 pub(crate) mod tests {
     use super::*;
     use crate::{
-        learning::{distance::Distance, knn::KnnParams, learner::Learner, memory::FixedMemory},
+        learning::{
+            distance::Distance, knn::KnnParams, learner::Learner, memory::FixedMemory,
+            unknown::UnknownThreshold,
+        },
         representation::Representation,
     };
 
@@ -295,7 +338,7 @@ pub(crate) mod tests {
         let params = KnnParams {
             k: 3,
             distance: Distance::Euclidean,
-            unknown_threshold: threshold,
+            unknown: threshold.map_or(UnknownThreshold::Off, UnknownThreshold::Fixed),
         };
         Learner::new(Identity, FixedMemory::new(), params, [0.0; 2]).unwrap()
     }
@@ -376,11 +419,12 @@ pub(crate) mod tests {
 
     #[test]
     fn self_supervised_creates_and_renames_categories() {
+        // k = 3 (the paper's): a category founded from one view is still recognised from it.
         let mut a = learner(Some(1.0));
-        a.params.k = 1; // a new category starts with a single view
         let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let config = AgentConfig {
             self_supervised: true,
+            ..AgentConfig::default()
         };
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, config).unwrap();
         agent.teach("cup", &CUPS.each_ref()).unwrap();
@@ -400,10 +444,10 @@ pub(crate) mod tests {
     #[test]
     fn self_supervised_never_merges_into_an_existing_category() {
         let mut a = learner(Some(1.0));
-        a.params.k = 1;
         let members: [&mut dyn Member<[f32; 2], Error = Error>; 1] = [&mut a];
         let config = AgentConfig {
             self_supervised: true,
+            ..AgentConfig::default()
         };
         let mut agent: Agent<_, _, 4, 16> = Agent::new(members, config).unwrap();
         let cup = agent.teach("cup", &CUPS.each_ref()).unwrap();

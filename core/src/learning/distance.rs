@@ -99,6 +99,16 @@ impl Distance {
         Distance::ALL.into_iter().find(|d| d.name() == name)
     }
 
+    /// The distance's value for two identical vectors: 0.5 for Motyka (Σ max / Σ (p + q) of
+    /// p = q), 0 for every other function. Unknown-object calibration measures distances from
+    /// it (`learning::unknown`).
+    pub const fn floor(self) -> f32 {
+        match self {
+            Distance::Motyka => 0.5,
+            _ => 0.0,
+        }
+    }
+
     /// The distance between query `p` and stored instance `q`; never NaN.
     pub fn eval(self, p: &[f32], q: &[f32]) -> f32 {
         let value = match self {
@@ -316,6 +326,11 @@ mod tests {
                 _ => 0.0,
             };
             close(d, &P, &P, expected);
+            assert_eq!(
+                d.floor(),
+                expected,
+                "{d:?}: floor() is its identical-vector value"
+            );
         }
     }
 

@@ -1,9 +1,20 @@
 //! k-nearest-neighbour recognition over an instance memory (paper §3.2; `../shared/spec/protocol.md`
 //! §3.3–3.4): global top-k, majority vote, ties to the label whose nearest neighbour is
-//! closer, and *unknown* when nothing is close enough.
+//! closer, and *unknown* when nothing is close enough ([`super::unknown`]).
+//!
+//! A category younger than k (fewer than k stored instances) could never win a majority
+//! against an older neighbour, so the vote counts only as many neighbours as the nearest
+//! neighbour's category has instances: k never exceeds the instances of the category that
+//! is nearest. (The authors' code assumes every category holds ≥ k views, spec §3.3, and
+//! teaches 3; with that, this is their vote unchanged.) A category founded from one view in
+//! self-supervised mode is then recognised again from that view.
 
 use crate::{
-    Error, learning::distance::Distance, learning::labels::CategoryId, learning::memory::Storage,
+    Error,
+    learning::distance::Distance,
+    learning::labels::CategoryId,
+    learning::memory::Storage,
+    learning::unknown::{Calibration, MIN_OFFSET, UnknownThreshold},
 };
 use serde::{Deserialize, Serialize};
 
@@ -17,9 +28,9 @@ pub struct KnnParams {
     pub k: usize,
     /// The distance function.
     pub distance: Distance,
-    /// Dissimilarity threshold: when the nearest stored instance is farther than this, the
-    /// answer is *unknown*. `None`: never unknown while the memory holds anything.
-    pub unknown_threshold: Option<f32>,
+    /// When the answer is *unknown*: never, beyond a fixed distance, or beyond the threshold
+    /// calibrated from the memory.
+    pub unknown: UnknownThreshold,
 }
 
 impl Default for KnnParams {
@@ -27,7 +38,7 @@ impl Default for KnnParams {
         KnnParams {
             k: 3,
             distance: Distance::Motyka,
-            unknown_threshold: None,
+            unknown: UnknownThreshold::Off,
         }
     }
 }
@@ -46,13 +57,19 @@ pub struct Neighbour {
 /// A learner's answer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Answer {
-    /// The recognised category, `None` for *unknown*.
+    /// The recognised category, `None` for *unknown* (empty memory, or the nearest instance
+    /// beyond the threshold).
     pub label: Option<CategoryId>,
-    /// Votes the winner got among the k neighbours (0 when unknown because empty).
+    /// The category the neighbours vote for, threshold or not (`None` only when the memory
+    /// is empty); the ensemble uses it when it judges the object known.
+    pub candidate: Option<CategoryId>,
+    /// Votes the candidate got among the neighbours counted (0 when the memory is empty).
     pub votes: usize,
-    /// Distance of the winner's nearest neighbour (of the nearest neighbour overall when
-    /// unknown; `f32::MAX` when the memory is empty).
+    /// Distance of the candidate's nearest neighbour (`f32::MAX` when the memory is empty).
     pub distance: f32,
+    /// How far the nearest instance is, in units of the threshold above the distance's floor:
+    /// `(d − d₀) / (t − d₀)`; above 1 is unknown. `None` without a threshold.
+    pub novelty: Option<f32>,
     /// The k nearest neighbours, nearest first.
     pub neighbours: heapless::Vec<Neighbour, MAX_K>,
 }
@@ -62,23 +79,41 @@ impl Answer {
     pub fn unknown() -> Self {
         Answer {
             label: None,
+            candidate: None,
             votes: 0,
             distance: f32::MAX,
+            novelty: None,
             neighbours: heapless::Vec::new(),
         }
     }
 }
 
-/// Recognises `query` against `memory`.
+/// Recognises `query` against `memory`, with the unknown threshold of `params` resolved
+/// against the learner's `calibration`.
 ///
 /// Neighbours are the global k smallest distances (an exact tie puts the later instance
-/// first, as the authors' code does). The vote walks them nearest first; the first label to
-/// reach the highest count wins, so a tie goes to the label whose nearest neighbour is
-/// closer.
+/// first, as the authors' code does). The vote walks them nearest first, counting no more
+/// of them than the nearest neighbour's category has instances (module documentation); the
+/// first label to reach the highest count wins, so a tie goes to the label whose nearest
+/// neighbour is closer.
 pub fn classify<S: Storage + ?Sized>(
     memory: &S,
     query: &[f32],
     params: &KnnParams,
+    calibration: &Calibration,
+) -> Result<Answer, Error> {
+    let threshold = params.unknown.resolve(calibration, params.distance);
+    classify_first(memory, memory.len(), query, params, threshold)
+}
+
+/// [`classify`] against the first `first` instances of `memory` only, with the threshold
+/// already resolved (the calibration replays a memory in insertion order).
+pub(crate) fn classify_first<S: Storage + ?Sized>(
+    memory: &S,
+    first: usize,
+    query: &[f32],
+    params: &KnnParams,
+    threshold: Option<f32>,
 ) -> Result<Answer, Error> {
     if params.k == 0 || params.k > MAX_K {
         return Err(Error::InvalidParameter("k must be between 1 and 16"));
@@ -89,8 +124,9 @@ pub fn classify<S: Storage + ?Sized>(
             got: query.len(),
         });
     }
+    let first = first.min(memory.len());
     let mut neighbours: heapless::Vec<Neighbour, MAX_K> = heapless::Vec::new();
-    for index in 0..memory.len() {
+    for index in 0..first {
         let Some((label, features)) = memory.instance(index) else {
             continue;
         };
@@ -120,30 +156,30 @@ pub fn classify<S: Storage + ?Sized>(
     let Some(nearest) = neighbours.first().copied() else {
         return Ok(Answer::unknown());
     };
-    if params
-        .unknown_threshold
-        .is_some_and(|t| nearest.distance > t)
-    {
-        return Ok(Answer {
-            label: None,
-            votes: 0,
-            distance: nearest.distance,
-            neighbours,
-        });
-    }
+    let young = (0..first)
+        .filter(|&i| matches!(memory.instance(i), Some((l, _)) if l == nearest.label))
+        .count();
+    let counted = neighbours
+        .get(..young.clamp(1, neighbours.len()))
+        .unwrap_or_default();
     let mut winner = nearest;
     let mut best_votes = 0;
-    for n in &neighbours {
-        let votes = neighbours.iter().filter(|m| m.label == n.label).count();
+    for n in counted {
+        let votes = counted.iter().filter(|m| m.label == n.label).count();
         if votes > best_votes {
             best_votes = votes;
             winner = *n;
         }
     }
+    let floor = params.distance.floor();
+    let novelty = threshold.map(|t| (nearest.distance - floor) / (t - floor).max(MIN_OFFSET));
+    let known = threshold.is_none_or(|t| nearest.distance <= t);
     Ok(Answer {
-        label: Some(winner.label),
+        label: known.then_some(winner.label),
+        candidate: Some(winner.label),
         votes: best_votes,
         distance: winner.distance,
+        novelty,
         neighbours,
     })
 }
@@ -156,6 +192,7 @@ mod tests {
     const A: CategoryId = CategoryId(0);
     const B: CategoryId = CategoryId(1);
     const C: CategoryId = CategoryId(2);
+    const NONE: Calibration = Calibration::new();
 
     fn memory(items: &[(CategoryId, f32)]) -> FixedMemory<8, 1> {
         let mut m = FixedMemory::new();
@@ -169,15 +206,15 @@ mod tests {
         KnnParams {
             k,
             distance: Distance::Manhattan,
-            unknown_threshold: None,
+            unknown: UnknownThreshold::Off,
         }
     }
 
     #[test]
     fn majority_wins_over_nearest() {
-        // Query 0: A at 0.1, B at 0.2 and 0.3 → B has 2 of 3 votes.
-        let m = memory(&[(A, 0.1), (B, 0.2), (B, 0.3), (A, 5.0)]);
-        let a = classify(&m, &[0.0], &params(3)).unwrap();
+        // Query 0: A at 0.1, B at 0.2 and 0.3 → B has 2 of 3 votes (A has 3 instances).
+        let m = memory(&[(A, 0.1), (B, 0.2), (B, 0.3), (A, 5.0), (A, 6.0)]);
+        let a = classify(&m, &[0.0], &params(3), &NONE).unwrap();
         assert_eq!(a.label, Some(B));
         assert_eq!(a.votes, 2);
         assert!((a.distance - 0.2).abs() < 1e-6, "winner's nearest distance");
@@ -188,19 +225,79 @@ mod tests {
     fn tie_goes_to_label_with_closer_nearest_neighbour() {
         // k = 3 with three labels, one vote each: nearest (C at 0.05) wins.
         let m = memory(&[(A, 0.2), (B, 0.3), (C, -0.05)]);
-        let a = classify(&m, &[0.0], &params(3)).unwrap();
+        let a = classify(&m, &[0.0], &params(3), &NONE).unwrap();
         assert_eq!((a.label, a.votes), (Some(C), 1));
         // k = 4, two votes each: B's nearest (0.1) is closer than A's (0.2).
-        let m = memory(&[(A, 0.2), (A, 0.25), (B, 0.1), (B, 0.4)]);
-        let a = classify(&m, &[0.0], &params(4)).unwrap();
+        let m = memory(&[
+            (A, 0.2),
+            (A, 0.25),
+            (B, 0.1),
+            (B, 0.4),
+            (A, 9.0),
+            (A, 9.5),
+            (B, 9.0),
+            (B, 9.5),
+        ]);
+        let a = classify(&m, &[0.0], &params(4), &NONE).unwrap();
         assert_eq!((a.label, a.votes), (Some(B), 2));
         assert!((a.distance - 0.1).abs() < 1e-6);
     }
 
     #[test]
+    fn a_category_younger_than_k_is_not_outvoted_when_nearest() {
+        // k = 3. A (one instance) at 0.1 is nearest; B at 0.2 and 0.3 would win 2 to 1, but
+        // only as many neighbours as A has instances are counted: A wins with 1 vote.
+        let m = memory(&[(A, 0.1), (B, 0.2), (B, 0.3), (B, 4.0)]);
+        let a = classify(&m, &[0.0], &params(3), &NONE).unwrap();
+        assert_eq!((a.label, a.votes), (Some(A), 1));
+        assert_eq!(a.neighbours.len(), 3, "all k neighbours are still reported");
+        // Two instances of A: the two nearest are counted, A 0.1 and B 0.2 tie 1–1 and the
+        // nearer (A) wins.
+        let m = memory(&[(A, 0.1), (B, 0.2), (B, 0.3), (A, 4.0)]);
+        let a = classify(&m, &[0.0], &params(3), &NONE).unwrap();
+        assert_eq!((a.label, a.votes), (Some(A), 1));
+        // The young category only matters when nearest: B (old) nearest, A (one instance)
+        // second, B third → B with 2 votes.
+        let m = memory(&[(B, 0.1), (A, 0.2), (B, 0.3), (B, 4.0)]);
+        let a = classify(&m, &[0.0], &params(3), &NONE).unwrap();
+        assert_eq!((a.label, a.votes), (Some(B), 2));
+    }
+
+    #[test]
+    fn novelty_is_the_nearest_distance_in_threshold_units() {
+        // Manhattan, floor 0: nearest 1.0, threshold 0.5 → novelty 2 (unknown), candidate A.
+        let m = memory(&[(A, 1.0), (A, 1.5), (A, 3.0)]);
+        let far = KnnParams {
+            unknown: UnknownThreshold::Fixed(0.5),
+            ..params(3)
+        };
+        let a = classify(&m, &[0.0], &far, &NONE).unwrap();
+        assert_eq!((a.label, a.candidate, a.votes), (None, Some(A), 3));
+        assert!((a.novelty.unwrap() - 2.0).abs() < 1e-6);
+        // Motyka's floor is 0.5: 1-d vectors 1 and 3 give max/sum = 0.75, threshold 0.625 →
+        // (0.75 − 0.5) / (0.625 − 0.5) = 2.
+        let m = memory(&[(A, 3.0)]);
+        let motyka = KnnParams {
+            k: 1,
+            distance: Distance::Motyka,
+            unknown: UnknownThreshold::Fixed(0.625),
+        };
+        let a = classify(&m, &[1.0], &motyka, &NONE).unwrap();
+        assert!((a.novelty.unwrap() - 2.0).abs() < 1e-5);
+        assert_eq!(a.label, None);
+        // Without a threshold there is no novelty, and Auto without evidence is Off.
+        let auto = KnnParams {
+            unknown: UnknownThreshold::Auto,
+            ..params(3)
+        };
+        let a = classify(&m, &[1.0], &auto, &NONE).unwrap();
+        assert_eq!((a.label, a.novelty), (Some(A), None));
+    }
+
+    #[test]
     fn exact_distance_tie_puts_later_instance_first() {
         let m = memory(&[(A, 1.0), (B, -1.0)]);
-        let a = classify(&m, &[0.0], &params(1)).unwrap();
+        let a = classify(&m, &[0.0], &params(1), &NONE).unwrap();
         assert_eq!(a.label, Some(B));
     }
 
@@ -208,31 +305,31 @@ mod tests {
     fn unknown_when_empty_or_too_far() {
         let empty: FixedMemory<8, 1> = FixedMemory::new();
         assert_eq!(
-            classify(&empty, &[0.0], &params(3)).unwrap(),
+            classify(&empty, &[0.0], &params(3), &NONE).unwrap(),
             Answer::unknown()
         );
         let m = memory(&[(A, 1.0), (A, 1.5)]);
         let far = KnnParams {
-            unknown_threshold: Some(0.5),
+            unknown: UnknownThreshold::Fixed(0.5),
             ..params(3)
         };
-        let a = classify(&m, &[0.0], &far).unwrap();
+        let a = classify(&m, &[0.0], &far, &NONE).unwrap();
         assert_eq!(a.label, None);
         assert!((a.distance - 1.0).abs() < 1e-6);
         let near = KnnParams {
-            unknown_threshold: Some(1.0),
+            unknown: UnknownThreshold::Fixed(1.0),
             ..params(3)
         };
-        assert_eq!(classify(&m, &[0.0], &near).unwrap().label, Some(A));
+        assert_eq!(classify(&m, &[0.0], &near, &NONE).unwrap().label, Some(A));
     }
 
     #[test]
     fn invalid_k_and_dimension_are_errors() {
         let m = memory(&[(A, 1.0)]);
-        assert!(classify(&m, &[0.0], &params(0)).is_err());
-        assert!(classify(&m, &[0.0], &params(MAX_K + 1)).is_err());
+        assert!(classify(&m, &[0.0], &params(0), &NONE).is_err());
+        assert!(classify(&m, &[0.0], &params(MAX_K + 1), &NONE).is_err());
         assert_eq!(
-            classify(&m, &[0.0, 1.0], &params(3)),
+            classify(&m, &[0.0, 1.0], &params(3), &NONE),
             Err(Error::DimensionMismatch {
                 expected: 1,
                 got: 2
@@ -243,7 +340,7 @@ mod tests {
     #[test]
     fn fewer_instances_than_k() {
         let m = memory(&[(A, 1.0)]);
-        let a = classify(&m, &[0.0], &params(3)).unwrap();
+        let a = classify(&m, &[0.0], &params(3), &NONE).unwrap();
         assert_eq!((a.label, a.votes, a.neighbours.len()), (Some(A), 1, 1));
     }
 }

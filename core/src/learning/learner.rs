@@ -6,6 +6,7 @@ use super::{
     knn::{self, Answer, KnnParams},
     labels::CategoryId,
     memory::{EvictionPolicy, Storage},
+    unknown::Calibration,
 };
 use crate::{Error, representation::Representation};
 
@@ -17,10 +18,19 @@ pub trait Member<V: ?Sized> {
     fn name(&self) -> &str;
     /// Computes the features of `view` into the learner's query buffer.
     fn describe(&mut self, view: &V) -> Result<(), Self::Error>;
-    /// Stores the features last computed by [`Member::describe`] under `label`.
-    fn store_described(&mut self, label: CategoryId) -> Result<(), Error>;
+    /// Stores the features last computed by [`Member::describe`] under `label`; with
+    /// `ask_first`, first recognises them and counts whether that was right (the prequential
+    /// accuracy, [`Calibration::record_answer`]).
+    fn store_described(&mut self, label: CategoryId, ask_first: bool) -> Result<(), Error>;
     /// Recognises the features last computed by [`Member::describe`].
     fn answer_described(&self) -> Result<Answer, Error>;
+    /// What the learner has seen of its memory (unknown threshold, prequential accuracy).
+    fn calibration(&self) -> &Calibration;
+    /// The calibration, mutable (loading a saved state, rolling back a failed teach).
+    fn calibration_mut(&mut self) -> &mut Calibration;
+    /// Rebuilds the calibration's distance summaries from the memory when they are stale
+    /// ([`Calibration::is_stale`]) or `force` is set. O(n²) distances.
+    fn recalibrate(&mut self, force: bool);
     /// The instance memory.
     fn storage(&self) -> &dyn Storage;
     /// The instance memory, mutable (forgetting, loading, rolling back).
@@ -47,6 +57,8 @@ pub struct Learner<R, S, B> {
     pub params: KnnParams,
     /// What happens when the memory is full.
     pub eviction: EvictionPolicy,
+    /// What the learner has seen of its memory ([`crate::learning::unknown`]).
+    pub calibration: Calibration,
     query: B,
 }
 
@@ -65,6 +77,7 @@ impl<R, S: Storage, B: AsRef<[f32]> + AsMut<[f32]>> Learner<R, S, B> {
             memory,
             params,
             eviction: EvictionPolicy::Never,
+            calibration: Calibration::new(),
             query,
         })
     }
@@ -83,12 +96,41 @@ where
     fn describe(&mut self, view: &V) -> Result<(), R::Error> {
         self.representation.describe(view, self.query.as_mut())
     }
-    fn store_described(&mut self, label: CategoryId) -> Result<(), Error> {
-        self.eviction
-            .push(&mut self.memory, label, self.query.as_ref())
+    fn store_described(&mut self, label: CategoryId, ask_first: bool) -> Result<(), Error> {
+        let query = self.query.as_ref();
+        let answer = if ask_first {
+            // Invalid k is reported when asking; the view is still stored.
+            let len = self.memory.len();
+            knn::classify_first(&self.memory, len, query, &self.params, None)
+                .ok()
+                .and_then(|a| a.candidate)
+        } else {
+            None
+        };
+        self.eviction.push(&mut self.memory, label, query)?;
+        if ask_first {
+            self.calibration.record_answer(answer, label);
+        }
+        Ok(())
     }
     fn answer_described(&self) -> Result<Answer, Error> {
-        knn::classify(&self.memory, self.query.as_ref(), &self.params)
+        knn::classify(
+            &self.memory,
+            self.query.as_ref(),
+            &self.params,
+            &self.calibration,
+        )
+    }
+    fn calibration(&self) -> &Calibration {
+        &self.calibration
+    }
+    fn calibration_mut(&mut self) -> &mut Calibration {
+        &mut self.calibration
+    }
+    fn recalibrate(&mut self, force: bool) {
+        if force || self.calibration.is_stale(self.memory.len()) {
+            self.calibration.rebuild(&self.memory, self.params.distance);
+        }
     }
     fn storage(&self) -> &dyn Storage {
         &self.memory

@@ -1,6 +1,7 @@
 //! Learning from object views for a lifetime (paper §3.2): distance functions, instance
-//! memories, the k-NN learner, the ensemble vote, category names, the agent that is taught,
-//! asked and corrected, and its checksummed persistence.
+//! memories, the k-NN learner, unknown-object calibration, the ensemble's fusion of its
+//! members' answers, category names, the agent that is taught, asked and corrected, and its
+//! checksummed persistence.
 
 pub mod agent;
 pub mod distance;
@@ -10,3 +11,4 @@ pub mod labels;
 pub mod learner;
 pub mod memory;
 pub mod persist;
+pub mod unknown;

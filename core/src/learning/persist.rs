@@ -4,7 +4,13 @@
 //! Layout: a 16-byte header — magic `LNSE`, format version (u16 LE), reserved (u16), body
 //! length (u32 LE), CRC-32/IEEE of the body (u32 LE) — then the body: postcard-encoded
 //! [`AgentConfig`], the label slots, and per member its representation name, dimension,
-//! k-NN settings, eviction policy and instances (label, then the features as raw f32 LE).
+//! k-NN settings, eviction policy, its [`Calibration`] and its instances (label, then the
+//! features as raw f32 LE).
+//!
+//! Version 2 added the fusion rule to the configuration, the calibration to each member,
+//! and the calibrated unknown mode to the k-NN settings (encoded so that version 1's
+//! `Option<f32>` threshold reads unchanged). Version 1 states still load: fusion `Vote`, and
+//! each member's calibration rebuilt from its memory where it is used ([`Agent::recalibrate`]).
 //!
 //! Loading checks magic, version, the zero reserved field, length and checksum (distinct
 //! errors), then decodes the whole body and checks that it fits the agent before changing
@@ -12,18 +18,26 @@
 
 use super::{
     agent::{Agent, AgentConfig, Members},
+    ensemble::Fusion,
     knn::{KnnParams, MAX_K},
     labels::CategoryId,
     learner::Member,
     memory::EvictionPolicy,
+    unknown::Calibration,
 };
 use crate::Error;
 use serde::{Deserialize, Serialize};
 
 /// First bytes of every saved state.
 pub const MAGIC: [u8; 4] = *b"LNSE";
-/// The format version this build writes and reads.
-pub const VERSION: u16 = 1;
+/// The format version this build writes (it reads this one and version 1).
+pub const VERSION: u16 = 2;
+
+/// The agent settings as version 1 saved them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+struct AgentConfigV1 {
+    self_supervised: bool,
+}
 /// Header length in bytes.
 pub const HEADER_LEN: usize = 16;
 
@@ -80,7 +94,10 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
             for (label, raw) in saved.instances() {
                 storage.push_le_bytes(label, raw)?;
             }
+            *m.calibration_mut() = saved.calibration.unwrap_or_default();
         }
+        // A version-1 state saved no calibration: rebuilt here where a member uses it.
+        self.recalibrate(false);
         Ok(())
     }
 }
@@ -146,6 +163,7 @@ fn write_body<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
             instances: storage.len() as u32,
         };
         w.put(&header)?;
+        w.put(m.calibration())?;
         for j in 0..storage.len() {
             let (label, features) = storage.instance(j).ok_or(Error::Malformed("instance"))?;
             w.put(&label.0)?;
@@ -199,6 +217,8 @@ impl Writer<'_> {
 /// A saved state whose header and checksum were verified and whose body decodes.
 #[derive(Debug, Clone, Copy)]
 pub struct SavedState<'a> {
+    /// The format version it was saved in.
+    pub version: u16,
     /// The agent settings.
     pub config: AgentConfig,
     labels: Reader<'a>,
@@ -212,6 +232,8 @@ pub struct SavedState<'a> {
 pub struct SavedMember<'a> {
     /// Settings and counts.
     pub header: MemberHeader<'a>,
+    /// The calibration (`None` in a version-1 state, which did not save one).
+    pub calibration: Option<Calibration>,
     instances: Reader<'a>,
 }
 
@@ -231,7 +253,7 @@ impl<'a> SavedState<'a> {
             .and_then(|b| b.try_into().ok())
             .map(u16::from_le_bytes);
         let version = version.ok_or(Error::BadMagic)?;
-        if version != VERSION {
+        if version != VERSION && version != 1 {
             return Err(Error::UnsupportedVersion { found: version });
         }
         // The reserved field is written as zero and not covered by the checksum: anything
@@ -254,8 +276,19 @@ impl<'a> SavedState<'a> {
         if bytes.len() > needed {
             return Err(Error::Malformed("bytes after the end of the saved state"));
         }
-        let mut r = Reader { bytes: body };
-        let config: AgentConfig = r.take()?;
+        let mut r = Reader {
+            bytes: body,
+            version,
+        };
+        let config: AgentConfig = if version == 1 {
+            let old: AgentConfigV1 = r.take()?;
+            AgentConfig {
+                self_supervised: old.self_supervised,
+                fusion: Fusion::Vote,
+            }
+        } else {
+            r.take()?
+        };
         let label_count: u32 = r.take()?;
         let labels = r;
         for _ in 0..label_count {
@@ -270,6 +303,7 @@ impl<'a> SavedState<'a> {
             return Err(Error::Malformed("trailing bytes after the last member"));
         }
         Ok(SavedState {
+            version,
             config,
             labels,
             label_count,
@@ -304,6 +338,11 @@ impl<'a> SavedState<'a> {
 impl<'a> SavedMember<'a> {
     fn take(r: &mut Reader<'a>) -> Result<Self, Error> {
         let header: MemberHeader<'a> = r.take()?;
+        let calibration = if r.version == 1 {
+            None
+        } else {
+            Some(r.take()?)
+        };
         let instances = *r;
         let record = (header.dim as usize)
             .checked_mul(4)
@@ -312,7 +351,11 @@ impl<'a> SavedMember<'a> {
             let _: u16 = r.take()?;
             r.raw(record)?;
         }
-        Ok(SavedMember { header, instances })
+        Ok(SavedMember {
+            header,
+            calibration,
+            instances,
+        })
     }
 
     /// The instances: category and the features as raw little-endian f32 bytes.
@@ -339,6 +382,8 @@ impl<'a> SavedMember<'a> {
 #[derive(Debug, Clone, Copy)]
 struct Reader<'a> {
     bytes: &'a [u8],
+    /// The format version of the state being read.
+    version: u16,
 }
 
 impl<'a> Reader<'a> {
@@ -443,6 +488,7 @@ mod tests {
             [a as _, b as _],
             AgentConfig {
                 self_supervised: true,
+                fusion: Fusion::Distance,
             },
         )
         .unwrap();
@@ -481,15 +527,18 @@ mod tests {
                 fresh.members().get(i).unwrap(),
             );
             assert_eq!(x.knn(), y.knn());
+            assert_eq!(x.calibration(), y.calibration());
             assert_eq!(x.storage().len(), y.storage().len());
             for j in 0..x.storage().len() {
                 assert_eq!(x.storage().instance(j), y.storage().instance(j));
             }
         }
         assert_eq!(
-            fresh.members().get(1).unwrap().knn().unknown_threshold,
-            Some(2.0)
+            fresh.members().get(1).unwrap().knn().unknown,
+            crate::learning::unknown::UnknownThreshold::Fixed(2.0)
         );
+        assert_eq!(fresh.config().fusion, Fusion::Distance);
+        assert!(fresh.members().get(0).unwrap().calibration().within.count > 0);
         drop(agent);
         let (mut a2, mut b2) = (learner(None), learner(Some(2.0)));
         let mut original = taught(&mut a2, &mut b2);
@@ -580,6 +629,88 @@ mod tests {
         let mut bad = header_bytes(garbage.len() as u32, crc32(&garbage)).to_vec();
         bad.extend_from_slice(&garbage);
         assert!(matches!(load_error(&bad), Error::Malformed(_)));
+    }
+
+    /// A version-1 state (no fusion, no calibration) loads: fusion `Vote`, and the
+    /// calibration rebuilt from the memory equals the one teaching the same views built.
+    #[test]
+    fn version_1_states_load_and_are_recalibrated() {
+        let (mut a, mut b) = (learner(None), learner(Some(2.0)));
+        let agent = taught(&mut a, &mut b);
+        // Write the same state as version 1 did.
+        let mut body = std::vec::Vec::new();
+        let mut put = |bytes: &[u8]| body.extend_from_slice(bytes);
+        let enc = |v: &dyn erased::Put| v.bytes();
+        put(&enc(&AgentConfigV1 {
+            self_supervised: true,
+        }));
+        let slots: std::vec::Vec<_> = agent.labels().slots().collect();
+        put(&enc(&(slots.len() as u32)));
+        for slot in &slots {
+            put(&enc(slot));
+        }
+        put(&enc(&2u32));
+        for i in 0..2 {
+            let m = agent.members().get(i).unwrap();
+            let s = m.storage();
+            put(&enc(&MemberHeader {
+                name: m.name(),
+                dim: s.dim() as u32,
+                knn: *m.knn(),
+                eviction: m.eviction(),
+                instances: s.len() as u32,
+            }));
+            for j in 0..s.len() {
+                let (label, features) = s.instance(j).unwrap();
+                put(&enc(&label.0));
+                for f in features {
+                    put(&f.to_le_bytes());
+                }
+            }
+        }
+        let mut v1 = header_bytes(body.len() as u32, crc32(&body)).to_vec();
+        v1[4..6].copy_from_slice(&1u16.to_le_bytes());
+        v1.extend_from_slice(&body);
+        let state = SavedState::parse(&v1).unwrap();
+        assert_eq!(state.version, 1);
+        assert!(state.members().all(|m| m.calibration.is_none()));
+        let (mut c, mut d) = (learner(None), learner(None));
+        let mut fresh: TestAgent<'_> =
+            Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
+        fresh.load(&v1).unwrap();
+        assert_eq!(fresh.config().fusion, Fusion::Vote);
+        assert!(fresh.config().self_supervised);
+        assert_eq!(
+            fresh.members().get(1).unwrap().knn().unknown,
+            crate::learning::unknown::UnknownThreshold::Fixed(2.0)
+        );
+        // No calibration was saved and none is used (no `Auto` member, fusion `Vote`); a host
+        // that switches a member to `Auto` recalibrates, from the memory as loaded.
+        assert_eq!(fresh.members().get(0).unwrap().calibration().instances, 0);
+        fresh.members_mut()[0].knn_mut().unknown = crate::learning::unknown::UnknownThreshold::Auto;
+        fresh.recalibrate(false);
+        let mut expected = Calibration::new();
+        let m = fresh.members().get(0).unwrap();
+        expected.rebuild(m.storage(), m.knn().distance);
+        assert_eq!(*m.calibration(), expected);
+        assert_eq!(expected.within.count, 6);
+        assert_eq!(
+            *fresh.members().get(1).unwrap().calibration(),
+            Calibration::new()
+        );
+    }
+
+    mod erased {
+        /// Postcard bytes of any serialisable value (the test's version-1 writer).
+        pub trait Put {
+            fn bytes(&self) -> std::vec::Vec<u8>;
+        }
+        impl<T: serde::Serialize> Put for T {
+            fn bytes(&self) -> std::vec::Vec<u8> {
+                let mut buf = [0u8; 256];
+                postcard::to_slice(self, &mut buf).unwrap().to_vec()
+            }
+        }
     }
 
     #[test]
