@@ -119,10 +119,15 @@ fn main() -> Result<()> {
     let params = KnnParams {
         k: 3,
         distance: Distance::Motyka,
-        unknown_threshold: None,
+        unknown: lense_core::UnknownThreshold::Off,
     };
     let right = |i: usize, v: &View, features: &[f32]| -> Result<bool> {
-        let answer = knn::classify(&memories[i % FOLDS], features, &params)?;
+        let answer = knn::classify(
+            &memories[i % FOLDS],
+            features,
+            &params,
+            &lense_core::Calibration::new(),
+        )?;
         Ok(answer.label == Some(CategoryId(v.category)))
     };
     println!(

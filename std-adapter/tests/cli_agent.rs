@@ -52,6 +52,9 @@ fn teach_recognize_correct_and_show() {
         "can",
         "--representations",
         "good+esf",
+        // Near-identical synthetic views: the calibrated thresholds would be very tight.
+        "--unknown",
+        "off",
     ];
     args.extend(cans.iter().map(String::as_str));
     let (ok, text) = lense(&args);
@@ -86,6 +89,65 @@ fn teach_recognize_correct_and_show() {
     };
     assert_eq!(row("can"), Some(vec!["3", "3"]), "{text}");
     assert_eq!(row("bowl"), Some(vec!["1", "1"]), "{text}");
+}
+
+/// A new memory calibrates its thresholds (`auto`) and says *unknown* to a shape far from
+/// everything taught; `--unknown` overrides the saved setting for one call, `--fusion` and
+/// `--unknown` on `teach` are saved.
+#[test]
+fn unknown_by_default_overridable_per_call_and_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let memory = d.join("agent.lense").to_string_lossy().into_owned();
+    for (label, radius, height) in [("can", 0.03, 0.12), ("plate", 0.12, 0.015)] {
+        let views: Vec<String> = (0..3)
+            .map(|i| {
+                let r = radius * (1.0 + 0.05 * i as f32);
+                half_cylinder(d, &format!("{label}{i}.pcd"), r, height)
+            })
+            .collect();
+        let mut args = vec!["teach", "--memory", &memory, "--label", label];
+        args.extend(["--representations", "good+esf"].iter().filter(|_| label == "can"));
+        args.extend(views.iter().map(String::as_str));
+        let (ok, text) = lense(&args);
+        assert!(ok, "{text}");
+    }
+    let (ok, text) = lense(&["memory", "show", &memory]);
+    assert!(ok, "{text}");
+    assert!(text.contains("fusion: vote"), "{text}");
+    assert!(text.contains("unknown threshold auto (calibrated: 0."), "{text}");
+
+    let can = half_cylinder(d, "query_can.pcd", 0.031, 0.118);
+    let rod = half_cylinder(d, "rod.pcd", 0.004, 0.4);
+    let (ok, text) = lense(&["recognize", "--memory", &memory, &can, &rod]);
+    assert!(ok, "{text}");
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].contains("query_can.pcd: can ("), "{text}");
+    assert!(lines[1].contains("rod.pcd: unknown (nearest: "), "{text}");
+    assert!(lines[1].contains("novelty "), "{text}");
+    // Off for this call: the rod gets the nearest category; a threshold of 0 makes
+    // everything unknown (Motyka's distances are at least 0.5).
+    let (ok, text) = lense(&["recognize", "--memory", &memory, "--unknown", "off", &rod]);
+    assert!(ok && !text.contains("unknown"), "{text}");
+    let (ok, text) = lense(&["recognize", "--memory", &memory, "--unknown", "0", &can]);
+    assert!(ok && text.contains("query_can.pcd: unknown (nearest: can)"), "{text}");
+    // Nothing of that was saved; `teach` saves both settings.
+    let (_, text) = lense(&["memory", "show", &memory]);
+    assert!(text.contains("unknown threshold auto"), "{text}");
+    let more = half_cylinder(d, "can3.pcd", 0.033, 0.12);
+    let args = [
+        "teach", "--memory", &memory, "--label", "can", "--unknown", "0.7", "--fusion",
+        "distance", &more,
+    ];
+    let (ok, text) = lense(&args);
+    assert!(ok, "{text}");
+    let (_, text) = lense(&["memory", "show", &memory]);
+    assert!(text.contains("fusion: distance"), "{text}");
+    assert!(text.contains("unknown threshold 0.7 "), "{text}");
+    let (ok, text) = lense(&["recognize", "--memory", &memory, "--fusion", "majority", &can]);
+    assert!(!ok && text.contains("known: vote, accuracy, distance"), "{text}");
+    let (ok, text) = lense(&["recognize", "--memory", &memory, "--unknown", "sometimes", &can]);
+    assert!(!ok && text.contains("`off`, `auto` or a distance"), "{text}");
 }
 
 #[test]

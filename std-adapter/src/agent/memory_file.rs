@@ -106,11 +106,12 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
     let plural = |n: usize, one: &'static str, many: &'static str| if n == 1 { one } else { many };
     writeln!(
         out,
-        "{} {}, {} {}, self-supervised: {}",
+        "{} {}, {} {}, fusion: {}, self-supervised: {}",
         names.len(),
         plural(names.len(), "category", "categories"),
         members.len(),
         plural(members.len(), "member", "members"),
+        state.config.fusion.name(),
         if state.config.self_supervised {
             "yes"
         } else {
@@ -120,18 +121,19 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
     .ok();
     for (m, label) in members.iter().zip(&labels) {
         let h = m.header;
-        let threshold = h
-            .knn
-            .unknown_threshold
-            .map_or("none".to_owned(), |t| t.to_string());
+        let calibrated = m
+            .calibration
+            .and_then(|c| c.threshold(h.knn.distance))
+            .map_or("not yet".to_owned(), |t| format!("{t:.4}"));
         writeln!(
             out,
-            "member {label} = {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
+            "member {label} = {}: dim {}, k {}, distance {}, unknown threshold {} \
+             (calibrated: {calibrated}), {} instances",
             h.name,
             h.dim,
             h.knn.k,
             h.knn.distance.name(),
-            threshold,
+            crate::representation::unknown_name(h.knn.unknown),
             h.instances
         )
         .ok();

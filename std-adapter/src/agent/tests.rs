@@ -125,6 +125,7 @@ fn corrupt_file_is_refused_and_left_alone() {
             representation: "good".into(),
             distance: knn.distance,
             k: knn.k,
+            unknown: knn.unknown,
         }],
         AgentConfig::default(),
         &Context::default(),

@@ -7,10 +7,10 @@ use lense::{
     file_guard::{DEFAULT_LOCK_TIMEOUT, MemoryFileLock},
     io::{self, PointCloud},
     label_check::check_label,
-    representation::{Context, MemberSpec, split_outside_parentheses},
+    representation::{Context, MemberDefaults, MemberSpec, split_outside_parentheses},
     view_limits,
 };
-use lense_core::{AgentConfig, Distance, Member};
+use lense_core::{AgentConfig, Distance, Fusion, Member, UnknownThreshold};
 use std::{
     path::{Path, PathBuf},
     time::Duration,
@@ -115,6 +115,17 @@ pub struct TeachArgs {
     /// k of a new memory's members that do not give one [default: 3].
     #[arg(long)]
     k: Option<usize>,
+    /// When a member answers unknown: `auto` (a threshold it calibrates from its own memory),
+    /// `off` (never, as in the paper's protocols) or a distance. For a new memory: members
+    /// that do not set one (`esf:motyka:3:0.7`) [default: auto]; for an existing memory:
+    /// every member, saved.
+    #[arg(long, value_parser = lense::representation::parse_unknown)]
+    unknown: Option<UnknownThreshold>,
+    /// How the members' answers are combined: `vote` (the paper's majority), `accuracy`
+    /// (weighted by each member's accuracy on what it was taught) or `distance` (product of
+    /// calibrated distances) [default for a new memory: vote]; saved.
+    #[arg(long, value_parser = super::eval::parse_fusion_arg)]
+    fusion: Option<Fusion>,
     /// Views (PCD or PLY).
     #[arg(required = true)]
     views: Vec<PathBuf>,
@@ -125,6 +136,13 @@ pub struct TeachArgs {
 pub struct RecognizeArgs {
     #[command(flatten)]
     memory: MemoryArg,
+    /// Overrides every member's saved unknown threshold for this call: `auto`, `off` or a
+    /// distance.
+    #[arg(long, value_parser = lense::representation::parse_unknown)]
+    unknown: Option<UnknownThreshold>,
+    /// Overrides the saved fusion rule for this call: `vote`, `accuracy` or `distance`.
+    #[arg(long, value_parser = super::eval::parse_fusion_arg)]
+    fusion: Option<Fusion>,
     /// Views (PCD or PLY).
     #[arg(required = true)]
     views: Vec<PathBuf>,
@@ -170,12 +188,18 @@ fn failing_view(agent: &mut ViewAgent, views: &[(&PathBuf, PointCloud)]) -> Opti
     None
 }
 
-/// The members of a memory created with no `--representations` (by `teach` or `scene`).
+/// The members of a memory created with no `--representations` (by `teach` or `scene`):
+/// the paper's distance and k, thresholds calibrated (`auto`).
 pub(super) fn default_members() -> anyhow::Result<Vec<MemberSpec>> {
-    split_outside_parentheses(DEFAULT_REPRESENTATIONS, '+')
-        .into_iter()
-        .map(|m| Ok(m.parse()?))
-        .collect()
+    let defaults = MemberDefaults {
+        unknown: UnknownThreshold::Auto,
+        ..MemberDefaults::PAPER
+    };
+    let mut members = Vec::new();
+    for item in split_outside_parentheses(DEFAULT_REPRESENTATIONS, '+') {
+        members.extend(MemberSpec::parse_grid(item, &defaults)?);
+    }
+    Ok(members)
 }
 
 /// The members `args` asks for a new memory.
@@ -185,14 +209,18 @@ fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
         let known: Vec<&str> = Distance::ALL.iter().map(|d| d.name()).collect();
         format!("unknown distance `{name}` (known: {})", known.join(", "))
     })?;
-    let k = args.k.unwrap_or(lense::representation::DEFAULT_K);
+    let defaults = MemberDefaults {
+        distance,
+        k: args.k.unwrap_or(lense::representation::DEFAULT_K),
+        unknown: args.unknown.unwrap_or(UnknownThreshold::Auto),
+    };
     let text = args
         .representations
         .as_deref()
         .unwrap_or(DEFAULT_REPRESENTATIONS);
     let mut members = Vec::new();
     for item in split_outside_parentheses(text, '+') {
-        let mut grid = MemberSpec::parse_grid(item, distance, k)?;
+        let mut grid = MemberSpec::parse_grid(item, &defaults)?;
         match (grid.pop(), grid.is_empty()) {
             (Some(m), true) => members.push(m),
             _ => bail!("--representations: `{item}` is a grid; a memory needs one value each"),
@@ -233,10 +261,16 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
                 }
             );
         }
-        args.memory.load()?
+        let mut agent = args.memory.load()?;
+        set_unknown_and_fusion(&mut agent, args.unknown, args.fusion);
+        agent
     } else {
         let members = new_members(&args)?;
-        let agent = agent::new_agent(&members, AgentConfig::default(), &args.memory.context())?;
+        let config = AgentConfig {
+            fusion: args.fusion.unwrap_or_default(),
+            ..AgentConfig::default()
+        };
+        let agent = agent::new_agent(&members, config, &args.memory.context())?;
         args.memory.check_model(&agent)?;
         agent
     };
@@ -260,9 +294,29 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Gives every member the unknown threshold `unknown` and the agent the fusion rule
+/// `fusion`, where given, and calibrates what they use.
+fn set_unknown_and_fusion(
+    agent: &mut ViewAgent,
+    unknown: Option<UnknownThreshold>,
+    fusion: Option<Fusion>,
+) {
+    if let Some(unknown) = unknown {
+        for member in agent.members_mut().0.iter_mut() {
+            member.params.unknown = unknown;
+        }
+    }
+    if let Some(fusion) = fusion {
+        agent.set_fusion(fusion);
+    }
+    // A memory taught with thresholds off has no calibration yet.
+    agent.recalibrate(false);
+}
+
 /// Runs `lense recognize`.
 pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     let mut agent = args.memory.load()?;
+    set_unknown_and_fusion(&mut agent, args.unknown, args.fusion);
     let labels = agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
     for view in &args.views {
         let cloud = read_view(view)?;
@@ -273,11 +327,14 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
                 view_limits::diagnose(&cloud)
             )
         })?;
-        let name = r
-            .verdict
-            .label
-            .and_then(|id| agent.labels().name(id))
-            .unwrap_or("unknown");
+        let name = match (r.verdict.label, r.verdict.candidate) {
+            (Some(id), _) => agent.labels().name(id).unwrap_or("unknown").to_string(),
+            (None, Some(id)) => format!(
+                "unknown (nearest: {})",
+                agent.labels().name(id).unwrap_or("?")
+            ),
+            (None, None) => "unknown".to_string(),
+        };
         let members: Vec<String> = r
             .answers
             .iter()
@@ -290,8 +347,12 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
                 format!("{member}={label} ({} votes, d={:.4})", a.votes, a.distance)
             })
             .collect();
+        let novelty = r
+            .verdict
+            .novelty
+            .map_or(String::new(), |n| format!(", novelty {n:.3}"));
         println!(
-            "{}: {name} (votes {}, distance {:.4}) [{}]",
+            "{}: {name} (votes {}, distance {:.4}{novelty}) [{}]",
             view.display(),
             r.verdict.votes,
             r.verdict.distance,

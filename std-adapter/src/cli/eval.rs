@@ -13,12 +13,13 @@ use lense::{
         method::Method,
         offline::{self, OfflineConfig},
         open_ended::{self, OpenEndedConfig},
+        open_set::{self, OpenSetConfig},
         report::{self, OfflineReport},
         robustness::{self, Perturbation},
     },
     representation::Context,
 };
-use lense_core::learning::distance::Distance;
+use lense_core::learning::{distance::Distance, ensemble::Fusion, unknown::UnknownThreshold};
 use std::path::PathBuf;
 
 /// `--method`'s long help: the syntax, then every representation with its defaults.
@@ -47,6 +48,10 @@ enum EvalCommand {
     /// Stratified k-fold cross-validation (paper §4.3–4.4), with optional distance sweep,
     /// category subsets, classifier comparison and robustness curves.
     Offline(OfflineArgs),
+    /// Unknown objects: teach N categories with a few views, ask views of those and of the
+    /// held-back ones; known accuracy, unknown recall/precision, AUROC per method. Members
+    /// without a threshold use `--unknown` [default here: auto].
+    OpenSet(OpenSetArgs),
     /// Tabletop segmentation against per-point ground truth (mOSD format): P/R/F1 of objects
     /// matched at IoU >= 0.5, mIoU, over-/under-segmentation, per scene group.
     Segmentation(super::segment::EvalArgs),
@@ -80,12 +85,37 @@ pub(super) struct DataArgs {
     /// occupancy or entropy [default: occupancy].
     #[arg(long, value_parser = lense::deep::parse_view_order)]
     view_order: Option<lense_core::geometry::views::ViewOrder>,
+    /// Fusion rule of ensemble methods that name none (`ensemble(fusion=NAME):…`): `vote`
+    /// (the paper's majority), `accuracy` (weighted by each member's accuracy on what it was
+    /// taught), `distance` (product of calibrated distances); several, comma-separated, run
+    /// each ensemble once per rule [default: vote].
+    #[arg(long, value_delimiter = ',', value_parser = parse_fusion_arg)]
+    fusion: Vec<Fusion>,
+    /// Unknown threshold of members that set none (`esf:motyka:3:auto`): `off` (the paper's
+    /// protocols), `auto` (calibrated from the memory) or a distance [default: off].
+    #[arg(long, value_parser = lense::representation::parse_unknown)]
+    unknown: Option<UnknownThreshold>,
     /// Seed of every random order (folds, category and view orders, noise).
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Write results.json, CSV files and PNG plots into this folder.
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct OpenSetArgs {
+    #[command(flatten)]
+    data: DataArgs,
+    /// Categories taught; the others are held back as unknown.
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    known: usize,
+    /// Views taught per known category (the open-ended protocol's 3).
+    #[arg(long, default_value_t = 3, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    teach_views: usize,
+    /// Independent runs, each with its own random choice of known categories and views.
+    #[arg(long, default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    runs: usize,
 }
 
 #[derive(Debug, clap::Args)]
@@ -137,6 +167,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         EvalCommand::OpenEnded(a) => open_ended_cmd(a),
         EvalCommand::Offline(a) => offline_cmd(a),
+        EvalCommand::OpenSet(a) => open_set_cmd(a),
         EvalCommand::Segmentation(a) => super::segment::eval(a),
     }
 }
@@ -174,15 +205,43 @@ impl DataArgs {
     }
 }
 
+/// `--fusion`'s parser: a rule's name, the rules listed on error.
+pub(super) fn parse_fusion_arg(name: &str) -> Result<Fusion, String> {
+    lense::eval::method::parse_fusion(name)
+}
+
+/// The methods of `--method`, each ensemble once per `--fusion` rule, members without a
+/// threshold given `--unknown`'s.
+fn methods(data: &DataArgs) -> anyhow::Result<Vec<Method>> {
+    let mut methods = Vec::new();
+    for method in data.methods.iter().map(|m| Method::parse_list(m)) {
+        for method in method? {
+            let method = match data.unknown {
+                Some(unknown) => with_default_unknown(&method, unknown),
+                None => method,
+            };
+            if method.is_ensemble() && method.fusion == Fusion::Vote && !data.fusion.is_empty() {
+                methods.extend(data.fusion.iter().map(|&f| method.with_fusion(f)));
+            } else {
+                methods.push(method);
+            }
+        }
+    }
+    Ok(methods)
+}
+
+fn with_default_unknown(method: &Method, unknown: UnknownThreshold) -> Method {
+    let mut method = method.clone();
+    for m in &mut method.members {
+        if m.unknown == UnknownThreshold::Off {
+            m.unknown = unknown;
+        }
+    }
+    method
+}
+
 pub(super) fn load(data: &DataArgs) -> anyhow::Result<EvalData> {
-    let methods: Vec<Method> = data
-        .methods
-        .iter()
-        .map(|m| Method::parse_list(m))
-        .collect::<Result<Vec<_>, _>>()?
-        .into_iter()
-        .flatten()
-        .collect();
+    let methods = methods(data)?;
     let loaded = EvalData::load(&DataSpec {
         dataset: &data.dataset,
         methods: &methods,
@@ -239,6 +298,27 @@ fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
     print!("{}", report::open_ended_table(&results));
     if let Some(dir) = &args.data.out {
         report::write_open_ended(dir, &set, &results, &config)?;
+        println!("results written to {}", dir.display());
+    }
+    Ok(())
+}
+
+fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
+    args.data.unknown.get_or_insert(UnknownThreshold::Auto);
+    let loaded = load(&args.data)?;
+    let set = clean_features(&loaded)?.set;
+    let config = OpenSetConfig {
+        known: args.known,
+        teach_views: args.teach_views,
+        runs: args.runs,
+        seed: args.data.seed,
+    };
+    let progress = bar((loaded.methods.len() * args.runs) as u64, "open-set runs");
+    let results = open_set::run(&set, &loaded.methods, &config, &progress)?;
+    progress.finish_and_clear();
+    print!("{}", open_set::table(&results));
+    if let Some(dir) = &args.data.out {
+        open_set::write(dir, &results, &config)?;
         println!("results written to {}", dir.display());
     }
     Ok(())
@@ -341,6 +421,16 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
     }
     progress.finish_and_clear();
     print!("{}", report.tables());
+    for (method, result) in loaded.methods.iter().zip(&report.methods) {
+        if method.is_ensemble() {
+            let names: Vec<String> = method.members.iter().map(ToString::to_string).collect();
+            print!(
+                "\nmembers of {}:\n{}",
+                result.method,
+                result.votes.table(&names)
+            );
+        }
+    }
     if let Some(dir) = &args.data.out {
         report.write(dir)?;
         println!("results written to {}", dir.display());

@@ -179,12 +179,14 @@ pub fn compare(
                     representation: representation.clone(),
                     distance,
                     k: 3,
+                    unknown: lense_core::learning::unknown::UnknownThreshold::Off,
                 };
                 let result = offline::evaluate(
                     set,
                     None,
                     &Method {
                         members: vec![member],
+                        fusion: lense_core::learning::ensemble::Fusion::Vote,
                     },
                     config,
                     progress,

@@ -64,7 +64,10 @@ pub fn prepare(
                 ..member.clone()
             });
         }
-        resolved.push(Method { members });
+        resolved.push(Method {
+            members,
+            fusion: method.fusion,
+        });
     }
     Ok((resolved, representations))
 }

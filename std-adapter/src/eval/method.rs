@@ -8,16 +8,19 @@
 //! a parameter study is one `--method`.
 
 use super::EvalError;
-pub use crate::representation::{DEFAULT_DISTANCE, DEFAULT_K, MemberSpec};
+pub use crate::representation::{DEFAULT_DISTANCE, DEFAULT_K, MemberDefaults, MemberSpec};
 use crate::representation::{RepresentationError, split_outside_parentheses};
-use lense_core::learning::distance::Distance;
+use lense_core::learning::{distance::Distance, ensemble::Fusion};
 use std::{fmt, str::FromStr};
 
-/// A method: one learner, or an ensemble of several voting together.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// A method: one learner, or an ensemble of several whose answers are fused.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Method {
     /// The learners; more than one makes an ensemble.
     pub members: Vec<MemberSpec>,
+    /// How an ensemble combines its members' answers (`ensemble(fusion=NAME):…`; the
+    /// paper's vote by default).
+    pub fusion: Fusion,
 }
 
 impl Method {
@@ -41,7 +44,10 @@ impl Method {
                 ..m.clone()
             })
             .collect();
-        Method { members }
+        Method {
+            members,
+            fusion: self.fusion,
+        }
     }
 
     /// Parses one method with grids into every method it stands for.
@@ -51,7 +57,11 @@ impl Method {
             spec: s.to_string(),
             reason: e.to_string(),
         };
-        let texts: Vec<&str> = match s.strip_prefix("ensemble:") {
+        let (fusion, ensemble) = ensemble_prefix(s).map_err(|reason| EvalError::BadMethod {
+            spec: s.to_string(),
+            reason,
+        })?;
+        let texts: Vec<&str> = match ensemble {
             Some(rest) => split_outside_parentheses(rest, '+'),
             None if split_outside_parentheses(s, '+').len() > 1 => {
                 return Err(EvalError::BadMethod {
@@ -72,9 +82,10 @@ impl Method {
         }
         let mut methods = vec![Method {
             members: Vec::new(),
+            fusion,
         }];
         for text in texts {
-            let choices = MemberSpec::parse_grid(text, DEFAULT_DISTANCE, DEFAULT_K).map_err(bad)?;
+            let choices = MemberSpec::parse_grid(text, &MemberDefaults::PAPER).map_err(bad)?;
             let mut next = Vec::new();
             for method in &methods {
                 for member in &choices {
@@ -112,15 +123,67 @@ impl Method {
                 spec: self.name(),
                 reason: e.to_string(),
             })?;
-        Ok(Method { members })
+        Ok(Method {
+            members,
+            fusion: self.fusion,
+        })
     }
+
+    /// The same method fused by `fusion` (a single learner has nothing to fuse and is
+    /// returned as it is).
+    pub fn with_fusion(&self, fusion: Fusion) -> Method {
+        Method {
+            fusion: if self.is_ensemble() {
+                fusion
+            } else {
+                self.fusion
+            },
+            ..self.clone()
+        }
+    }
+}
+
+/// Splits `ensemble:…` or `ensemble(fusion=NAME):…` into the fusion and the members' text
+/// (`None` for a single learner).
+fn ensemble_prefix(s: &str) -> Result<(Fusion, Option<&str>), String> {
+    if let Some(rest) = s.strip_prefix("ensemble:") {
+        return Ok((Fusion::Vote, Some(rest)));
+    }
+    let Some(rest) = s.strip_prefix("ensemble(") else {
+        return Ok((Fusion::Vote, None));
+    };
+    let (inside, members) = rest
+        .split_once("):")
+        .ok_or("expected `ensemble(fusion=NAME):members`")?;
+    let name = inside
+        .trim()
+        .strip_prefix("fusion=")
+        .ok_or_else(|| format!("the only ensemble parameter is `fusion`, got `{inside}`"))?;
+    let fusion = parse_fusion(name)?;
+    Ok((fusion, Some(members)))
+}
+
+/// Parses a fusion rule's name, listing the rules when it is none of them.
+pub fn parse_fusion(name: &str) -> Result<Fusion, String> {
+    Fusion::from_name(name.trim()).ok_or_else(|| {
+        let known: Vec<&str> = Fusion::ALL.iter().map(|f| f.name()).collect();
+        format!("unknown fusion `{name}` (known: {})", known.join(", "))
+    })
 }
 
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let members: Vec<String> = self.members.iter().map(ToString::to_string).collect();
         if self.is_ensemble() {
-            write!(f, "ensemble:{}", members.join("+"))
+            match self.fusion {
+                Fusion::Vote => write!(f, "ensemble:{}", members.join("+")),
+                fusion => write!(
+                    f,
+                    "ensemble(fusion={}):{}",
+                    fusion.name(),
+                    members.join("+")
+                ),
+            }
         } else {
             write!(f, "{}", members.join("+"))
         }
@@ -146,6 +209,7 @@ impl FromStr for Method {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lense_core::learning::unknown::UnknownThreshold;
 
     #[test]
     fn parses_single_and_ensemble_methods() {
@@ -155,7 +219,8 @@ mod tests {
             MemberSpec {
                 representation: "good".into(),
                 distance: Distance::Manhattan,
-                k: 5
+                k: 5,
+                unknown: UnknownThreshold::Off,
             }
         );
         assert!(!m.is_ensemble());

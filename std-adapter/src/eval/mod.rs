@@ -15,9 +15,11 @@ pub mod method;
 pub mod metrics;
 pub mod offline;
 pub mod open_ended;
+pub mod open_set;
 pub mod plot;
 pub mod report;
 pub mod robustness;
+pub mod vote_analysis;
 
 pub use indicatif::ProgressBar;
 
@@ -321,7 +323,11 @@ pub fn build_agent(
             .map_err(core)?;
         members.push(learner);
     }
-    HostAgent::new(HostMembers(members), AgentConfig::default()).map_err(|cause| EvalError::Core {
+    let config = AgentConfig {
+        fusion: method.fusion,
+        ..AgentConfig::default()
+    };
+    HostAgent::new(HostMembers(members), config).map_err(|cause| EvalError::Core {
         context: format!("method {}", method.name()),
         cause,
     })

@@ -3,7 +3,10 @@
 //! test view, giving a confusion matrix, average class accuracy and instance accuracy. Also
 //! the paper's distance-function comparison and its scalability experiment (§4.3.3).
 
-use super::{EvalError, FeatureSet, Progress, build_agent, method::Method, metrics::Confusion};
+use super::{
+    EvalError, FeatureSet, Progress, build_agent, method::Method, metrics::Confusion,
+    vote_analysis::VoteAnalysis,
+};
 use lense_core::learning::distance::Distance;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
@@ -38,6 +41,8 @@ pub struct OfflineResult {
     pub seconds: f64,
     /// Pooled confusion matrix (rows: true category, in the set's order).
     pub confusion: Confusion,
+    /// What the members said (one member: the method itself).
+    pub votes: VoteAnalysis,
 }
 
 /// The fold (0..k) of every view of `set`, in [`FeatureSet::items`] order. Stratified: each
@@ -81,7 +86,7 @@ pub fn evaluate(
     }
     let folds = stratified_folds(train, config.folds, config.seed)?;
     let items = train.items();
-    let per_fold: Vec<(Confusion, f64)> = (0..config.folds)
+    let per_fold: Vec<(Confusion, VoteAnalysis, f64)> = (0..config.folds)
         .into_par_iter()
         .map(|fold| {
             let result = fold_confusion(train, test, method, &items, &folds, fold);
@@ -90,9 +95,11 @@ pub fn evaluate(
         })
         .collect::<Result<_, _>>()?;
     let mut confusion = Confusion::new(train.categories().len());
+    let mut votes = VoteAnalysis::new(method.members.len());
     let mut seconds = 0.0;
-    for (c, s) in &per_fold {
+    for (c, v, s) in &per_fold {
         confusion.merge(c);
+        votes.merge(v);
         seconds += s;
     }
     Ok(OfflineResult {
@@ -101,6 +108,7 @@ pub fn evaluate(
         instance_accuracy: confusion.instance_accuracy(),
         seconds,
         confusion,
+        votes,
     })
 }
 
@@ -111,7 +119,7 @@ fn fold_confusion(
     items: &[(usize, usize)],
     folds: &[usize],
     fold: usize,
-) -> Result<(Confusion, f64), EvalError> {
+) -> Result<(Confusion, VoteAnalysis, f64), EvalError> {
     let start = Instant::now();
     let core = |cause| EvalError::Core {
         context: format!("{method}, fold {fold}"),
@@ -133,15 +141,24 @@ fn fold_confusion(
         }
     }
     let mut confusion = Confusion::new(train.categories().len());
+    let mut votes = VoteAnalysis::new(method.members.len());
+    let category =
+        |id: lense_core::CategoryId| to_category.get(usize::from(id.0)).copied().flatten();
     for (&item, _) in items.iter().zip(folds).filter(|&(_, &f)| f == fold) {
         let Some(view) = test.view(item) else {
             continue;
         };
-        let label = agent.ask(view).map_err(core)?.verdict.label;
-        let predicted = label.and_then(|id| to_category.get(usize::from(id.0)).copied().flatten());
+        let recognition = agent.ask(view).map_err(core)?;
+        let predicted = recognition.verdict.label.and_then(category);
         confusion.add(item.0, predicted);
+        let members_right: Vec<bool> = recognition
+            .answers
+            .iter()
+            .map(|a| a.candidate.and_then(category) == Some(item.0))
+            .collect();
+        votes.add(predicted == Some(item.0), &members_right);
     }
-    Ok((confusion, start.elapsed().as_secs_f64()))
+    Ok((confusion, votes, start.elapsed().as_secs_f64()))
 }
 
 /// Cross-validates every method on `set`.

@@ -1,4 +1,5 @@
-//! An ensemble member on the command line: `representation[(key=value,...)][:distance[:k]]`,
+//! An ensemble member on the command line:
+//! `representation[(key=value,...)][:distance[:k[:unknown]]]`,
 //! e.g. `good(bins=15)`, `vfh(radius=0.006):motyka:3`, `deep(pooling=concat):cosine`.
 //! Distance defaults to Motyka and k to 3, the paper's choices (§4.3.2), unless the command
 //! gives other defaults. A value list `a|b|c` is a grid: one member per value.
@@ -8,7 +9,9 @@
 //! resolves it in the registry.
 
 use super::{RepresentationError, Spec, expand_grid};
-use lense_core::{learning::distance::Distance, learning::knn::KnnParams};
+use lense_core::{
+    learning::distance::Distance, learning::knn::KnnParams, learning::unknown::UnknownThreshold,
+};
 use std::{fmt, str::FromStr};
 
 /// The paper's k for every learner (§4.3.2).
@@ -16,8 +19,28 @@ pub const DEFAULT_K: usize = 3;
 /// The paper's best distance function (§4.3.2).
 pub const DEFAULT_DISTANCE: Distance = Distance::Motyka;
 
-/// One learner: a representation with its distance function and k.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// What a member that does not write its distance, k or unknown threshold gets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MemberDefaults {
+    /// Distance function.
+    pub distance: Distance,
+    /// Number of neighbours.
+    pub k: usize,
+    /// Unknown threshold.
+    pub unknown: UnknownThreshold,
+}
+
+impl MemberDefaults {
+    /// The paper's: Motyka, k = 3, never unknown (the evaluation protocols).
+    pub const PAPER: MemberDefaults = MemberDefaults {
+        distance: DEFAULT_DISTANCE,
+        k: DEFAULT_K,
+        unknown: UnknownThreshold::Off,
+    };
+}
+
+/// One learner: a representation with its distance function, k and unknown threshold.
+#[derive(Debug, Clone, PartialEq)]
 pub struct MemberSpec {
     /// The representation, `name[(key=value,...)]`.
     pub representation: String,
@@ -25,24 +48,26 @@ pub struct MemberSpec {
     pub distance: Distance,
     /// Number of neighbours.
     pub k: usize,
+    /// When the learner answers *unknown* (`off`, `auto` or a distance).
+    pub unknown: UnknownThreshold,
 }
 
 impl MemberSpec {
-    /// The k-NN settings of this learner (never *unknown*: the protocols always answer).
+    /// The k-NN settings of this learner.
     pub fn knn(&self) -> KnnParams {
         KnnParams {
             k: self.k,
             distance: self.distance,
-            unknown_threshold: None,
+            unknown: self.unknown,
         }
     }
 
-    /// Parses one member with a grid (`good(bins=5|9):chi2`: two members), distance and k
-    /// defaulting to `distance` and `k` when not written.
+    /// Parses one member with a grid (`good(bins=5|9):chi2`: two members); a fourth part sets
+    /// its unknown threshold (`esf:motyka:3:auto`, `:off`, `:0.62`). What is not written comes
+    /// from `defaults`.
     pub fn parse_grid(
         text: &str,
-        distance: Distance,
-        k: usize,
+        defaults: &MemberDefaults,
     ) -> Result<Vec<MemberSpec>, RepresentationError> {
         let text = text.trim();
         let syntax = |reason: String| RepresentationError::Syntax {
@@ -60,7 +85,7 @@ impl MemberSpec {
         };
         let mut parts = rest.into_iter().flat_map(|r| r.split(':'));
         let distance = match parts.next() {
-            None => distance,
+            None => defaults.distance,
             Some(name) => Distance::from_name(name.trim()).ok_or_else(|| {
                 let known: Vec<&str> = Distance::ALL.iter().map(|d| d.name()).collect();
                 syntax(format!(
@@ -70,7 +95,7 @@ impl MemberSpec {
             })?,
         };
         let k = match parts.next() {
-            None => k,
+            None => defaults.k,
             Some(k) => match k.trim().parse::<usize>() {
                 Ok(k) if (1..=lense_core::learning::knn::MAX_K).contains(&k) => k,
                 _ => {
@@ -81,8 +106,14 @@ impl MemberSpec {
                 }
             },
         };
+        let unknown = match parts.next() {
+            None => defaults.unknown,
+            Some(text) => parse_unknown(text).map_err(syntax)?,
+        };
         if let Some(extra) = parts.next() {
-            return Err(syntax(format!("unexpected `:{extra}` after k")));
+            return Err(syntax(format!(
+                "unexpected `:{extra}` after the unknown threshold"
+            )));
         }
         Ok(expand_grid(representation)?
             .into_iter()
@@ -90,6 +121,7 @@ impl MemberSpec {
                 representation,
                 distance,
                 k,
+                unknown,
             })
             .collect())
     }
@@ -123,6 +155,7 @@ fn representation_end(text: &str) -> usize {
 }
 
 impl fmt::Display for MemberSpec {
+    /// `representation:distance:k`, then `:threshold` unless it is `off`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
@@ -130,16 +163,45 @@ impl fmt::Display for MemberSpec {
             self.representation,
             self.distance.name(),
             self.k
-        )
+        )?;
+        match self.unknown {
+            UnknownThreshold::Off => Ok(()),
+            unknown => write!(f, ":{}", unknown_name(unknown)),
+        }
+    }
+}
+
+/// Parses an unknown-threshold setting: `off` (never unknown), `auto` (calibrated from the
+/// memory, `lense_core::learning::unknown`) or a distance above which a view is unknown.
+pub fn parse_unknown(text: &str) -> Result<UnknownThreshold, String> {
+    match text.trim() {
+        "off" => Ok(UnknownThreshold::Off),
+        "auto" => Ok(UnknownThreshold::Auto),
+        value => match value.parse::<f32>() {
+            Ok(t) if t.is_finite() && t >= 0.0 => Ok(UnknownThreshold::Fixed(t)),
+            _ => Err(format!(
+                "the unknown threshold is `off`, `auto` or a distance ≥ 0, got `{value}`"
+            )),
+        },
+    }
+}
+
+/// The text [`parse_unknown`] reads back.
+pub fn unknown_name(unknown: UnknownThreshold) -> String {
+    match unknown {
+        UnknownThreshold::Off => "off".into(),
+        UnknownThreshold::Auto => "auto".into(),
+        UnknownThreshold::Fixed(t) => t.to_string(),
     }
 }
 
 impl FromStr for MemberSpec {
     type Err = RepresentationError;
 
-    /// One member (no grid), with the paper's distance and k unless written.
+    /// One member (no grid), with the paper's defaults ([`MemberDefaults::PAPER`]) for what
+    /// is not written.
     fn from_str(text: &str) -> Result<Self, RepresentationError> {
-        let mut members = MemberSpec::parse_grid(text, DEFAULT_DISTANCE, DEFAULT_K)?;
+        let mut members = MemberSpec::parse_grid(text, &MemberDefaults::PAPER)?;
         match (members.pop(), members.is_empty()) {
             (Some(m), true) => Ok(m),
             _ => Err(RepresentationError::Syntax {

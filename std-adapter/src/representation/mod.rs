@@ -21,7 +21,10 @@ mod member;
 mod toy;
 
 pub use handcrafted::{Normals, describe_raw};
-pub use member::{DEFAULT_DISTANCE, DEFAULT_K, MemberSpec, split_outside_parentheses};
+pub use member::{
+    DEFAULT_DISTANCE, DEFAULT_K, MemberDefaults, MemberSpec, parse_unknown,
+    split_outside_parentheses, unknown_name,
+};
 
 use crate::{deep::DeepError, io::PointCloud};
 use lense_core::{Point, Representation};

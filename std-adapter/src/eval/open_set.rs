@@ -1,0 +1,444 @@
+//! Open-set evaluation: how well a method says *unknown* to categories it was never taught
+//! (paper §3.2's dissimilarity threshold, calibrated as in `lense_core::learning::unknown`).
+//!
+//! One run: the categories are shuffled; the first `known` are taught with `teach_views`
+//! views each (the open-ended protocol's three by default, spec `protocol.md` §1.2); then every
+//! remaining view of a taught category is asked (a *known* question) and every view of a
+//! held-back category (an *unknown* question). Nothing is corrected, so every question sees
+//! the same memory. Pooled over runs:
+//! - **known accuracy**: known questions answered with their true category (an *unknown*
+//!   answer is wrong);
+//! - **unknown recall / precision**: of the unknown questions, the share answered unknown; of
+//!   the unknown answers, the share that were unknown questions;
+//! - **AUROC** of the ensemble's novelty ([`lense_core::Verdict::novelty`]) as a score for
+//!   "unknown question" (ties count one half; 0.5 when no member has a threshold);
+//! - the **threshold sweep**: every member's threshold scaled together (an answer is unknown
+//!   when the novelty exceeds s instead of 1), known accuracy against unknown recall.
+
+use super::{
+    EvalError, FeatureSet, FeatureView, Progress, build_agent,
+    method::Method,
+    metrics::ratio,
+    open_ended::Order,
+    plot::{self, LineChart, Series},
+    report,
+};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+
+/// Settings of the open-set evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct OpenSetConfig {
+    /// Categories taught; the others are held back.
+    pub known: usize,
+    /// Views taught per known category.
+    pub teach_views: usize,
+    /// Independent runs, each with its own category and view order.
+    pub runs: usize,
+    /// Seed of the orders.
+    pub seed: u64,
+}
+
+impl Default for OpenSetConfig {
+    fn default() -> Self {
+        OpenSetConfig {
+            known: 10,
+            teach_views: 3,
+            runs: 10,
+            seed: 0,
+        }
+    }
+}
+
+/// What one question gave.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Question {
+    /// True for a view of a taught category.
+    pub known: bool,
+    /// True when the fused category (before the unknown decision) is the true one.
+    pub candidate_right: bool,
+    /// The ensemble's novelty (`None` without thresholds).
+    pub novelty: Option<f32>,
+    /// True when the answer was *unknown*.
+    pub said_unknown: bool,
+}
+
+/// One point of the threshold sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SweepPoint {
+    /// The novelty above which an answer is unknown (1 = the thresholds as calibrated).
+    pub scale: f64,
+    /// Known accuracy at that scale.
+    pub known_accuracy: f64,
+    /// Unknown recall at that scale.
+    pub unknown_recall: f64,
+}
+
+/// One method's open-set figures, pooled over the runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OpenSetResult {
+    /// The method's canonical name.
+    pub method: String,
+    /// Known questions asked.
+    pub known_questions: usize,
+    /// Unknown questions asked.
+    pub unknown_questions: usize,
+    /// Known questions answered with their true category.
+    pub known_accuracy: f64,
+    /// The same, for the method with its thresholds off (the fused category always).
+    pub known_accuracy_without_unknown: f64,
+    /// Unknown questions answered unknown.
+    pub unknown_recall: f64,
+    /// Unknown answers that were unknown questions.
+    pub unknown_precision: f64,
+    /// Area under the ROC curve of the novelty as an unknown score.
+    pub auroc: f64,
+    /// Known accuracy against unknown recall as the thresholds are scaled.
+    pub sweep: Vec<SweepPoint>,
+}
+
+/// The figures of pooled `questions` (module documentation).
+pub fn summarise(method: &str, questions: &[Question]) -> OpenSetResult {
+    let known: Vec<&Question> = questions.iter().filter(|q| q.known).collect();
+    let unknown: Vec<&Question> = questions.iter().filter(|q| !q.known).collect();
+    let count =
+        |qs: &[&Question], f: &dyn Fn(&Question) -> bool| qs.iter().filter(|q| f(q)).count();
+    let said_unknown = questions.iter().filter(|q| q.said_unknown).count();
+    let caught = count(&unknown, &|q| q.said_unknown);
+    let mut scales: Vec<f64> = questions
+        .iter()
+        .filter_map(|q| q.novelty)
+        .map(f64::from)
+        .filter(|n| n.is_finite())
+        .collect();
+    scales.sort_by(f64::total_cmp);
+    scales.dedup();
+    // At most 101 points: the novelty quantiles, and 1 (the calibrated thresholds).
+    let step = (scales.len() / 100).max(1);
+    let mut points: Vec<f64> = scales.iter().step_by(step).copied().collect();
+    if let Some(&last) = scales.last() {
+        points.push(last);
+    }
+    points.push(1.0);
+    points.sort_by(f64::total_cmp);
+    points.dedup();
+    let beyond = |q: &Question, s: f64| q.novelty.is_some_and(|n| f64::from(n) > s);
+    let sweep = points
+        .into_iter()
+        .map(|s| SweepPoint {
+            scale: s,
+            known_accuracy: ratio(
+                count(&known, &|q| q.candidate_right && !beyond(q, s)) as f64,
+                known.len() as f64,
+            ),
+            unknown_recall: ratio(
+                count(&unknown, &|q| beyond(q, s)) as f64,
+                unknown.len() as f64,
+            ),
+        })
+        .collect();
+    OpenSetResult {
+        method: method.to_string(),
+        known_questions: known.len(),
+        unknown_questions: unknown.len(),
+        known_accuracy: ratio(
+            count(&known, &|q| q.candidate_right && !q.said_unknown) as f64,
+            known.len() as f64,
+        ),
+        known_accuracy_without_unknown: ratio(
+            count(&known, &|q| q.candidate_right) as f64,
+            known.len() as f64,
+        ),
+        unknown_recall: ratio(caught as f64, unknown.len() as f64),
+        unknown_precision: ratio(caught as f64, said_unknown as f64),
+        auroc: auroc(&unknown, &known),
+        sweep,
+    }
+}
+
+/// P(score of a positive > score of a negative) + ½ P(equal), over every pair (Mann–Whitney);
+/// a missing novelty scores 0.
+fn auroc(positives: &[&Question], negatives: &[&Question]) -> f64 {
+    if positives.is_empty() || negatives.is_empty() {
+        return 0.5;
+    }
+    let score = |q: &Question| q.novelty.map_or(0.0, f64::from);
+    let mut neg: Vec<f64> = negatives.iter().map(|q| score(q)).collect();
+    neg.sort_by(f64::total_cmp);
+    let mut total = 0.0;
+    for p in positives.iter().map(|q| score(q)) {
+        let below = neg.partition_point(|&n| n < p);
+        let equal = neg[below..].partition_point(|&n| n <= p);
+        total += below as f64 + 0.5 * equal as f64;
+    }
+    total / (positives.len() as f64 * neg.len() as f64)
+}
+
+/// Runs one order: teaches the first `config.known` categories of `order`, then asks every
+/// other view.
+pub fn questions(
+    set: &FeatureSet,
+    method: &Method,
+    order: &Order,
+    config: &OpenSetConfig,
+) -> Result<Vec<Question>, EvalError> {
+    let categories = set.categories().len();
+    if config.known == 0 || config.known >= categories {
+        return Err(EvalError::Data(format!(
+            "the open-set evaluation needs 1 ≤ --known < {categories} (the categories), got {}",
+            config.known
+        )));
+    }
+    let core = |cause| EvalError::Core {
+        context: format!("open-set run of {method}"),
+        cause,
+    };
+    let mut agent = build_agent(set, method)?;
+    let view = |c: usize, v: usize| set.view((c, v));
+    let order_of = |c: usize| order.views.get(c).map_or(&[][..], Vec::as_slice);
+    let (known, held_back) = order.categories.split_at(config.known);
+    let mut id_of = vec![None; categories];
+    for &c in known {
+        let taught: Vec<&FeatureView> = order_of(c)
+            .iter()
+            .take(config.teach_views)
+            .filter_map(|&v| view(c, v))
+            .collect();
+        if taught.len() < config.teach_views {
+            return Err(EvalError::Data(format!(
+                "category `{}` has fewer than {} views to teach",
+                set.categories()[c],
+                config.teach_views
+            )));
+        }
+        id_of[c] = Some(agent.teach(&set.categories()[c], &taught).map_err(core)?);
+    }
+    let asked = known
+        .iter()
+        .map(|&c| (c, true, config.teach_views))
+        .chain(held_back.iter().map(|&c| (c, false, 0)));
+    let mut out = Vec::new();
+    for (c, is_known, skip) in asked {
+        for &v in order_of(c).iter().skip(skip) {
+            let Some(features) = view(c, v) else {
+                continue;
+            };
+            let verdict = agent.ask(features).map_err(core)?.verdict;
+            out.push(Question {
+                known: is_known,
+                candidate_right: is_known && verdict.candidate == id_of[c],
+                novelty: verdict.novelty,
+                said_unknown: verdict.label.is_none(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Every method over `config.runs` random orders (the same orders for every method), in
+/// parallel; `progress` advances once per finished run.
+pub fn run(
+    set: &FeatureSet,
+    methods: &[Method],
+    config: &OpenSetConfig,
+    progress: &dyn Progress,
+) -> Result<Vec<OpenSetResult>, EvalError> {
+    let orders = Order::random(set, config.runs, config.seed);
+    let jobs: Vec<(usize, usize)> = (0..methods.len())
+        .flat_map(|m| (0..orders.len()).map(move |r| (m, r)))
+        .collect();
+    let per_job: Vec<Vec<Question>> = jobs
+        .par_iter()
+        .map(|&(m, r)| {
+            let q = questions(set, &methods[m], &orders[r], config);
+            progress.advance(1);
+            q
+        })
+        .collect::<Result<_, _>>()?;
+    let mut per_job = per_job.into_iter();
+    Ok(methods
+        .iter()
+        .map(|method| {
+            let pooled: Vec<Question> = per_job.by_ref().take(orders.len()).flatten().collect();
+            summarise(&method.name(), &pooled)
+        })
+        .collect())
+}
+
+/// The results as a table: one row per method.
+pub fn table(results: &[OpenSetResult]) -> String {
+    let f = |x: f64| format!("{x:.4}");
+    let rows: Vec<Vec<String>> = results
+        .iter()
+        .map(|r| {
+            vec![
+                r.method.clone(),
+                f(r.known_accuracy),
+                f(r.known_accuracy_without_unknown),
+                f(r.unknown_recall),
+                f(r.unknown_precision),
+                f(r.auroc),
+                format!("{}/{}", r.known_questions, r.unknown_questions),
+            ]
+        })
+        .collect();
+    report::table(
+        &[
+            "method",
+            "known acc",
+            "known acc (unknown off)",
+            "unknown recall",
+            "unknown precision",
+            "AUROC",
+            "questions known/unknown",
+        ],
+        &rows,
+    )
+}
+
+/// Writes `results.json` (settings and every figure, the sweeps included) and
+/// `open_set.png` (known accuracy against unknown recall along each method's sweep) into
+/// `dir`.
+pub fn write(
+    dir: &Path,
+    results: &[OpenSetResult],
+    config: &OpenSetConfig,
+) -> Result<(), EvalError> {
+    std::fs::create_dir_all(dir).map_err(|e| EvalError::Output {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let json = serde_json::json!({ "config": config, "methods": results });
+    report::write_json(&dir.join("results.json"), &json)?;
+    let series: Vec<Series> = results
+        .iter()
+        .map(|r| {
+            let points = r
+                .sweep
+                .iter()
+                .map(|p| (p.unknown_recall, p.known_accuracy))
+                .collect();
+            (r.method.clone(), points)
+        })
+        .collect();
+    plot::line_chart(
+        &dir.join("open_set.png"),
+        &LineChart {
+            title: "open set: known accuracy against unknown recall as the thresholds move",
+            x_label: "unknown recall",
+            y_label: "known accuracy",
+            series: &series,
+            y_range: Some(0.0..1.0),
+            ..LineChart::default()
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::FeatureView;
+
+    fn set() -> FeatureSet {
+        // One 1-d feature "x" (values exact in binary). A: 0, 0.25, 0.5, 0.75;
+        // B: 8, 8.25, 8.5, 8.75; C: 1, 32, 40.
+        let views = |xs: &[f32]| {
+            xs.iter()
+                .map(|&x| FeatureView {
+                    features: vec![vec![x]],
+                })
+                .collect::<Vec<_>>()
+        };
+        FeatureSet::new(
+            vec!["x".into()],
+            vec!["A".into(), "B".into(), "C".into()],
+            vec![
+                views(&[0.0, 0.25, 0.5, 0.75]),
+                views(&[8.0, 8.25, 8.5, 8.75]),
+                views(&[1.0, 32.0, 40.0]),
+            ],
+        )
+        .unwrap()
+    }
+
+    /// Hand-worked: k = 1, Euclidean, fixed threshold 1. Taught A {0, 0.25} and B {8, 8.25};
+    /// asked A 0.5, 0.75 (nearest A 0.25 at 0.25, 0.5: right), B 8.5, 8.75 (right), C 1
+    /// (nearest A at 0.75: answered "A", not unknown), C 32 and 40 (nearest B 8.25 at 23.75
+    /// and 31.75: unknown). Known accuracy 4/4, unknown recall 2/3, precision 2/2. Novelties
+    /// (distance / 1): known 0.25, 0.5, 0.25, 0.5; unknown 0.75, 23.75, 31.75 → every unknown
+    /// question scores above every known one: AUROC 1.
+    #[test]
+    fn a_small_run_matches_the_hand_worked_figures() {
+        let set = set();
+        let method: Method = "x:euclidean:1:1".parse().unwrap();
+        let order = Order::identity(&set);
+        let config = OpenSetConfig {
+            known: 2,
+            teach_views: 2,
+            runs: 1,
+            seed: 0,
+        };
+        let qs = questions(&set, &method, &order, &config).unwrap();
+        let novelties: Vec<f32> = qs.iter().map(|q| q.novelty.unwrap()).collect();
+        assert_eq!(novelties, [0.25, 0.5, 0.25, 0.5, 0.75, 23.75, 31.75]);
+        let r = summarise("x", &qs);
+        assert_eq!((r.known_questions, r.unknown_questions), (4, 3));
+        assert_eq!(r.known_accuracy, 1.0);
+        assert!((r.unknown_recall - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(r.unknown_precision, 1.0);
+        assert_eq!(r.auroc, 1.0);
+        // Sweep: at s = 0.25 only the two known questions at 0.25 stay known (2/4) and every
+        // unknown question is beyond it (3/3); at 0.5 all known stay (4/4), still 3/3; at 1,
+        // the calibrated point, recall 2/3.
+        let at = |s: f64| r.sweep.iter().find(|p| p.scale == s).unwrap();
+        assert_eq!(
+            (at(0.25).known_accuracy, at(0.25).unknown_recall),
+            (0.5, 1.0)
+        );
+        assert_eq!((at(0.5).known_accuracy, at(0.5).unknown_recall), (1.0, 1.0));
+        assert!((at(1.0).unknown_recall - 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn auroc_counts_ties_as_one_half() {
+        let q = |known: bool, n: f32| Question {
+            known,
+            candidate_right: known,
+            novelty: Some(n),
+            said_unknown: false,
+        };
+        // Unknown 0.5, 2; known 0.5, 1 → pairs (0.5,0.5) ½, (0.5,1) 0, (2,0.5) 1, (2,1) 1 →
+        // 2.5 / 4.
+        let qs = [q(false, 0.5), q(false, 2.0), q(true, 0.5), q(true, 1.0)];
+        assert!((summarise("m", &qs).auroc - 0.625).abs() < 1e-12);
+        // No novelty at all: 0.5.
+        let none = [
+            Question {
+                novelty: None,
+                ..q(false, 0.0)
+            },
+            Question {
+                novelty: None,
+                ..q(true, 0.0)
+            },
+        ];
+        assert_eq!(summarise("m", &none).auroc, 0.5);
+    }
+
+    #[test]
+    fn known_must_leave_categories_held_back() {
+        let set = set();
+        let method: Method = "x:euclidean:1:1".parse().unwrap();
+        let order = Order::identity(&set);
+        for known in [0, 3] {
+            let config = OpenSetConfig {
+                known,
+                teach_views: 2,
+                runs: 1,
+                seed: 0,
+            };
+            assert!(questions(&set, &method, &order, &config).is_err());
+        }
+    }
+}
