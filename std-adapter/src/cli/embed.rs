@@ -2,58 +2,10 @@
 //! deep representation ([`lense::deep::DeepRepresentation`]) of one object as one line of
 //! numbers.
 
+use super::views::ViewArgs;
 use anyhow::Context;
 use lense::deep::{DeepRepresentation, EmbeddingCache, Pooling};
-use lense_core::geometry::views::{DEFAULT_RESOLUTION, Fill, Shading, ViewOrder, ViewParams};
 use std::path::PathBuf;
-
-/// Grey image content, for the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ShadingArg {
-    /// Depth of the nearest point.
-    Depth,
-    /// Point count per pixel (the lab code's projections).
-    Density,
-}
-
-/// View options shared by `lense views` and `lense embed`.
-#[derive(Debug, clap::Args)]
-pub struct ViewArgs {
-    /// Pixels per view side.
-    #[arg(long, default_value_t = DEFAULT_RESOLUTION)]
-    pub resolution: usize,
-    /// What the grey views show.
-    #[arg(long, value_enum, default_value = "depth")]
-    pub shading: ShadingArg,
-    /// Splat radius in pixels (default: from the point spacing).
-    #[arg(long)]
-    pub splat: Option<u8>,
-    /// Concatenation order of the views: `axes` (YoZ, XoZ, XoY), or GOOD's order by
-    /// `occupancy` (most occupied pixels first, as the authors' OrthographicNet code does) or
-    /// by Shannon `entropy` (GOOD's own rule) [default: occupancy].
-    #[arg(long, value_parser = lense::deep::parse_view_order)]
-    pub view_order: Option<ViewOrder>,
-}
-
-impl ViewArgs {
-    /// The core view parameters.
-    pub fn params(&self) -> ViewParams {
-        ViewParams {
-            resolution: self.resolution,
-            shading: match self.shading {
-                ShadingArg::Depth => Shading::Depth,
-                ShadingArg::Density => Shading::Density,
-            },
-            fill: self.splat.map_or(Fill::Auto, Fill::Radius),
-            ..ViewParams::default()
-        }
-    }
-
-    /// The view order (default [`ViewOrder::default`]).
-    pub fn order(&self) -> ViewOrder {
-        self.view_order.unwrap_or_default()
-    }
-}
 
 /// Arguments of `lense embed`.
 #[derive(Debug, clap::Args)]

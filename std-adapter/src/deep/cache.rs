@@ -7,7 +7,7 @@
 //! entry of the wrong length counts as a miss and is overwritten.
 
 use super::DeepError;
-use super::model::hex;
+
 use lense_core::Cloud;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -94,6 +94,11 @@ impl EmbeddingCache {
                 error: source,
             })
     }
+}
+
+/// Lowercase hex of `bytes`.
+pub(crate) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[cfg(test)]

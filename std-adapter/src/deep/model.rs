@@ -5,8 +5,8 @@
 //! batch size), since tract optimises for concrete shapes; its convolutions run channels-last
 //! (tract's `conv_nhwc` rewrite) whatever the model's layout, which is 2.6–3.3 × faster.
 
-use super::DeepError;
 use super::config::{Channels, Layout, ModelConfig};
+use super::{DeepError, cache::hex};
 use image::RgbImage;
 use image::imageops::{FilterType, resize};
 use sha2::{Digest, Sha256};
@@ -282,9 +282,4 @@ impl Model {
             msg: format!("{e:#}"),
         }
     }
-}
-
-/// Lowercase hex of `bytes`.
-pub(crate) fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }

@@ -43,6 +43,7 @@ use super::{
 use lense_core::learning::distance::Distance;
 use rayon::prelude::*;
 use serde::Serialize;
+#[cfg(feature = "baselines")]
 use smartcore::{
     linalg::basic::matrix::DenseMatrix,
     linear::logistic_regression::{LogisticRegression, LogisticRegressionParameters},
@@ -132,10 +133,14 @@ impl FromStr for Classifier {
                 _ => Err(bad("QDA's ridge (qda@REG) must be a finite number ≥ 0")),
             };
         }
-        Classifier::ALL
+        let found = Classifier::ALL
             .into_iter()
             .find(|c| c.name() == s)
-            .ok_or_else(|| bad("classifiers are knn, gnb, dt, qda[@REG], mlp, svm, logreg"))
+            .ok_or_else(|| bad("classifiers are knn, gnb, dt, qda[@REG], mlp, svm, logreg"))?;
+        if found != Classifier::Knn && !cfg!(feature = "baselines") {
+            return Err(bad(NEEDS_BASELINES));
+        }
+        Ok(found)
     }
 }
 
@@ -270,9 +275,25 @@ pub const QDA_REG_PARAM: f64 = 1e-2;
 /// QDA keeps one d × d covariance per category; above this many bytes in total it refuses.
 pub const QDA_MAX_BYTES: usize = 1 << 30;
 
+/// Why a library classifier is refused by a build without the `baselines` feature.
+const NEEDS_BASELINES: &str =
+    "the library classifiers need lense built with `--features baselines` (knn is built in)";
+
+/// Without the `baselines` feature only k-NN (through the agent) exists.
+#[cfg(not(feature = "baselines"))]
+fn fit_predict(
+    _: Classifier,
+    _: &[Vec<f64>],
+    _: &[u32],
+    _: &[Vec<f64>],
+) -> Result<Vec<u32>, String> {
+    Err(NEEDS_BASELINES.into())
+}
+
 /// Trains `classifier` with its library's defaults on (`x`, `y`) and predicts `test`.
 /// Non-finite feature values are refused first: some of the libraries compare floats with
 /// `partial_cmp(..).unwrap()` and would panic on a NaN.
+#[cfg(feature = "baselines")]
 fn fit_predict(
     classifier: Classifier,
     x: &[Vec<f64>],
@@ -318,6 +339,7 @@ fn fit_predict(
 }
 
 /// anofox-ml-discriminant QDA with the ridge λ = `reg` · tr(Σ)/d.
+#[cfg(feature = "baselines")]
 fn qda(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>], reg: f64) -> Result<Vec<u32>, String> {
     let d = x.first().map_or(0, Vec::len);
     let mut classes = y.to_vec();
@@ -341,6 +363,7 @@ fn qda(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>], reg: f64) -> Result<Vec<u32
     anofox(&model, x, y, test)
 }
 
+#[cfg(feature = "baselines")]
 /// Fits an anofox-ml estimator (labels as `f64`, its convention) and predicts `test`.
 fn anofox<M>(model: &M, x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String>
 where
@@ -362,6 +385,7 @@ where
         .collect()
 }
 
+#[cfg(feature = "baselines")]
 /// Mean over features of the per-feature variance of `x` (tr(Σ)/d).
 fn mean_variance(x: &[Vec<f64>]) -> f64 {
     let d = x.first().map_or(0, Vec::len);
@@ -378,17 +402,20 @@ fn mean_variance(x: &[Vec<f64>]) -> f64 {
     total / d as f64
 }
 
+#[cfg(feature = "baselines")]
 fn matrix(rows: &[Vec<f64>]) -> Result<ndarray::Array2<f64>, String> {
     let d = rows.first().map_or(0, Vec::len);
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     ndarray::Array2::from_shape_vec((rows.len(), d), flat).map_err(|e| e.to_string())
 }
 
+#[cfg(feature = "baselines")]
 fn dataset(x: &[Vec<f64>], y: &[u32]) -> Result<linfa::Dataset<f64, usize, ndarray::Ix1>, String> {
     let labels = ndarray::Array1::from_iter(y.iter().map(|&c| c as usize));
     Ok(linfa::Dataset::new(matrix(x)?, labels))
 }
 
+#[cfg(feature = "baselines")]
 /// linfa-svm: one binary RBF machine per category against the rest; the most confident
 /// machine's category wins.
 fn svm(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String> {
@@ -412,6 +439,7 @@ fn svm(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String>
 }
 
 /// linfa-bayes Gaussian naive Bayes with its defaults.
+#[cfg(feature = "baselines")]
 fn gaussian_nb(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>, String> {
     use linfa::prelude::{Fit, Predict};
     let data = dataset(x, y)?;
@@ -422,6 +450,7 @@ fn gaussian_nb(x: &[Vec<f64>], y: &[u32], test: &[Vec<f64>]) -> Result<Vec<u32>,
     Ok(predicted.iter().map(|&c| c as u32).collect())
 }
 
+#[cfg(feature = "baselines")]
 /// scikit-learn's `gamma = "scale"`: 1 / (number of features · variance of all values).
 fn scale_gamma(x: &[Vec<f64>]) -> f64 {
     let values: Vec<f64> = x.iter().flatten().copied().collect();
@@ -434,7 +463,19 @@ fn scale_gamma(x: &[Vec<f64>]) -> f64 {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "baselines")))]
+mod without_baselines {
+    use super::*;
+
+    #[test]
+    fn library_classifiers_name_the_feature_they_need() {
+        assert_eq!("knn".parse::<Classifier>().unwrap(), Classifier::Knn);
+        let e = "svm".parse::<Classifier>().unwrap_err().to_string();
+        assert!(e.contains("--features baselines"), "{e}");
+    }
+}
+
+#[cfg(all(test, feature = "baselines"))]
 mod tests {
     use super::*;
 

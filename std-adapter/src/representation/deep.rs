@@ -7,16 +7,22 @@
 //! another one is refused, naming both.
 
 use super::{Context, DefaultValue, Describe, Kind, Param, ParamType, RepresentationError, Spec};
+#[cfg(feature = "cnn")]
 use crate::{
-    deep::{DeepError, DeepRepresentation, EmbeddingCache, Model, ModelConfig, Pooling, model},
+    deep::{
+        DeepError, DeepRepresentation, EmbeddingCache, Model, ModelConfig, Pooling, cache::hex,
+    },
     demo::DEFAULT_MODEL,
     io::PointCloud,
 };
+#[cfg(feature = "cnn")]
 use lense_core::{
     Cloud, Point,
     geometry::views::{ViewOrder, ViewParams},
 };
+#[cfg(feature = "cnn")]
 use sha2::{Digest, Sha256};
+#[cfg(feature = "cnn")]
 use std::{
     path::{Path, PathBuf},
     sync::Arc,
@@ -27,6 +33,7 @@ const POOLINGS: &[&str] = &["concat", "max", "avg"];
 /// The view order names, in [`ViewOrder`]'s order.
 const ORDERS: &[&str] = &["axes", "occupancy", "entropy"];
 /// The keys that identify a model, derived from its config and ONNX file.
+#[cfg(feature = "cnn")]
 const IDENTITY: [&str; 7] = [
     "sha256", "input", "layout", "channels", "mean", "std", "output",
 ];
@@ -85,6 +92,17 @@ pub static DEEP: Kind = Kind {
     build,
 };
 
+/// Without the `cnn` feature a `deep` member parses (a memory file's member is named in the
+/// error) but cannot be built.
+#[cfg(not(feature = "cnn"))]
+fn build(spec: &Spec, _context: &Context) -> Result<Box<dyn Describe>, RepresentationError> {
+    Err(RepresentationError::NeedsFeature {
+        member: spec.full(),
+        feature: "cnn",
+    })
+}
+
+#[cfg(feature = "cnn")]
 fn build(spec: &Spec, context: &Context) -> Result<Box<dyn Describe>, RepresentationError> {
     let config = choose_model(spec, context)?;
     let model = context.model(&config).map_err(|cause| {
@@ -121,6 +139,7 @@ fn build(spec: &Spec, context: &Context) -> Result<Box<dyn Describe>, Representa
     }))
 }
 
+#[cfg(feature = "cnn")]
 /// The model config a `deep` spec uses. A spec that records a model's identity (a memory
 /// file's member) takes the command's `--model` whose identity matches, else the config it
 /// names; a plain spec takes the config it names, else the first `--model`, else the
@@ -167,6 +186,7 @@ fn choose_model(spec: &Spec, context: &Context) -> Result<PathBuf, Representatio
     })
 }
 
+#[cfg(feature = "cnn")]
 /// The identity of the model that the config `path` names: its ONNX file's sha256 and the
 /// config values that change embeddings, as `(key, canonical value)`.
 fn identity_of(path: &Path) -> Result<Vec<(&'static str, String)>, DeepError> {
@@ -175,9 +195,10 @@ fn identity_of(path: &Path) -> Result<Vec<(&'static str, String)>, DeepError> {
         path: config.path.clone(),
         error,
     })?;
-    Ok(identity(&config, &model::hex(&Sha256::digest(&bytes))))
+    Ok(identity(&config, &hex(&Sha256::digest(&bytes))))
 }
 
+#[cfg(feature = "cnn")]
 fn identity(config: &ModelConfig, sha256: &str) -> Vec<(&'static str, String)> {
     let triple = |v: [f32; 3]| format!("{}/{}/{}", v[0], v[1], v[2]);
     let lower = |s: String| s.to_lowercase();
@@ -193,6 +214,7 @@ fn identity(config: &ModelConfig, sha256: &str) -> Vec<(&'static str, String)> {
     IDENTITY.into_iter().zip(values).collect()
 }
 
+#[cfg(feature = "cnn")]
 impl Context {
     /// The model of config `path`, loaded once per context.
     fn model(&self, path: &Path) -> Result<Arc<Model>, DeepError> {
@@ -206,12 +228,14 @@ impl Context {
     }
 }
 
+#[cfg(feature = "cnn")]
 /// A deep representation and the config it was loaded from.
 struct DeepMember {
     config: String,
     deep: DeepRepresentation,
 }
 
+#[cfg(feature = "cnn")]
 impl Describe for DeepMember {
     fn dim(&self) -> usize {
         self.deep.dim()

@@ -26,13 +26,12 @@ pub use member::{DEFAULT_DISTANCE, DEFAULT_K, MemberSpec, split_outside_parenthe
 use crate::{deep::DeepError, io::PointCloud};
 use lense_core::{Point, Representation};
 use rayon::prelude::*;
+#[cfg(feature = "cnn")]
 use std::{
     collections::HashMap,
-    fmt,
-    path::PathBuf,
-    str::FromStr,
     sync::{Arc, Mutex},
 };
+use std::{fmt, path::PathBuf, str::FromStr};
 
 /// Every representation lense knows, in the order `--help` lists them. The one list of
 /// representation names.
@@ -263,6 +262,14 @@ pub enum RepresentationError {
     /// A batched computation failed for every view; its message.
     #[error("{0}")]
     Batch(String),
+    /// The member needs a part of lense this build left out (a cargo feature).
+    #[error("member `{member}` needs lense built with `--features {feature}`")]
+    NeedsFeature {
+        /// The member's specification.
+        member: String,
+        /// The cargo feature.
+        feature: &'static str,
+    },
     /// The CNN side failed (model files, inference).
     #[error(transparent)]
     Deep(#[from] DeepError),
@@ -594,6 +601,7 @@ pub struct Context {
     pub models: Vec<PathBuf>,
     /// Where CNN embeddings are cached, if anywhere.
     pub embedding_cache: Option<PathBuf>,
+    #[cfg(feature = "cnn")]
     loaded: Mutex<HashMap<PathBuf, Arc<crate::deep::Model>>>,
 }
 
@@ -603,7 +611,8 @@ impl Context {
         Context {
             models,
             embedding_cache,
-            ..Context::default()
+            #[cfg(feature = "cnn")]
+            loaded: Mutex::default(),
         }
     }
 

@@ -221,6 +221,21 @@ fn vfh_and_grsd_are_normalised_and_their_radius_matters() {
     assert_ne!(of("grsd(grsd_radius=0.02)"), of("grsd"));
 }
 
+/// Without the `cnn` feature a `deep` member (from the command line or a memory file) still
+/// parses, and building it names the member and the feature.
+#[cfg(not(feature = "cnn"))]
+#[test]
+fn a_deep_member_names_the_feature_it_needs() {
+    let e = spec("deep(pooling=max)")
+        .build(&Context::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("member `deep(") && e.contains("pooling=max") && e.contains("--features cnn"),
+        "{e}"
+    );
+}
+
 #[test]
 fn bad_views_are_errors_not_panics() {
     for r in handcrafted() {
@@ -232,6 +247,7 @@ fn bad_views_are_errors_not_panics() {
     }
 }
 
+#[cfg(feature = "cnn")]
 #[test]
 fn a_missing_model_is_an_error_naming_the_config() {
     let e = spec("deep(model=/nonexistent/m.toml)")

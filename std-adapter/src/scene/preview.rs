@@ -65,7 +65,14 @@ pub fn image(frame: &Frame, seg: &Segmentation) -> RgbImage {
     img
 }
 
+/// Without the `plots` feature there is no font renderer: the names are not drawn.
+#[cfg(not(feature = "plots"))]
+fn draw_names(_: &mut RgbImage, _: &Segmentation, _: &[String], _: usize) -> Result<(), String> {
+    Err("lense was built without `--features plots`".into())
+}
+
 /// Writes `names[k]` above object k + 1 (with its index), in the plots' TrueType font.
+#[cfg(feature = "plots")]
 fn draw_names(
     img: &mut RgbImage,
     seg: &Segmentation,
