@@ -81,6 +81,62 @@ fn perturb_downsamples_and_adds_reproducible_noise() {
     assert_eq!(pcd::parse(&a).unwrap().points.len(), 2000);
 }
 
+/// `perturb` and `convert` write the format of the output's extension: a `.ply` output is
+/// PLY, read back to the same points.
+#[test]
+fn perturb_and_convert_write_the_format_of_the_extension() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.pcd");
+    let cloud = write_lattice(&input);
+    let ply = dir.path().join("out.ply");
+    let (ok, text) = lense(&["perturb", s(&input), s(&ply), "--voxel", "5mm"]);
+    assert!(ok, "{text}");
+    assert!(
+        std::fs::read(&ply)
+            .unwrap()
+            .starts_with(b"ply\nformat binary_little_endian")
+    );
+    let expected = voxel_downsample(&cloud, 0.005).unwrap();
+    assert_eq!(read_cloud(&ply).unwrap().points, expected.points);
+    for (out, encoding, magic) in [
+        ("a.ply", "ascii", &b"ply\nformat ascii 1.0"[..]),
+        ("b.pcd", "ascii", b"# .PCD"),
+        ("c.pcd", "binary", b"# .PCD"),
+        ("d.pcd", "binary-compressed", b"# .PCD"),
+    ] {
+        let out = dir.path().join(out);
+        let (ok, text) = lense(&["convert", s(&input), s(&out), "--encoding", encoding]);
+        assert!(ok, "{text}");
+        assert!(
+            std::fs::read(&out).unwrap().starts_with(magic),
+            "{}",
+            out.display()
+        );
+        let back = dir.path().join("back.pcd");
+        let (ok, text) = lense(&["convert", s(&out), s(&back)]);
+        assert!(ok, "{text}");
+        assert_eq!(
+            read_cloud(&back).unwrap().points,
+            cloud.points,
+            "{}",
+            out.display()
+        );
+    }
+    let (ok, text) = lense(&[
+        "convert",
+        s(&input),
+        s(&dir.path().join("x.ply")),
+        "--encoding",
+        "binary-compressed",
+    ]);
+    assert!(
+        !ok && text.contains("PLY has no compressed encoding"),
+        "{text}"
+    );
+    let (ok, text) = lense(&["convert", s(&input), s(&dir.path().join("x.xyz"))]);
+    assert!(!ok && text.contains("unknown point-cloud format"), "{text}");
+}
+
 #[test]
 fn perturb_refuses_bad_arguments_and_names_bad_files() {
     let dir = tempfile::tempdir().unwrap();
@@ -101,7 +157,7 @@ fn perturb_refuses_bad_arguments_and_names_bad_files() {
     assert!(!ok && text.contains("cannot be used with"), "{text}");
     let (ok, text) = lense(&["perturb", s(&input), s(&out), "--voxel=-1"]);
     assert!(
-        !ok && text.contains("voxel downsampling with leaf -1 m"),
+        !ok && text.contains("--voxel") && text.contains("not a length"),
         "{text}"
     );
     let broken = dir.path().join("broken.pcd");

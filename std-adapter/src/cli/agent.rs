@@ -107,13 +107,13 @@ pub struct TeachArgs {
     /// Members of a new memory, `+`-separated, each
     /// `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep`
     /// [default: good+esf+vfh+grsd]. Refused for an existing memory.
-    #[arg(long, long_help = representations_help())]
+    #[arg(long, long_help = representations_help(), value_parser = super::options::members)]
     representations: Option<String>,
     /// Distance function of a new memory's members that do not name one [default: motyka].
-    #[arg(long)]
-    distance: Option<String>,
-    /// k of a new memory's members that do not give one [default: 3].
-    #[arg(long)]
+    #[arg(long, value_parser = super::options::distance())]
+    distance: Option<Distance>,
+    /// k of a new memory's members that do not give one, 1..=16 [default: 3].
+    #[arg(long, value_parser = super::options::k())]
     k: Option<usize>,
     /// Views (PCD or PLY).
     #[arg(required = true)]
@@ -180,11 +180,9 @@ pub(super) fn default_members() -> anyhow::Result<Vec<MemberSpec>> {
 
 /// The members `args` asks for a new memory.
 fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
-    let name = args.distance.as_deref().unwrap_or("motyka");
-    let distance = Distance::from_name(name).with_context(|| {
-        let known: Vec<&str> = Distance::ALL.iter().map(|d| d.name()).collect();
-        format!("unknown distance `{name}` (known: {})", known.join(", "))
-    })?;
+    let distance = args
+        .distance
+        .unwrap_or(lense::representation::DEFAULT_DISTANCE);
     let k = args.k.unwrap_or(lense::representation::DEFAULT_K);
     let text = args
         .representations
@@ -246,15 +244,18 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
         let which = failing_view(&mut agent, &views);
         return Err(anyhow::Error::new(e).context(match which {
             Some(view) => format!("teaching `{}`: {view}", args.label),
-            None => format!("teaching `{}` from {} views", args.label, refs.len()),
+            None => format!(
+                "teaching `{}` from {}",
+                args.label,
+                super::count(refs.len(), "view", "views")
+            ),
         }));
     }
     agent::save(path, &agent)?;
     println!(
-        "taught `{}` with {} {}; memory {}",
+        "taught `{}` with {}; memory {}",
         args.label,
-        refs.len(),
-        if refs.len() == 1 { "view" } else { "views" },
+        super::count(refs.len(), "view", "views"),
         path.display()
     );
     Ok(())

@@ -24,6 +24,9 @@ enum Action {
         /// Layout of the views (default: detected).
         #[arg(long, value_enum, default_value_t = LayoutArg::Auto)]
         layout: LayoutArg,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -54,12 +57,18 @@ impl From<LayoutArg> for Layout {
 /// Runs `lense dataset ...`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.action {
-        Action::Info { path, layout } => {
+        Action::Info { path, layout, json } => {
             let dataset = Dataset::open(&path, layout.into())?;
             let summary = dataset
                 .summary()
                 .with_context(|| format!("loading {}", path.display()))?;
-            print!("path: {}\n{summary}", path.display());
+            if json {
+                let mut value = serde_json::to_value(&summary)?;
+                value["path"] = serde_json::json!(path.display().to_string());
+                println!("{value}");
+            } else {
+                print!("path: {}\n{summary}", path.display());
+            }
             Ok(())
         }
     }

@@ -26,6 +26,9 @@ pub struct Args {
     /// when scripts/setup-model.sh has installed it; otherwise the handcrafted learners only].
     #[arg(long)]
     model: Option<PathBuf>,
+    /// The files each plot is written as.
+    #[arg(long, value_enum, default_value_t)]
+    plot_format: super::options::PlotFormatArg,
 }
 
 /// Runs `lense demo`.
@@ -38,8 +41,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out: args.out,
         model: args.model.or_else(|| {
             let default = PathBuf::from(demo::DEFAULT_MODEL);
-            default.is_file().then_some(default)
+            let installed = default.is_file();
+            if installed && !cfg!(feature = "cnn") {
+                eprintln!(
+                    "lense: {} is installed, but this lense was built without `--features cnn`: \
+                     handcrafted learners only",
+                    default.display()
+                );
+            }
+            (installed && cfg!(feature = "cnn")).then_some(default)
         }),
+        plots: args.plot_format.into(),
         ..DemoConfig::default()
     };
     let start = Instant::now();
@@ -59,10 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         report.views, config.categories
     );
     print!("{}", report.tables());
-    println!(
-        "\nresults and plots in {}/ ({:.1} s)",
-        config.out.display(),
-        start.elapsed().as_secs_f64()
-    );
+    println!("\n({:.1} s)", start.elapsed().as_secs_f64());
+    super::eval::written(&config.out);
     Ok(())
 }

@@ -59,6 +59,10 @@ pub struct Args {
     /// (0: describe every view as it is).
     #[arg(long, default_value_t = view_limits::DEFAULT_MAX_POINTS)]
     max_points: usize,
+    /// Print one JSON object (file, descriptor with its parameters, length, values)
+    /// instead of the line of numbers.
+    #[arg(long)]
+    json: bool,
 }
 
 fn parse_spec(text: &str) -> Result<Spec, String> {
@@ -69,7 +73,7 @@ fn parse_spec(text: &str) -> Result<Spec, String> {
 /// The `--grsd-order` values ([`grsd::NeighbourOrder`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum GrsdOrder {
-    /// The surface point nearest to the voxel centroid (the harness's `GRSD_SORTED`).
+    /// The surface point nearest to the voxel centroid (the default).
     NearestFirst,
     /// The first point of FLANN's unsorted radius search: stock PCL `GRSDEstimation`.
     PclStock,
@@ -87,6 +91,17 @@ impl From<GrsdOrder> for grsd::NeighbourOrder {
 /// Runs `lense describe`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (_, values) = compute(&args)?;
+    if args.json {
+        let json = serde_json::json!({
+            "file": args.file.display().to_string(),
+            "descriptor": spec(&args)?.full(),
+            "normalized": args.normalize,
+            "dim": values.len(),
+            "values": values,
+        });
+        println!("{json}");
+        return Ok(());
+    }
     let line: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
     println!("{}", line.join(" "));
     Ok(())

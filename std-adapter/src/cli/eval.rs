@@ -13,7 +13,7 @@ use lense::{
         method::Method,
         offline::{self, OfflineConfig},
         open_ended::{self, OpenEndedConfig},
-        report::{self, OfflineReport},
+        report::{self, DatasetIdentity, OfflineReport, Provenance},
         robustness::{self, Perturbation},
     },
     representation::Context,
@@ -61,7 +61,7 @@ pub(super) struct DataArgs {
     /// (repeat, or separate with commas). Members are
     /// `representation[(key=value,...)][:distance[:k]]`; a value list `a|b` is a grid, one
     /// method per value (`good(bins=5|9|15)`).
-    #[arg(long = "method", required = true, long_help = method_help())]
+    #[arg(long = "method", required = true, long_help = method_help(), value_parser = super::options::method_list)]
     methods: Vec<String>,
     /// Use only the first N views of each category (dataset order).
     #[arg(long)]
@@ -83,9 +83,12 @@ pub(super) struct DataArgs {
     /// Seed of every random order (folds, category and view orders, noise).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Write results.json, CSV files and PNG plots into this folder.
+    /// Write results.json, CSV files and plots into this folder.
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
+    /// The files each plot is written as.
+    #[arg(long, value_enum, default_value_t)]
+    plot_format: super::options::PlotFormatArg,
 }
 
 #[derive(Debug, clap::Args)]
@@ -122,13 +125,16 @@ struct OfflineArgs {
     /// Also compare classifiers on every representation of the methods (knn, gnb, dt, qda,
     /// mlp, svm, logreg; default the paper's six). `qda@REG` is QDA with another ridge
     /// (fraction of the mean feature variance, default 0.01); list several to sweep it.
-    #[arg(long, num_args = 0..=1, default_missing_value = "knn,gnb,dt,qda,mlp,svm")]
-    classifiers: Option<String>,
-    /// Also test on views with Gaussian noise of these σ, in mm (e.g. 1,2,3,...,10).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, num_args = 0..=1, default_missing_value = "knn,gnb,dt,qda,mlp,svm",
+          value_parser = super::options::classifiers)]
+    classifiers: Option<super::options::Classifiers>,
+    /// Also test on views with Gaussian noise of these σ, metres or with a unit (e.g.
+    /// 1mm,2mm,...,10mm or 0.001,0.002,...), each at most 0.1 m.
+    #[arg(long, value_delimiter = ',', value_parser = super::options::level)]
     noise: Vec<f64>,
-    /// Also test on views voxel-downsampled with these leaf sizes, in mm.
-    #[arg(long, value_delimiter = ',')]
+    /// Also test on views voxel-downsampled with these leaf sizes, metres or with a unit
+    /// (e.g. 1mm,...,10mm), each at most 0.1 m.
+    #[arg(long, value_delimiter = ',', value_parser = super::options::level)]
     downsample: Vec<f64>,
 }
 
@@ -174,6 +180,21 @@ impl DataArgs {
     }
 }
 
+/// How the results of `data` were made, for `results.json`.
+fn provenance(data: &DataArgs, loaded: &EvalData) -> Provenance {
+    let path = data.dataset.display().to_string();
+    let identity = DatasetIdentity::of(path, &loaded.categories, &loaded.clouds);
+    Provenance::new(std::env::args().collect(), Some(identity), data.seed)
+}
+
+/// Says where the results went, and that no plots are among them in a build without them.
+pub(super) fn written(dir: &std::path::Path) {
+    println!("results written to {}", dir.display());
+    if !lense::eval::plot::ENABLED {
+        println!("(no plots: lense was built without `--features plots`)");
+    }
+}
+
 pub(super) fn load(data: &DataArgs) -> anyhow::Result<EvalData> {
     let methods: Vec<Method> = data
         .methods
@@ -209,14 +230,14 @@ pub(super) fn clean_features(l: &EvalData) -> anyhow::Result<features::Computed>
     progress.finish_and_clear();
     if let Some(first) = &computed.first_failure {
         eprintln!(
-            "lense: {} views left out (features failed; first: {first})",
-            computed.failures
+            "lense: {} left out (features failed; first: {first})",
+            super::count(computed.failures, "view", "views")
         );
     }
     eprintln!(
-        "{} views of {} categories, representations: {}",
-        computed.set.len(),
-        computed.set.categories().len(),
+        "{} of {}, representations: {}",
+        super::count(computed.set.len(), "view", "views"),
+        super::count(computed.set.categories().len(), "category", "categories"),
         computed.set.representations().join(", ")
     );
     Ok(computed)
@@ -238,17 +259,17 @@ fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
     progress.finish_and_clear();
     print!("{}", report::open_ended_table(&results));
     if let Some(dir) = &args.data.out {
-        report::write_open_ended(dir, &set, &results, &config)?;
-        println!("results written to {}", dir.display());
+        let plots = args.data.plot_format.into();
+        let made = provenance(&args.data, &loaded);
+        report::write_open_ended(dir, &set, &results, &config, plots, &made)?;
+        written(dir);
     }
     Ok(())
 }
 
 fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
-    let classifier_list: Vec<Classifier> = match &args.classifiers {
-        Some(list) => list.split(',').map(str::parse).collect::<Result<_, _>>()?,
-        None => Vec::new(),
-    };
+    let classifier_list: Vec<Classifier> =
+        args.classifiers.clone().map(|c| c.0).unwrap_or_default();
     let loaded = load(&args.data)?;
     let computed = clean_features(&loaded)?;
     let set = &computed.set;
@@ -275,6 +296,9 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
     let progress = bar(total, "cross-validation folds");
     let mut report = OfflineReport {
         config,
+        plots: args.data.plot_format.into(),
+        provenance: provenance(&args.data, &loaded),
+        categories: set.categories().to_vec(),
         ..OfflineReport::default()
     };
     report.methods = offline::run(set, &loaded.methods, &config, &progress)?;
@@ -310,7 +334,9 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
         |kind: Perturbation, levels: &[f64]| -> anyhow::Result<Vec<(f64, FeatureSet)>> {
             levels
                 .iter()
-                .map(|&mm| {
+                .map(|&metres| {
+                    // The reports and the noise seeds count in millimetres (to the µm).
+                    let mm = (metres * 1e6).round() / 1e3;
                     let (set, failures) =
                         robustness::perturbed_set(&loaded, &computed, kind, mm, args.data.seed)?;
                     if failures > 0 {
@@ -343,7 +369,7 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
     print!("{}", report.tables());
     if let Some(dir) = &args.data.out {
         report.write(dir)?;
-        println!("results written to {}", dir.display());
+        written(dir);
     }
     Ok(())
 }

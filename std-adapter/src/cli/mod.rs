@@ -5,24 +5,31 @@ use clap::{Parser, Subcommand};
 
 mod agent;
 mod bench;
+#[cfg(feature = "cnn")]
 mod bench_deep;
 mod bench_recognition;
 mod bench_segmentation;
+mod completions;
+mod convert;
 mod dataset;
 mod demo;
 mod describe;
+#[cfg(feature = "cnn")]
 mod embed;
 mod eval;
 mod memory;
+mod options;
 mod perturb;
 mod scene;
 mod segment;
 mod synth;
+#[cfg(not(feature = "cnn"))]
+mod unbuilt;
 mod views;
 
 /// lense — lifelong ensemble learning for few-shot 3D object recognition.
 #[derive(Debug, Parser)]
-#[command(name = "lense", version, about, long_about = None)]
+#[command(name = "lense", version, long_about = None)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -51,9 +58,17 @@ enum Command {
     /// Render the synthetic RGB-D dataset (procedural objects or meshes) into PCD views.
     Synth(synth::Args),
     /// Print the CNN embedding of an object's orthographic views as one line of numbers.
+    #[cfg(feature = "cnn")]
     Embed(embed::Args),
+    /// Print the CNN embedding of an object's orthographic views (needs `--features cnn`).
+    #[cfg(not(feature = "cnn"))]
+    Embed(unbuilt::Args),
     /// Time view rendering and CNN embedding per object (deep representation benchmark).
+    #[cfg(feature = "cnn")]
     BenchDeep(bench_deep::Args),
+    /// Time view rendering and CNN embedding per object (needs `--features cnn`).
+    #[cfg(not(feature = "cnn"))]
+    BenchDeep(unbuilt::Args),
     /// Write an object's six orthographic views (depth/density and RGB) side by side as a PNG.
     Views(views::Args),
     /// Inspect a dataset of object views (layout, categories, views, points).
@@ -61,6 +76,12 @@ enum Command {
     Dataset(dataset::Args),
     /// Add Gaussian noise to a view or voxel-downsample it (robustness experiments).
     Perturb(perturb::Args),
+    /// Convert a point cloud between PCD encodings and PLY (formats by file extension).
+    Convert(convert::Args),
+    /// Print shell completions for bash, zsh, fish, elvish or PowerShell.
+    Completions(completions::CompletionsArgs),
+    /// Print the manual page (or write one per command with `--out DIR`).
+    Man(completions::ManArgs),
     /// Segment a frame and recognise every object with a memory (`unknown` until taught);
     /// `--teach INDEX=LABEL` teaches objects from the frame.
     Scene(scene::Args),
@@ -69,6 +90,11 @@ enum Command {
     /// The paper's evaluations: open-ended simulated user, offline k-fold and robustness.
     #[command(subcommand_value_name = "EVALUATION")]
     Eval(eval::Args),
+}
+
+/// `n` and the noun for it: "1 view", "2 views".
+pub(crate) fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 impl Cli {
@@ -84,11 +110,20 @@ impl Cli {
             Command::Correct(args) => agent::correct(args),
             Command::Memory(args) => memory::run(args),
             Command::Synth(args) => synth::run(args),
+            #[cfg(feature = "cnn")]
             Command::Embed(args) => embed::run(args),
+            #[cfg(not(feature = "cnn"))]
+            Command::Embed(_) => unbuilt::run("embed", "cnn"),
+            #[cfg(feature = "cnn")]
             Command::BenchDeep(args) => bench_deep::run(args),
+            #[cfg(not(feature = "cnn"))]
+            Command::BenchDeep(_) => unbuilt::run("bench-deep", "cnn"),
             Command::Views(args) => views::run(args),
             Command::Dataset(args) => dataset::run(args),
             Command::Perturb(args) => perturb::run(args),
+            Command::Convert(args) => convert::run(args),
+            Command::Completions(args) => completions::completions(args),
+            Command::Man(args) => completions::man(args),
             Command::Segment(args) => segment::run(args),
             Command::Scene(args) => scene::run(args),
             Command::Eval(args) => eval::run(args),

@@ -1,44 +1,35 @@
 //! `lense perturb IN OUT`: Gaussian noise or voxel-grid downsampling of one view (paper
-//! §4.4), written as PCD.
+//! §4.4), written as PCD or PLY by `OUT`'s extension.
 
 use std::path::PathBuf;
 
-use clap::{Args as ClapArgs, ValueEnum};
+use clap::Args as ClapArgs;
 
-use lense::io::{self, pcd};
+use super::options::EncodingArg;
+use lense::io;
 use lense::perturb;
 
-/// Perturb one view (PCD or PLY) and write the result as PCD.
+/// Perturb one view (PCD or PLY) and write the result (PCD or PLY, by OUT's extension).
 #[derive(Debug, ClapArgs)]
 #[command(group(clap::ArgGroup::new("perturbation").required(true).args(["noise_sigma", "voxel"])))]
 pub struct Args {
     /// The view to perturb (.pcd or .ply).
     input: PathBuf,
-    /// Where to write the perturbed view (PCD).
+    /// Where to write the perturbed view (.pcd or .ply).
     output: PathBuf,
-    /// Add Gaussian noise of this standard deviation (metres) to x, y and z.
-    #[arg(long)]
+    /// Add Gaussian noise of this standard deviation to x, y and z: metres (0.003) or with
+    /// a unit (3mm).
+    #[arg(long, value_parser = super::options::positive_metres)]
     noise_sigma: Option<f32>,
-    /// Downsample with a voxel grid of this leaf size (metres).
-    #[arg(long)]
+    /// Downsample with a voxel grid of this leaf size: metres (0.005) or with a unit (5mm).
+    #[arg(long, value_parser = super::options::positive_metres)]
     voxel: Option<f32>,
     /// Seed of the noise (the same seed gives the same file).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// PCD encoding of the output.
+    /// Encoding of the output (PLY: ascii or binary).
     #[arg(long, value_enum, default_value_t = EncodingArg::Binary)]
     encoding: EncodingArg,
-}
-
-/// The `--encoding` values.
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum EncodingArg {
-    /// One text line per point.
-    Ascii,
-    /// Packed binary records.
-    Binary,
-    /// LZF-compressed binary.
-    BinaryCompressed,
 }
 
 /// Runs `lense perturb`.
@@ -49,12 +40,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(leaf)) => perturb::voxel_downsample(&cloud, leaf)?,
         _ => anyhow::bail!("give exactly one of --noise-sigma and --voxel"),
     };
-    let encoding = match args.encoding {
-        EncodingArg::Ascii => pcd::Encoding::Ascii,
-        EncodingArg::Binary => pcd::Encoding::Binary,
-        EncodingArg::BinaryCompressed => pcd::Encoding::BinaryCompressed,
-    };
-    pcd::write(&args.output, &out, encoding)?;
+    io::write_cloud(&args.output, &out, args.encoding.into())?;
     println!(
         "{}: {} points -> {}: {} points",
         args.input.display(),

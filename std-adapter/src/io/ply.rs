@@ -430,6 +430,67 @@ fn parse(bytes: &[u8]) -> Result<Parsed, PlyError> {
     Ok((mesh, normals))
 }
 
+/// The PLY data encodings lense writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlyEncoding {
+    /// One text line per vertex.
+    Ascii,
+    /// Packed little-endian records (`binary_little_endian`).
+    BinaryLittleEndian,
+}
+
+/// The bytes of a PLY 1.0 file holding `cloud`'s points as vertices: `float x y z`,
+/// `float nx ny nz` when the cloud has normals, `uchar red green blue`. A cloud read back
+/// ([`parse_cloud`]) has the same points and normals; PLY has no sensor origin or curvature
+/// field, so those are not kept. Fails only when `normals` is not aligned with `points`.
+pub fn to_bytes(cloud: &PointCloud, encoding: PlyEncoding) -> Result<Vec<u8>, PlyError> {
+    let normals = match &cloud.normals {
+        Some(n) if n.len() != cloud.points.len() => {
+            return Err(PlyError::Data {
+                element: "vertex".into(),
+                index: n.len().min(cloud.points.len()),
+                problem: format!("{} normals for {} points", n.len(), cloud.points.len()),
+            });
+        }
+        other => other.as_deref(),
+    };
+    let format = match encoding {
+        PlyEncoding::Ascii => "ascii",
+        PlyEncoding::BinaryLittleEndian => "binary_little_endian",
+    };
+    let mut out = format!(
+        "ply\nformat {format} 1.0\ncomment written by lense\nelement vertex {}\n\
+         property float x\nproperty float y\nproperty float z\n",
+        cloud.points.len()
+    );
+    if normals.is_some() {
+        out.push_str("property float nx\nproperty float ny\nproperty float nz\n");
+    }
+    out.push_str("property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n");
+    let mut bytes = out.into_bytes();
+    for (i, p) in cloud.points.iter().enumerate() {
+        let normal = normals.and_then(|n| n.get(i));
+        match encoding {
+            PlyEncoding::Ascii => {
+                // `{}` prints the shortest text that reads back to the same f32.
+                let mut line = format!("{} {} {}", p.x, p.y, p.z);
+                if let Some([nx, ny, nz]) = normal {
+                    line.push_str(&format!(" {nx} {ny} {nz}"));
+                }
+                line.push_str(&format!(" {} {} {}\n", p.r, p.g, p.b));
+                bytes.extend_from_slice(line.as_bytes());
+            }
+            PlyEncoding::BinaryLittleEndian => {
+                for v in [p.x, p.y, p.z].iter().chain(normal.into_iter().flatten()) {
+                    bytes.extend_from_slice(&v.to_le_bytes());
+                }
+                bytes.extend_from_slice(&[p.r, p.g, p.b]);
+            }
+        }
+    }
+    Ok(bytes)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
