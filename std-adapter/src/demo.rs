@@ -11,7 +11,8 @@ use crate::{
         method::Method,
         offline::{self, OfflineConfig},
         open_ended::{self, MethodRuns, OpenEndedConfig},
-        report::{self, OfflineReport},
+        plot::PlotFormat,
+        report::{self, DatasetIdentity, OfflineReport, Provenance},
     },
     io::PointCloud,
     representation::Context,
@@ -38,6 +39,8 @@ pub struct DemoConfig {
     pub out: PathBuf,
     /// A CNN model config: when given, the deep learner and the mixed ensemble join in.
     pub model: Option<PathBuf>,
+    /// The files each plot is written as.
+    pub plots: PlotFormat,
 }
 
 impl Default for DemoConfig {
@@ -51,6 +54,7 @@ impl Default for DemoConfig {
             seed: 1,
             out: PathBuf::from("lense-demo"),
             model: None,
+            plots: PlotFormat::default(),
         }
     }
 }
@@ -105,11 +109,12 @@ fn methods(config: &DemoConfig) -> Result<Vec<Method>, EvalError> {
     Ok(methods)
 }
 
-/// The synthetic dataset, described by every representation of the demo's methods.
+/// The synthetic dataset, described by every representation of the demo's methods, and its
+/// identity.
 pub fn synthetic_features(
     config: &DemoConfig,
     progress: &dyn Progress,
-) -> Result<FeatureSet, DemoError> {
+) -> Result<(FeatureSet, DatasetIdentity), DemoError> {
     let synth = SynthConfig {
         categories: Some(config.categories),
         instances: config.instances,
@@ -128,6 +133,14 @@ pub fn synthetic_features(
             }
         }
     }
+    let identity = DatasetIdentity::of(
+        format!(
+            "synthetic: {} categories x {} instances x {} views, seed {}",
+            config.categories, config.instances, config.views, config.seed
+        ),
+        &categories,
+        &clouds,
+    );
     let context = Context::with_models(config.model.iter().cloned().collect());
     let (_, representations) = features::prepare(&methods(config)?, &[], &context)?;
     let total: usize = clouds.iter().map(Vec::len).sum();
@@ -139,13 +152,14 @@ pub fn synthetic_features(
         OnFailure::Skip,
         progress,
     )?;
-    Ok(computed.set)
+    Ok((computed.set, identity))
 }
 
 /// Runs the demo and writes `open-ended/` and `offline/` results under `config.out`.
 pub fn run(config: &DemoConfig, progress: &dyn Progress) -> Result<DemoReport, DemoError> {
-    let set = synthetic_features(config, progress)?;
+    let (set, identity) = synthetic_features(config, progress)?;
     let methods = methods(config)?;
+    let provenance = Provenance::new(std::env::args().collect(), Some(identity), config.seed);
     let oe_config = OpenEndedConfig {
         runs: config.runs,
         seed: config.seed,
@@ -158,6 +172,8 @@ pub fn run(config: &DemoConfig, progress: &dyn Progress) -> Result<DemoReport, D
         &set,
         &open_ended,
         &oe_config,
+        config.plots,
+        &provenance,
     )?;
     let off_config = OfflineConfig {
         folds: config.folds,
@@ -168,6 +184,9 @@ pub fn run(config: &DemoConfig, progress: &dyn Progress) -> Result<DemoReport, D
     let offline = OfflineReport {
         config: off_config,
         methods: methods_offline,
+        plots: config.plots,
+        provenance,
+        categories: set.categories().to_vec(),
         ..OfflineReport::default()
     };
     offline.write(&config.out.join("offline"))?;
@@ -195,6 +214,7 @@ mod tests {
             seed: 3,
             out: dir.path().to_owned(),
             model: None,
+            plots: PlotFormat::Both,
         };
         let report = run(&config, &ProgressBar::hidden()).unwrap();
         assert_eq!(report.views, 4 * 2 * 4);
@@ -212,6 +232,15 @@ mod tests {
             assert!(text.contains(key), "results.json lacks {key}");
         }
         assert!(dir.path().join("offline/results.json").is_file());
+        for ext in ["png", "svg"] {
+            let plot = dir.path().join(format!("open-ended/global_accuracy.{ext}"));
+            assert_eq!(
+                plot.is_file(),
+                crate::eval::plot::ENABLED,
+                "{}",
+                plot.display()
+            );
+        }
         assert!(
             report
                 .tables()

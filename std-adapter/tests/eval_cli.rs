@@ -81,6 +81,18 @@ fn open_ended_writes_metrics_and_plots() {
         assert!(good["runs"][1][key].is_number(), "runs[1].{key}");
     }
     assert_eq!(good["runs"].as_array().unwrap().len(), 2);
+    // Self-describing: version, command, dataset identity, seed, names, methods as given.
+    assert_eq!(json["lense_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(json["command"][1], "eval");
+    assert_eq!(json["seed"], 4);
+    assert_eq!(json["dataset"]["views"], 30);
+    assert_eq!(json["dataset"]["sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(
+        json["categories"],
+        serde_json::json!(["box", "cylinder", "plane"])
+    );
+    let order: Vec<&String> = json["methods"].as_object().unwrap().keys().collect();
+    assert_eq!(order, ["good:motyka:3", "esf:motyka:3"], "the order given");
     assert!(good["alc"].as_f64().unwrap() >= 2.0);
     for file in [
         "runs.csv",
@@ -89,7 +101,12 @@ fn open_ended_writes_metrics_and_plots() {
         "global_accuracy.png",
         "instances_per_category.png",
     ] {
-        assert!(out.join(file).is_file(), "{file} missing");
+        // Without the `plots` feature no plot is written (and the command says so).
+        let expected = !file.ends_with(".png") || cfg!(feature = "plots");
+        assert_eq!(out.join(file).is_file(), expected, "{file}");
+    }
+    if !cfg!(feature = "plots") {
+        assert!(text.contains("--features plots"), "{text}");
     }
     // Same seed, same results.
     let again = dir.path().join("again");
@@ -113,6 +130,8 @@ fn open_ended_writes_metrics_and_plots() {
     );
 }
 
+/// Compares the library classifiers too: needs the `baselines` feature.
+#[cfg(feature = "baselines")]
 #[test]
 fn offline_writes_accuracies_sweep_and_robustness() {
     let dir = tempfile::tempdir().unwrap();
@@ -135,9 +154,9 @@ fn offline_writes_accuracies_sweep_and_robustness() {
         "--classifiers",
         "knn,gnb,qda,mlp,qda@0.1",
         "--noise",
-        "1,5",
+        "1mm,0.005",
         "--downsample",
-        "2",
+        "2mm",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -213,6 +232,52 @@ fn offline_writes_accuracies_sweep_and_robustness() {
     assert!(!ok && text.contains("--model"), "{text}");
 }
 
+/// The offline results name the categories: confusion CSVs headed by names, per-class
+/// precision, recall and F1 as scikit-learn's classification report.
+#[test]
+fn offline_results_name_categories_and_report_per_class_scores() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    dataset(&data);
+    let out = dir.path().join("out");
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "good,esf",
+        "--folds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    let csv = std::fs::read_to_string(out.join("confusion_good_motyka_3.csv")).unwrap();
+    assert!(
+        csv.starts_with("true\\predicted,box,cylinder,plane,unknown\nbox,"),
+        "{csv}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let report = &json["methods"]["good:motyka:3"]["report"];
+    for c in ["box", "cylinder", "plane", "macro avg", "weighted avg"] {
+        for key in ["precision", "recall", "f1-score", "support"] {
+            assert!(report[c][key].is_number(), "{c}.{key}");
+        }
+    }
+    assert_eq!(report["box"]["support"], 10);
+    let aca = json["methods"]["good:motyka:3"]["aca"].as_f64().unwrap();
+    let macro_recall = report["macro avg"]["recall"].as_f64().unwrap();
+    assert!(
+        (aca - macro_recall).abs() < 1e-12,
+        "ACA is the macro recall"
+    );
+    let per_class = std::fs::read_to_string(out.join("report_esf_motyka_3.csv")).unwrap();
+    assert!(per_class.starts_with("category,precision,recall,f1-score,support\nbox,"));
+    let order: Vec<&String> = json["methods"].as_object().unwrap().keys().collect();
+    assert_eq!(order, ["good:motyka:3", "esf:motyka:3"]);
+}
+
 /// Parameter grids: one `--method` is one method per value (the GOOD-bins and radius
 /// studies), each representation computed once, default values not written.
 #[test]
@@ -258,4 +323,58 @@ fn a_parameter_grid_is_one_method_per_value() {
         !ok && text.contains("bins") && text.contains("whole number"),
         "{text}"
     );
+}
+
+/// Plots are drawn with the font embedded in the binary: with every system font hidden
+/// (no fontconfig, no font folders, `LENSE_FONT` pointing nowhere) `eval` still exits 0 and
+/// writes its PNG and SVG plots, the τ line labelled on the protocol plot only.
+#[cfg(feature = "plots")]
+#[test]
+fn plots_need_no_system_font() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    dataset(&data);
+    let out = dir.path().join("out");
+    let empty = dir.path().join("no-fonts");
+    std::fs::create_dir_all(&empty).unwrap();
+    let result = std::process::Command::new(env!("CARGO_BIN_EXE_lense"))
+        .args([
+            "eval",
+            "open-ended",
+            data.to_str().unwrap(),
+            "--method",
+            "good",
+        ])
+        .args([
+            "--runs",
+            "1",
+            "--plot-format",
+            "both",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("FONTCONFIG_FILE", "/dev/null")
+        .env("FONTCONFIG_PATH", &empty)
+        .env("XDG_DATA_DIRS", &empty)
+        .env("XDG_DATA_HOME", &empty)
+        .env("HOME", &empty)
+        .env("LENSE_FONT", empty.join("none.ttf"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{text}");
+    for stem in [
+        "protocol_good_motyka_3",
+        "global_accuracy",
+        "instances_per_category",
+    ] {
+        for ext in ["png", "svg"] {
+            let file = out.join(format!("{stem}.{ext}"));
+            assert!(file.is_file(), "{} missing", file.display());
+        }
+    }
+    let protocol = std::fs::read_to_string(out.join("protocol_good_motyka_3.svg")).unwrap();
+    let global = std::fs::read_to_string(out.join("global_accuracy.svg")).unwrap();
+    assert!(protocol.contains("τ = 0.67"), "the τ line is labelled");
+    assert!(!global.contains("τ"), "no τ line where it means nothing");
 }

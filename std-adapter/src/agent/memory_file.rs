@@ -82,71 +82,150 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MemoryFileError> {
     })
 }
 
+/// What a memory file holds, for people ([`summary_table`]) and scripts (its JSON).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MemorySummary {
+    /// Whether the agent teaches itself from confident answers.
+    pub self_supervised: bool,
+    /// The members (learners), in order.
+    pub members: Vec<MemberSummary>,
+    /// The categories, in label order, with their instance count in every member.
+    pub categories: Vec<CategoryCounts>,
+}
+
+/// One member of a memory file.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MemberSummary {
+    /// Its short label (as `recognize` prints it).
+    pub label: String,
+    /// Its full representation specification.
+    pub representation: String,
+    /// Length of its feature vectors.
+    pub dim: u32,
+    /// k of its k-NN.
+    pub k: usize,
+    /// Its distance function.
+    pub distance: &'static str,
+    /// Distance above which it answers unknown, if any.
+    pub unknown_threshold: Option<f32>,
+    /// Stored instances.
+    pub instances: u32,
+}
+
+/// One category of a memory file.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CategoryCounts {
+    /// The category's name.
+    pub name: String,
+    /// Its stored instances, one count per member.
+    pub instances: Vec<usize>,
+}
+
+impl MemorySummary {
+    /// The summary of a parsed memory file.
+    pub fn of(state: &SavedState<'_>) -> Self {
+        let members: Vec<_> = state.members().collect();
+        let labels = super::member_labels(members.iter().map(|m| m.header.name));
+        let slots = state.label_slots();
+        let counts: Vec<Vec<usize>> = members
+            .iter()
+            .map(|m| {
+                let mut c = vec![0; slots];
+                m.count_per_category(&mut c);
+                c
+            })
+            .collect();
+        let categories = state
+            .labels()
+            .enumerate()
+            .filter_map(|(id, name)| {
+                Some(CategoryCounts {
+                    name: name?.to_owned(),
+                    instances: counts
+                        .iter()
+                        .map(|c| c.get(id).copied().unwrap_or(0))
+                        .collect(),
+                })
+            })
+            .collect();
+        let members = members
+            .iter()
+            .zip(labels)
+            .map(|(m, label)| {
+                let h = m.header;
+                MemberSummary {
+                    label,
+                    representation: h.name.to_string(),
+                    dim: h.dim,
+                    k: h.knn.k,
+                    distance: h.knn.distance.name(),
+                    unknown_threshold: h.knn.unknown_threshold,
+                    instances: h.instances,
+                }
+            })
+            .collect();
+        MemorySummary {
+            self_supervised: state.config.self_supervised,
+            members,
+            categories,
+        }
+    }
+}
+
 /// A readable table of a memory file: settings, then one row per category with its
 /// instance count in every member (representation).
 pub fn summary_table(state: &SavedState<'_>) -> String {
     use std::fmt::Write as _;
-    let members: Vec<_> = state.members().collect();
-    let labels = super::member_labels(members.iter().map(|m| m.header.name));
-    let slots = state.label_slots();
-    let counts: Vec<Vec<usize>> = members
-        .iter()
-        .map(|m| {
-            let mut c = vec![0; slots];
-            m.count_per_category(&mut c);
-            c
-        })
-        .collect();
+    let summary = MemorySummary::of(state);
     let mut out = String::new();
-    let names: Vec<(usize, &str)> = state
-        .labels()
-        .enumerate()
-        .filter_map(|(i, n)| Some((i, n?)))
-        .collect();
     let plural = |n: usize, one: &'static str, many: &'static str| if n == 1 { one } else { many };
+    let (c, m) = (summary.categories.len(), summary.members.len());
     writeln!(
         out,
-        "{} {}, {} {}, self-supervised: {}",
-        names.len(),
-        plural(names.len(), "category", "categories"),
-        members.len(),
-        plural(members.len(), "member", "members"),
-        if state.config.self_supervised {
-            "yes"
-        } else {
-            "no"
-        }
+        "{c} {}, {m} {}, self-supervised: {}",
+        plural(c, "category", "categories"),
+        plural(m, "member", "members"),
+        if summary.self_supervised { "yes" } else { "no" }
     )
     .ok();
-    for (m, label) in members.iter().zip(&labels) {
-        let h = m.header;
-        let threshold = h
-            .knn
+    for member in &summary.members {
+        let threshold = member
             .unknown_threshold
             .map_or("none".to_owned(), |t| t.to_string());
         writeln!(
             out,
-            "member {label} = {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
-            h.name,
-            h.dim,
-            h.knn.k,
-            h.knn.distance.name(),
+            "member {} = {}: dim {}, k {}, distance {}, unknown threshold {}, {} instances",
+            member.label,
+            member.representation,
+            member.dim,
+            member.k,
+            member.distance,
             threshold,
-            h.instances
+            member.instances
         )
         .ok();
     }
-    let width = names.iter().map(|(_, n)| n.len()).max().unwrap_or(8).max(8);
+    let width = summary
+        .categories
+        .iter()
+        .map(|c| c.name.len())
+        .max()
+        .unwrap_or(8)
+        .max(8);
     write!(out, "{:width$}", "category").ok();
-    let widths: Vec<usize> = labels.iter().map(|l| l.len().max(8)).collect();
-    for (label, w) in labels.iter().zip(&widths) {
-        write!(out, "  {label:>w$}").ok();
+    let widths: Vec<usize> = summary
+        .members
+        .iter()
+        .map(|m| m.label.len().max(8))
+        .collect();
+    for (member, w) in summary.members.iter().zip(&widths) {
+        write!(out, "  {:>w$}", member.label).ok();
     }
     out.push('\n');
-    for (id, name) in names {
-        write!(out, "{name:width$}").ok();
-        for (c, w) in counts.iter().zip(&widths) {
-            write!(out, "  {:>w$}", c.get(id).copied().unwrap_or(0)).ok();
+    for category in &summary.categories {
+        write!(out, "{:width$}", category.name).ok();
+        for (count, w) in category.instances.iter().zip(&widths) {
+            write!(out, "  {count:>w$}").ok();
         }
         out.push('\n');
     }

@@ -10,7 +10,8 @@
 use std::fmt;
 
 /// A dataset layout, or [`Layout::Auto`] to pick the one that matches the most views.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Layout {
     /// Detect: the layout matching the most files (ties: Washington, Restaurant, folders).
     Auto,

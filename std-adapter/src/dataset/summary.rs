@@ -6,7 +6,7 @@ use std::fmt;
 use super::{Dataset, DatasetError, Layout};
 
 /// Smallest, median (the lower one of an even count) and largest of some counts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct Spread {
     /// Smallest value.
     pub min: usize,
@@ -40,7 +40,7 @@ impl fmt::Display for Spread {
 }
 
 /// One category's line of the summary.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct CategorySummary {
     /// Category name.
     pub name: String,
@@ -53,7 +53,7 @@ pub struct CategorySummary {
 }
 
 /// A dataset's shape, computed by loading every view.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct Summary {
     /// The layout in use.
     pub layout: Layout,

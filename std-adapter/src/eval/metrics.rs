@@ -97,6 +97,45 @@ impl Confusion {
             .map(|t| (0..self.n).map(|p| self.get(t, p)).collect())
             .collect()
     }
+
+    /// *Unknown* answers for test views of category `truth`.
+    pub fn unknown(&self, truth: usize) -> u64 {
+        self.unknown.get(truth).copied().unwrap_or(0)
+    }
+
+    /// Precision, recall, F1 and support of every category, as scikit-learn's
+    /// `classification_report` (an undefined ratio is 0, its `zero_division` default); an
+    /// *unknown* answer counts against recall only.
+    pub fn per_class(&self) -> Vec<ClassScores> {
+        (0..self.n)
+            .map(|c| {
+                let tp = self.get(c, c) as f64;
+                let predicted: u64 = (0..self.n).map(|t| self.get(t, c)).sum();
+                let support = self.row_total(c);
+                let precision = ratio(tp, predicted as f64);
+                let recall = ratio(tp, support as f64);
+                ClassScores {
+                    precision,
+                    recall,
+                    f1: ratio(2.0 * precision * recall, precision + recall),
+                    support,
+                }
+            })
+            .collect()
+    }
+}
+
+/// One category's line of a classification report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ClassScores {
+    /// Correct predictions of the category / all predictions of it.
+    pub precision: f64,
+    /// Correct predictions of the category / its test views.
+    pub recall: f64,
+    /// Harmonic mean of precision and recall.
+    pub f1: f64,
+    /// Test views of the category.
+    pub support: u64,
 }
 
 /// `num / den`, 0 when `den` is 0 (the lab code's convention for empty counts).
@@ -171,6 +210,35 @@ mod tests {
         twice.merge(&c);
         assert_eq!((twice.total(), twice.get(0, 1)), (20, 4));
         assert_eq!(Confusion::new(2).average_class_accuracy(), 0.0);
+    }
+
+    /// The figures scikit-learn's `classification_report` gives for
+    /// y_true = [0,0,0,1,1,2], y_pred = [0,0,1,1,2,2] (plus one unknown answer for class 2,
+    /// which lowers its recall only).
+    #[test]
+    fn per_class_scores_as_scikit_learn() {
+        let mut c = Confusion::new(3);
+        for (t, p) in [(0, 0), (0, 0), (0, 1), (1, 1), (1, 2), (2, 2)] {
+            c.add(t, Some(p));
+        }
+        let s = c.per_class();
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(s[0].precision, 1.0) && close(s[0].recall, 2.0 / 3.0));
+        assert!(close(s[0].f1, 0.8));
+        assert!(close(s[1].precision, 0.5) && close(s[1].recall, 0.5) && close(s[1].f1, 0.5));
+        assert!(close(s[2].precision, 0.5) && close(s[2].recall, 1.0));
+        assert!(close(s[2].f1, 2.0 / 3.0));
+        assert_eq!(s.iter().map(|x| x.support).collect::<Vec<_>>(), [3, 2, 1]);
+        c.add(2, None);
+        let s = c.per_class();
+        assert!(close(s[2].recall, 0.5) && close(s[2].precision, 0.5));
+        assert_eq!((s[2].support, c.unknown(2)), (2, 1));
+        let empty = Confusion::new(1).per_class();
+        assert_eq!(
+            (empty[0].precision, empty[0].f1),
+            (0.0, 0.0),
+            "zero_division = 0"
+        );
     }
 
     #[test]

@@ -1,51 +1,87 @@
-//! PNG plots of the evaluations (plotters, bitmap backend): line charts for accuracy curves
-//! and the protocol accuracy of the open-ended runs (paper Fig. 8), grouped bar charts for the
-//! distance comparison and the stored instances per category.
+//! Plots of the evaluations (plotters), as PNG, SVG or both ([`PlotFormat`]): line charts for
+//! accuracy curves and the protocol accuracy of the open-ended runs (paper Fig. 8), grouped
+//! bar charts for the distance comparison and the stored instances per category.
 //!
-//! Text is drawn with a TrueType font read from the system at run time: `$LENSE_FONT`, or
-//! DejaVu Sans / Liberation Sans at their usual Linux paths.
+//! Text is drawn with DejaVu Sans, embedded in the binary (`assets/fonts/`, with its licence),
+//! so plots look the same on every machine and need no system font. Colours are the
+//! Okabe–Ito palette (distinguishable with the common colour-vision deficiencies), its yellow
+//! last; the legend sits below the chart, where long method names fit and hide no data.
+//!
+//! Built without the `plots` feature, the plot functions write nothing ([`ENABLED`] says so).
 
 use super::EvalError;
-use plotters::prelude::*;
-use std::{
-    ops::Range,
-    path::{Path, PathBuf},
-    sync::OnceLock,
-};
+#[cfg(feature = "plots")]
+use plotters::{coord::Shift, prelude::*};
+use serde::Serialize;
+use std::{ops::Range, path::Path};
 
-const FONT_PATHS: [&str; 4] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-];
+/// Whether this build draws plots (the `plots` feature); without it the plot functions
+/// write nothing and the commands say so.
+pub const ENABLED: bool = cfg!(feature = "plots");
+
+/// The files a plot is written as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlotFormat {
+    /// A PNG image.
+    #[default]
+    Png,
+    /// An SVG drawing (text as text, scalable).
+    Svg,
+    /// Both, side by side.
+    Both,
+}
+
+impl PlotFormat {
+    /// The file extensions written.
+    pub fn extensions(self) -> &'static [&'static str] {
+        match self {
+            PlotFormat::Png => &["png"],
+            PlotFormat::Svg => &["svg"],
+            PlotFormat::Both => &["png", "svg"],
+        }
+    }
+}
+
+/// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE`).
+#[cfg(feature = "plots")]
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+#[cfg(feature = "plots")]
 pub(crate) const FAMILY: &str = "sans-serif";
+#[cfg(feature = "plots")]
 const SIZE: (u32, u32) = (1100, 650);
+/// Height of one legend line, pixels.
+#[cfg(feature = "plots")]
+const LEGEND_LINE: u32 = 24;
 
-/// Registers the font once; the error names every place that was tried.
+/// Okabe & Ito's colour-blind-safe palette, yellow (hard to see on white) last.
+#[cfg(feature = "plots")]
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),   // blue
+    RGBColor(213, 94, 0),    // vermillion
+    RGBColor(0, 158, 115),   // bluish green
+    RGBColor(204, 121, 167), // reddish purple
+    RGBColor(86, 180, 233),  // sky blue
+    RGBColor(230, 159, 0),   // orange
+    RGBColor(0, 0, 0),       // black
+    RGBColor(240, 228, 66),  // yellow
+];
+
+#[cfg(feature = "plots")]
+fn colour(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Registers the embedded font once.
+#[cfg(feature = "plots")]
 pub(crate) fn font() -> Result<(), String> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let env = std::env::var_os("LENSE_FONT").map(PathBuf::from);
-        let paths: Vec<PathBuf> = env
-            .into_iter()
-            .chain(FONT_PATHS.iter().map(PathBuf::from))
-            .collect();
-        let bytes = paths
-            .iter()
-            .find_map(|p| std::fs::read(p).ok())
-            .ok_or_else(|| {
-                let tried: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
-                format!(
-                    "no TrueType font for the plots (set LENSE_FONT); tried {}",
-                    tried.join(", ")
-                )
-            })?;
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font(FAMILY, FontStyle::Normal, bytes)
-            .map_err(|_| "the plot font is not a valid TrueType font".to_string())
-    })
-    .clone()
+    static REGISTERED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+                .map_err(|_| "the embedded plot font is not a valid TrueType font".to_string())
+        })
+        .clone()
 }
 
 /// A named series of (x, y) points.
@@ -62,14 +98,34 @@ pub struct LineChart<'a> {
     pub y_label: &'a str,
     /// The curves.
     pub series: &'a [Series],
-    /// Horizontal dashed reference lines (e.g. the protocol threshold τ).
-    pub hlines: &'a [f64],
+    /// Horizontal dashed reference lines with their legend label (e.g. the protocol
+    /// threshold τ on the protocol-accuracy plot).
+    pub hlines: &'a [(f64, String)],
     /// Vertical markers with a label (e.g. category introductions).
     pub vlines: &'a [(f64, String)],
     /// Y range; `None` fits the data.
     pub y_range: Option<Range<f64>>,
 }
 
+/// What a grouped bar chart shows: one group per label in `groups`, one bar per series
+/// (values aligned with `groups`).
+#[derive(Debug, Clone, Default)]
+pub struct BarChart<'a> {
+    /// Title above the chart.
+    pub title: &'a str,
+    /// X axis description (what the groups are).
+    pub x_label: &'a str,
+    /// Y axis description.
+    pub y_label: &'a str,
+    /// The group labels.
+    pub groups: &'a [String],
+    /// The bars: a name and one value per group.
+    pub series: &'a [(String, Vec<f64>)],
+    /// Y range; `None` is 0 to a little above the tallest bar.
+    pub y_range: Option<Range<f64>>,
+}
+
+#[cfg(feature = "plots")]
 fn io_err(path: &Path) -> impl Fn(String) -> EvalError + '_ {
     move |message| EvalError::Output {
         path: path.to_path_buf(),
@@ -77,6 +133,7 @@ fn io_err(path: &Path) -> impl Fn(String) -> EvalError + '_ {
     }
 }
 
+#[cfg(feature = "plots")]
 fn span(values: impl Iterator<Item = f64> + Clone) -> Range<f64> {
     let lo = values.clone().fold(f64::INFINITY, f64::min);
     let hi = values.fold(f64::NEG_INFINITY, f64::max);
@@ -90,15 +147,143 @@ fn span(values: impl Iterator<Item = f64> + Clone) -> Range<f64> {
     }
 }
 
-/// Draws `chart` into the PNG `path`.
-pub fn line_chart(path: &Path, chart: &LineChart<'_>) -> Result<(), EvalError> {
-    font().map_err(io_err(path))?;
-    draw_lines(path, chart).map_err(io_err(path))
+/// Draws `chart` into `stem`.png and/or `stem`.svg (by `format`).
+pub fn line_chart(stem: &Path, format: PlotFormat, chart: &LineChart<'_>) -> Result<(), EvalError> {
+    #[cfg(feature = "plots")]
+    {
+        let entries = chart.series.len() + chart.hlines.len();
+        write_each(stem, format, SIZE.0, entries, |root| {
+            draw_lines(root, chart)
+        })
+    }
+    #[cfg(not(feature = "plots"))]
+    {
+        let _ = (stem, format, chart);
+        Ok(())
+    }
 }
 
-fn draw_lines(path: &Path, c: &LineChart<'_>) -> Result<(), String> {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+/// Draws `chart` into `stem`.png and/or `stem`.svg (by `format`).
+pub fn bar_chart(stem: &Path, format: PlotFormat, chart: &BarChart<'_>) -> Result<(), EvalError> {
+    #[cfg(feature = "plots")]
+    {
+        // Wide enough for every group's label written horizontally.
+        let width = SIZE.0.max(75 * chart.groups.len() as u32 + 200);
+        let entries = chart.series.len();
+        write_each(stem, format, width, entries, |root| draw_bars(root, chart))
+    }
+    #[cfg(not(feature = "plots"))]
+    {
+        let _ = (stem, format, chart);
+        Ok(())
+    }
+}
+
+/// Writes one file per extension of `format`, `width` wide and tall enough for the chart
+/// and a legend of `entries` lines below it.
+#[cfg(feature = "plots")]
+fn write_each<F>(
+    stem: &Path,
+    format: PlotFormat,
+    width: u32,
+    entries: usize,
+    draw: F,
+) -> Result<(), EvalError>
+where
+    F: for<'b> Fn(Target<'b>) -> Result<(), String>,
+{
+    font().map_err(io_err(stem))?;
+    let size = (width, SIZE.1 + LEGEND_LINE * entries as u32 + 20);
+    for ext in format.extensions() {
+        let path = stem.with_extension(ext);
+        let result = if *ext == "svg" {
+            draw(Target::Svg(
+                SVGBackend::new(&path, size).into_drawing_area(),
+            ))
+        } else {
+            draw(Target::Png(
+                BitMapBackend::new(&path, size).into_drawing_area(),
+            ))
+        };
+        result.map_err(io_err(&path))?;
+    }
+    Ok(())
+}
+
+/// The drawing area of one output file.
+#[cfg(feature = "plots")]
+enum Target<'b> {
+    Png(DrawingArea<BitMapBackend<'b>, Shift>),
+    Svg(DrawingArea<SVGBackend<'b>, Shift>),
+}
+
+#[cfg(feature = "plots")]
+fn draw_lines(target: Target<'_>, c: &LineChart<'_>) -> Result<(), String> {
+    match target {
+        Target::Png(root) => lines_on(root, c),
+        Target::Svg(root) => lines_on(root, c),
+    }
+}
+
+#[cfg(feature = "plots")]
+fn draw_bars(target: Target<'_>, c: &BarChart<'_>) -> Result<(), String> {
+    match target {
+        Target::Png(root) => bars_on(root, c),
+        Target::Svg(root) => bars_on(root, c),
+    }
+}
+
+/// One legend entry: its colour, whether it is a dashed reference line, its text.
+#[cfg(feature = "plots")]
+type Entry = (RGBColor, bool, String);
+
+/// Splits `root` into the chart and the legend band below it (one line per entry).
+#[cfg(feature = "plots")]
+fn with_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    entries: usize,
+) -> (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>) {
+    let (_, height) = root.dim_in_pixel();
+    let band = LEGEND_LINE * entries as u32 + 20;
+    root.split_vertically(height.saturating_sub(band))
+}
+
+/// Draws the legend `entries` into `area`, one per line, left-aligned under the chart.
+#[cfg(feature = "plots")]
+fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[Entry],
+) -> Result<(), String> {
+    for (i, (colour, dashed, text)) in entries.iter().enumerate() {
+        let y = 10 + (i as u32 * LEGEND_LINE) as i32 + LEGEND_LINE as i32 / 2;
+        let x = 90;
+        let style = colour.stroke_width(3);
+        if *dashed {
+            area.draw(&PathElement::new([(x, y), (x + 10, y)], style))
+                .map_err(|e| e.to_string())?;
+            area.draw(&PathElement::new([(x + 16, y), (x + 26, y)], style))
+                .map_err(|e| e.to_string())?;
+        } else {
+            area.draw(&Rectangle::new(
+                [(x, y - 6), (x + 26, y + 6)],
+                colour.filled(),
+            ))
+            .map_err(|e| e.to_string())?;
+        }
+        let font = (FAMILY, 16).into_font().color(&BLACK);
+        area.draw(&Text::new(text.clone(), (x + 36, y - 9), font))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+#[cfg(feature = "plots")]
+fn lines_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    c: &LineChart<'_>,
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (plot_area, legend_area) = with_legend(&root, c.series.len() + c.hlines.len());
     let points = c.series.iter().flat_map(|(_, p)| p.iter());
     let x = span(
         points
@@ -109,12 +294,12 @@ fn draw_lines(path: &Path, c: &LineChart<'_>) -> Result<(), String> {
     let y = c
         .y_range
         .clone()
-        .unwrap_or_else(|| span(points.map(|p| p.1).chain(c.hlines.iter().copied())));
-    let mut chart = ChartBuilder::on(&root)
+        .unwrap_or_else(|| span(points.map(|p| p.1).chain(c.hlines.iter().map(|h| h.0))));
+    let mut chart = ChartBuilder::on(&plot_area)
         .caption(c.title, (FAMILY, 26))
         .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
         .build_cartesian_2d(x.clone(), y.clone())
         .map_err(|e| e.to_string())?;
     chart
@@ -126,53 +311,48 @@ fn draw_lines(path: &Path, c: &LineChart<'_>) -> Result<(), String> {
         .label_style((FAMILY, 16))
         .draw()
         .map_err(|e| e.to_string())?;
-    for &h in c.hlines {
-        let dashes = DashedLineSeries::new([(x.start, h), (x.end, h)], 8, 6, GREEN.stroke_width(2));
-        chart.draw_series(dashes).map_err(|e| e.to_string())?;
-    }
+    let grey = RGBColor(110, 110, 110);
     for (at, label) in c.vlines {
         let line = DashedLineSeries::new(
             [(*at, y.start), (*at, y.end)],
             5,
             5,
-            RED.mix(0.6).stroke_width(1),
+            grey.mix(0.6).stroke_width(1),
         );
         chart.draw_series(line).map_err(|e| e.to_string())?;
         let text = Text::new(
             label.clone(),
             (*at, y.end),
-            (FAMILY, 12).into_font().color(&RED),
+            (FAMILY, 12).into_font().color(&grey),
         );
         chart
             .draw_series(std::iter::once(text))
             .map_err(|e| e.to_string())?;
     }
+    let mut entries: Vec<Entry> = Vec::new();
     for (i, (name, pts)) in c.series.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+        let colour = colour(i);
         chart
-            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+            .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
+            .map_err(|e| e.to_string())?;
         if pts.len() <= 30 {
-            let dots = pts.iter().map(|&p| Circle::new(p, 3, color.filled()));
+            let dots = pts.iter().map(|&p| Circle::new(p, 3, colour.filled()));
             chart.draw_series(dots).map_err(|e| e.to_string())?;
         }
+        entries.push((colour, false, name.clone()));
     }
-    if !c.series.is_empty() {
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerLeft)
-            .draw()
-            .map_err(|e| e.to_string())?;
+    for (h, label) in c.hlines {
+        let dashes =
+            DashedLineSeries::new([(x.start, *h), (x.end, *h)], 8, 6, BLACK.stroke_width(2));
+        chart.draw_series(dashes).map_err(|e| e.to_string())?;
+        entries.push((BLACK, true, label.clone()));
     }
+    legend(&legend_area, &entries)?;
     root.present().map_err(|e| e.to_string())
 }
 
 /// A tick label: integers without decimals, others with two.
+#[cfg(feature = "plots")]
 fn tick(x: &f64) -> String {
     if (x - x.round()).abs() < 1e-9 {
         format!("{:.0}", x)
@@ -181,47 +361,32 @@ fn tick(x: &f64) -> String {
     }
 }
 
-/// Draws grouped bars: one group per label in `groups`, one bar per series (values aligned
-/// with `groups`), into the PNG `path`.
-pub fn bar_chart(
-    path: &Path,
-    title: &str,
-    y_label: &str,
-    groups: &[String],
-    series: &[(String, Vec<f64>)],
-) -> Result<(), EvalError> {
-    font().map_err(io_err(path))?;
-    draw_bars(path, title, y_label, groups, series).map_err(io_err(path))
-}
-
-fn draw_bars(
-    path: &Path,
-    title: &str,
-    y_label: &str,
-    groups: &[String],
-    series: &[(String, Vec<f64>)],
+#[cfg(feature = "plots")]
+fn bars_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    c: &BarChart<'_>,
 ) -> Result<(), String> {
-    // Wide enough for every group's label written horizontally.
-    let width = SIZE.0.max(75 * groups.len() as u32 + 200);
-    let root = BitMapBackend::new(path, (width, SIZE.1)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let top = series
+    let (plot_area, legend_area) = with_legend(&root, c.series.len());
+    let top = c
+        .series
         .iter()
         .flat_map(|(_, v)| v.iter().copied())
         .fold(0.0, f64::max);
-    let n = groups.len().max(1) as f64;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 26))
+    let y = c.y_range.clone().unwrap_or(0.0..(top * 1.1).max(1e-9));
+    let n = c.groups.len().max(1) as f64;
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption(c.title, (FAMILY, 26))
         .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(-0.5..n - 0.5, 0.0..(top * 1.3).max(1e-9))
+        .x_label_area_size(55)
+        .y_label_area_size(75)
+        .build_cartesian_2d(-0.5..n - 0.5, y)
         .map_err(|e| e.to_string())?;
     let label_of = |x: &f64| {
         let i = x.round();
         let on_tick = (x - i).abs() < 1e-6 && i >= 0.0;
         if on_tick {
-            groups.get(i as usize).cloned().unwrap_or_default()
+            c.groups.get(i as usize).cloned().unwrap_or_default()
         } else {
             String::new()
         }
@@ -229,73 +394,71 @@ fn draw_bars(
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(groups.len().max(1) * 4 + 1)
+        .x_labels(c.groups.len().max(1) * 4 + 1)
         .x_label_formatter(&label_of)
         .x_label_style((FAMILY, 13))
-        .y_desc(y_label)
+        .x_desc(c.x_label)
+        .y_desc(c.y_label)
+        .y_label_formatter(&|y| format!("{y:.2}"))
         .label_style((FAMILY, 15))
         .draw()
         .map_err(|e| e.to_string())?;
-    let width = 0.8 / series.len().max(1) as f64;
-    for (s, (name, values)) in series.iter().enumerate() {
-        let color = Palette99::pick(s).to_rgba();
+    let width = 0.8 / c.series.len().max(1) as f64;
+    let mut entries: Vec<Entry> = Vec::new();
+    for (s, (name, values)) in c.series.iter().enumerate() {
+        let colour = colour(s);
         let left = |g: usize| g as f64 - 0.4 + s as f64 * width;
         let bars = values
             .iter()
             .enumerate()
-            .map(|(g, &v)| Rectangle::new([(left(g), 0.0), (left(g) + width, v)], color.filled()));
-        chart
-            .draw_series(bars)
-            .map_err(|e| e.to_string())?
-            .label(name.as_str())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
+            .map(|(g, &v)| Rectangle::new([(left(g), 0.0), (left(g) + width, v)], colour.filled()));
+        chart.draw_series(bars).map_err(|e| e.to_string())?;
+        entries.push((colour, false, name.clone()));
     }
-    if !series.is_empty() {
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| e.to_string())?;
-    }
+    legend(&legend_area, &entries)?;
     root.present().map_err(|e| e.to_string())
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "plots"))]
 mod tests {
     use super::*;
 
     #[test]
-    fn writes_png_files() {
+    fn writes_png_and_svg_files_with_the_embedded_font() {
         let dir = tempfile::tempdir().unwrap();
-        let line = dir.path().join("line.png");
         let series = vec![("a".to_string(), vec![(0.0, 0.5), (1.0, 0.9)])];
         let chart = LineChart {
             title: "t",
             x_label: "x",
             y_label: "y",
             series: &series,
-            hlines: &[0.67],
+            hlines: &[(0.67, "τ = 0.67".into())],
             vlines: &[(0.5, "cup".into())],
             y_range: Some(0.0..1.05),
         };
-        line_chart(&line, &chart).unwrap();
-        let bars = dir.path().join("bars.png");
-        bar_chart(
-            &bars,
-            "t",
-            "y",
-            &["g1".into(), "g2".into()],
-            &[("s".into(), vec![1.0, 2.0])],
-        )
-        .unwrap();
-        for p in [line, bars] {
-            let bytes = std::fs::read(&p).unwrap();
-            assert_eq!(&bytes[1..4], b"PNG", "{}", p.display());
+        line_chart(&dir.path().join("line"), PlotFormat::Both, &chart).unwrap();
+        let bars = BarChart {
+            title: "t",
+            x_label: "g",
+            y_label: "y",
+            groups: &["g1".into(), "g2".into()],
+            series: &[("s".into(), vec![1.0, 2.0])],
+            y_range: None,
+        };
+        bar_chart(&dir.path().join("bars"), PlotFormat::Svg, &bars).unwrap();
+        let png = std::fs::read(dir.path().join("line.png")).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        for stem in ["line", "bars"] {
+            let svg = std::fs::read_to_string(dir.path().join(format!("{stem}.svg"))).unwrap();
+            assert!(svg.starts_with("<svg"), "{stem}");
+            assert!(
+                svg.contains("τ = 0.67") || stem == "bars",
+                "the τ line is labelled"
+            );
         }
-        let missing = dir.path().join("no/such/dir/x.png");
-        assert!(line_chart(&missing, &chart).is_err());
+        assert!(!dir.path().join("bars.png").exists(), "svg only");
+        let missing = dir.path().join("no/such/dir/x");
+        assert!(line_chart(&missing, PlotFormat::Png, &chart).is_err());
+        assert_eq!(font(), Ok(()), "the embedded font registers");
     }
 }

@@ -1,18 +1,140 @@
 //! Results for people and for scripts: aligned text tables, and an output folder with
-//! `results.json`, CSV files and PNG plots ([`super::plot`]).
+//! `results.json`, CSV files and plots ([`super::plot`]).
+//!
+//! Every `results.json` describes itself ([`Provenance`]): lense's version, the command line,
+//! the dataset (path, categories, views, a sha256 of the views' contents) and the seed; the
+//! methods in the order given, the category names, and for the offline evaluation each
+//! category's precision, recall and F1 (scikit-learn's `classification_report`).
 
 use super::{
     EvalError, FeatureSet,
     classifiers::ClassifierResult,
-    metrics::{OpenEndedMetrics, mean_std},
+    metrics::{Confusion, OpenEndedMetrics, mean_std},
     offline::{OfflineConfig, OfflineResult, SubsetResults, SweepResult},
     open_ended::{MethodRuns, OpenEndedConfig},
-    plot::{self, LineChart, Series},
+    plot::{self, BarChart, LineChart, PlotFormat, Series},
     robustness::Curve,
 };
+use crate::io::PointCloud;
 use serde::Serialize;
 use serde_json::{Map, Value, json};
+use sha2::{Digest, Sha256};
 use std::{collections::BTreeMap, path::Path};
+
+/// How a result was made, written at the top of its `results.json`.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Provenance {
+    /// The lense version that computed it.
+    pub lense_version: String,
+    /// The command line, program name first.
+    pub command: Vec<String>,
+    /// The data evaluated.
+    pub dataset: Option<DatasetIdentity>,
+    /// The seed of every random order.
+    pub seed: u64,
+}
+
+impl Provenance {
+    /// The provenance of a run of this lense with `command` on `dataset` with `seed`.
+    pub fn new(command: Vec<String>, dataset: Option<DatasetIdentity>, seed: u64) -> Self {
+        Provenance {
+            lense_version: env!("CARGO_PKG_VERSION").to_owned(),
+            command,
+            dataset,
+            seed,
+        }
+    }
+}
+
+/// Which data a result is about: where it came from, its size and a hash of its contents.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct DatasetIdentity {
+    /// The dataset's path (or how it was generated).
+    pub path: String,
+    /// Number of categories.
+    pub categories: usize,
+    /// Number of views evaluated.
+    pub views: usize,
+    /// sha256 (hex) over every category's name and its views' points (x, y, z as
+    /// little-endian f32, then r, g, b), in order: the same hash means the same data.
+    pub sha256: String,
+}
+
+impl DatasetIdentity {
+    /// The identity of the views `clouds[c]` of the categories `names` read from `path`.
+    pub fn of(path: impl Into<String>, names: &[String], clouds: &[Vec<PointCloud>]) -> Self {
+        let mut hash = Sha256::new();
+        for (name, views) in names.iter().zip(clouds) {
+            hash.update((name.len() as u64).to_le_bytes());
+            hash.update(name.as_bytes());
+            hash.update((views.len() as u64).to_le_bytes());
+            for view in views {
+                hash.update((view.points.len() as u64).to_le_bytes());
+                for p in &view.points {
+                    for v in [p.x, p.y, p.z] {
+                        hash.update(v.to_le_bytes());
+                    }
+                    hash.update([p.r, p.g, p.b]);
+                }
+            }
+        }
+        DatasetIdentity {
+            path: path.into(),
+            categories: names.len(),
+            views: clouds.iter().map(Vec::len).sum(),
+            sha256: crate::deep::cache::hex(&hash.finalize()),
+        }
+    }
+}
+
+/// The head of every `results.json`: the provenance, then the category names.
+fn head(evaluation: &str, provenance: &Provenance, categories: &[String]) -> Map<String, Value> {
+    let mut out = Map::new();
+    out.insert("evaluation".into(), json!(evaluation));
+    out.insert("lense_version".into(), json!(provenance.lense_version));
+    out.insert("command".into(), json!(provenance.command));
+    out.insert("dataset".into(), json!(provenance.dataset));
+    out.insert("seed".into(), json!(provenance.seed));
+    out.insert("categories".into(), json!(categories));
+    out
+}
+
+/// scikit-learn's `classification_report` of `confusion` as JSON: per category
+/// `precision`, `recall`, `f1-score`, `support`, then `accuracy`, `macro avg` and
+/// `weighted avg`.
+pub fn classification_report(confusion: &Confusion, categories: &[String]) -> Value {
+    let scores = confusion.per_class();
+    let mut out = Map::new();
+    for (c, s) in scores.iter().enumerate() {
+        let name = categories.get(c).cloned().unwrap_or_else(|| c.to_string());
+        out.insert(
+            name,
+            json!({"precision": s.precision, "recall": s.recall, "f1-score": s.f1, "support": s.support}),
+        );
+    }
+    let n = scores.len().max(1) as f64;
+    let total: u64 = scores.iter().map(|s| s.support).sum();
+    let weight = |s: &super::metrics::ClassScores| s.support as f64 / (total.max(1)) as f64;
+    let avg = |f: &dyn Fn(&super::metrics::ClassScores) -> f64, w: bool| -> f64 {
+        scores
+            .iter()
+            .map(|s| f(s) * if w { weight(s) } else { 1.0 / n })
+            .sum()
+    };
+    out.insert("accuracy".into(), json!(confusion.instance_accuracy()));
+    for (key, weighted) in [("macro avg", false), ("weighted avg", true)] {
+        out.insert(
+            key.into(),
+            json!({
+                "precision": avg(&|s| s.precision, weighted),
+                "recall": avg(&|s| s.recall, weighted),
+                "f1-score": avg(&|s| s.f1, weighted),
+                "support": total,
+            }),
+        );
+    }
+    Value::Object(out)
+}
 
 /// A plain-text table with left-aligned first column and right-aligned others.
 pub fn table(headers: &[&str], rows: &[Vec<String>]) -> String {
@@ -92,9 +214,15 @@ pub fn offline_table(results: &[OfflineResult]) -> String {
     table(&["method", "ACA", "instance acc.", "seconds"], &rows)
 }
 
-/// `results.json` of `eval open-ended`: per method the means `qci`, `alc`, `aic`, `gca`,
-/// `apa` and `runs`, one object per run with the same keys plus how it stopped.
-pub fn open_ended_json(results: &[MethodRuns], config: &OpenEndedConfig) -> Value {
+/// `results.json` of `eval open-ended`: the provenance and category names, then per method
+/// (in the order given) the means `qci`, `alc`, `aic`, `gca`, `apa` and `runs`, one object
+/// per run with the same keys plus how it stopped.
+pub fn open_ended_json(
+    results: &[MethodRuns],
+    config: &OpenEndedConfig,
+    provenance: &Provenance,
+    categories: &[String],
+) -> Value {
     let mut methods = Map::new();
     for r in results {
         let mut entry = metrics_json(&r.mean);
@@ -111,7 +239,10 @@ pub fn open_ended_json(results: &[MethodRuns], config: &OpenEndedConfig) -> Valu
         entry["runs"] = Value::Array(runs);
         methods.insert(r.method.clone(), entry);
     }
-    json!({ "evaluation": "open-ended", "config": config, "methods": methods })
+    let mut out = head("open-ended", provenance, categories);
+    out.insert("config".into(), json!(config));
+    out.insert("methods".into(), Value::Object(methods));
+    Value::Object(out)
 }
 
 fn metrics_json(m: &OpenEndedMetrics) -> Value {
@@ -166,16 +297,20 @@ pub fn slug(name: &str) -> String {
 }
 
 /// Writes the open-ended results into `dir`: `results.json`, `runs.csv` (metrics per run),
-/// `iterations.csv` (every iteration of every run), and the plots `protocol_<method>.png`
-/// (first run, paper Fig. 8), `global_accuracy.png` and `instances_per_category.png`.
+/// `iterations.csv` (every iteration of every run), and the plots (PNG and/or SVG by
+/// `plots`) `protocol_<method>` (first run, paper Fig. 8, with the threshold τ),
+/// `global_accuracy` and `instances_per_category`.
 pub fn write_open_ended(
     dir: &Path,
     set: &FeatureSet,
     results: &[MethodRuns],
     config: &OpenEndedConfig,
+    plots: PlotFormat,
+    provenance: &Provenance,
 ) -> Result<(), EvalError> {
     std::fs::create_dir_all(dir).map_err(|e| output(dir, e))?;
-    write_json(&dir.join("results.json"), &open_ended_json(results, config))?;
+    let json = open_ended_json(results, config, provenance, set.categories());
+    write_json(&dir.join("results.json"), &json)?;
     let name = |c: usize| set.categories().get(c).cloned().unwrap_or_default();
     let mut runs = Vec::new();
     let mut iterations = Vec::new();
@@ -238,17 +373,25 @@ pub fn write_open_ended(
             .collect();
         let series = [(r.method.clone(), pa)];
         let title = format!("Protocol accuracy, run 1: {}", r.method);
+        let tau = [(
+            config.tau,
+            format!(
+                "τ = {}: above it the category is learned and the next one introduced",
+                config.tau
+            ),
+        )];
         let chart = LineChart {
             title: &title,
             x_label: "question/correction iteration",
             y_label: "protocol accuracy",
             series: &series,
-            hlines: &[config.tau],
+            hlines: &tau,
             vlines: &marks,
             y_range: Some(0.0..1.05),
         };
         plot::line_chart(
-            &dir.join(format!("protocol_{}.png", slug(&r.method))),
+            &dir.join(format!("protocol_{}", slug(&r.method))),
+            plots,
             &chart,
         )?;
     }
@@ -270,11 +413,10 @@ pub fn write_open_ended(
         x_label: "learned categories",
         y_label: "global classification accuracy",
         series: &gca,
-        hlines: &[config.tau],
         y_range: Some(0.0..1.05),
         ..LineChart::default()
     };
-    plot::line_chart(&dir.join("global_accuracy.png"), &chart)?;
+    plot::line_chart(&dir.join("global_accuracy"), plots, &chart)?;
     let bars: Vec<(String, Vec<f64>)> = results
         .iter()
         .map(|r| {
@@ -289,14 +431,15 @@ pub fn write_open_ended(
             (r.method.clone(), values)
         })
         .collect();
-    let title = "Stored instances per category (mean over the runs that introduced it)";
-    plot::bar_chart(
-        &dir.join("instances_per_category.png"),
-        title,
-        "instances",
-        set.categories(),
-        &bars,
-    )
+    let chart = BarChart {
+        title: "Stored instances per category (mean over the runs that introduced it)",
+        x_label: "category",
+        y_label: "stored instances",
+        groups: set.categories(),
+        series: &bars,
+        y_range: None,
+    };
+    plot::bar_chart(&dir.join("instances_per_category"), plots, &chart)
 }
 
 /// Mean of the values sharing a key, sorted by key.
@@ -345,6 +488,13 @@ pub struct OfflineReport {
     pub noise: Vec<Curve>,
     /// Accuracy against the voxel size (mm) of the downsampled test views.
     pub downsampling: Vec<Curve>,
+    /// The files the plots are written as.
+    #[serde(skip)]
+    pub plots: PlotFormat,
+    /// How the results were made.
+    pub provenance: Provenance,
+    /// The category names, in the confusion matrices' order.
+    pub categories: Vec<String>,
 }
 
 impl OfflineReport {
@@ -422,16 +572,24 @@ impl OfflineReport {
         out
     }
 
-    /// `results.json`: `methods` maps each method to its `aca`, `instance_accuracy`,
-    /// `seconds` and `confusion`; the other experiments follow as lists.
+    /// `results.json`: the provenance and category names, then `methods` maps each method
+    /// (in the order given) to its `aca`, `instance_accuracy`, `seconds`, `confusion` (rows:
+    /// true category) and `report` ([`classification_report`]); the other experiments
+    /// follow as lists.
     pub fn json(&self) -> Value {
         let mut methods = Map::new();
         for r in &self.methods {
-            let v = json!({ "aca": r.aca, "instance_accuracy": r.instance_accuracy, "seconds": r.seconds, "confusion": r.confusion.rows() });
+            let v = json!({
+                "aca": r.aca,
+                "instance_accuracy": r.instance_accuracy,
+                "seconds": r.seconds,
+                "confusion": r.confusion.rows(),
+                "report": classification_report(&r.confusion, &self.categories),
+            });
             methods.insert(r.method.clone(), v);
         }
-        json!({
-            "evaluation": "offline",
+        let mut out = head("offline", &self.provenance, &self.categories);
+        let rest = json!({
             "config": self.config,
             "methods": methods,
             "distance_sweep": self.distance_sweep.iter().map(|s| json!({"method": s.method, "distance": s.distance, "aca": s.result.aca, "instance_accuracy": s.result.instance_accuracy, "seconds": s.result.seconds})).collect::<Vec<_>>(),
@@ -439,7 +597,11 @@ impl OfflineReport {
             "classifiers": self.classifiers,
             "noise": self.noise,
             "downsampling": self.downsampling,
-        })
+        });
+        if let Value::Object(rest) = rest {
+            out.extend(rest);
+        }
+        Value::Object(out)
     }
 
     /// Writes `results.json`, one CSV per experiment and the plots into `dir`.
@@ -463,9 +625,16 @@ impl OfflineReport {
             &["method", "aca", "instance_accuracy", "seconds"],
             &rows,
         )?;
+        let name = |c: usize| {
+            self.categories
+                .get(c)
+                .cloned()
+                .unwrap_or_else(|| c.to_string())
+        };
         for r in &self.methods {
             let mut head = vec!["true\\predicted".to_string()];
-            head.extend((0..r.confusion.categories()).map(|c| c.to_string()));
+            head.extend((0..r.confusion.categories()).map(name));
+            head.push("unknown".into());
             let heads: Vec<&str> = head.iter().map(String::as_str).collect();
             let rows: Vec<Vec<String>> = r
                 .confusion
@@ -473,8 +642,9 @@ impl OfflineReport {
                 .iter()
                 .enumerate()
                 .map(|(t, row)| {
-                    std::iter::once(t.to_string())
+                    std::iter::once(name(t))
                         .chain(row.iter().map(u64::to_string))
+                        .chain(std::iter::once(r.confusion.unknown(t).to_string()))
                         .collect()
                 })
                 .collect();
@@ -482,6 +652,26 @@ impl OfflineReport {
                 &dir.join(format!("confusion_{}.csv", slug(&r.method))),
                 &heads,
                 &rows,
+            )?;
+            let scores: Vec<Vec<String>> = r
+                .confusion
+                .per_class()
+                .iter()
+                .enumerate()
+                .map(|(c, s)| {
+                    vec![
+                        name(c),
+                        f(s.precision),
+                        f(s.recall),
+                        f(s.f1),
+                        s.support.to_string(),
+                    ]
+                })
+                .collect();
+            write_csv(
+                &dir.join(format!("report_{}.csv", slug(&r.method))),
+                &["category", "precision", "recall", "f1-score", "support"],
+                &scores,
             )?;
         }
         if !self.distance_sweep.is_empty() {
@@ -534,7 +724,7 @@ impl OfflineReport {
                 y_range: Some(0.0..1.05),
                 ..LineChart::default()
             };
-            plot::line_chart(&dir.join(format!("{stem}.png")), &chart)?;
+            plot::line_chart(&dir.join(stem), self.plots, &chart)?;
         }
         Ok(())
     }
@@ -580,13 +770,15 @@ impl OfflineReport {
                 (m.clone(), distances.iter().map(aca).collect())
             })
             .collect();
-        plot::bar_chart(
-            &dir.join("distance_sweep.png"),
-            "Average class accuracy vs distance function",
-            "average class accuracy",
-            &distances,
-            &series,
-        )
+        let chart = BarChart {
+            title: "Average class accuracy vs distance function",
+            x_label: "distance function",
+            y_label: "average class accuracy",
+            groups: &distances,
+            series: &series,
+            y_range: Some(0.0..1.0),
+        };
+        plot::bar_chart(&dir.join("distance_sweep"), self.plots, &chart)
     }
 
     fn write_scalability(&self, dir: &Path) -> Result<(), EvalError> {
@@ -633,7 +825,7 @@ impl OfflineReport {
             y_range: Some(0.0..1.05),
             ..LineChart::default()
         };
-        plot::line_chart(&dir.join("scalability.png"), &chart)
+        plot::line_chart(&dir.join("scalability"), self.plots, &chart)
     }
 }
 
