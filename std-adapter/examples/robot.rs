@@ -23,16 +23,16 @@ fn main() -> Result<()> {
         .nth(1)
         .map_or_else(|| scratch.path().join("robot.lense"), PathBuf::from);
 
-    // What the camera sees: three categories, one object each, six views along its path.
+    // What the camera sees: six categories, one object each, six views along its path.
     let views = synth::generate(&SynthConfig {
-        categories: Some(3),
+        categories: Some(6),
         instances: 1,
         views: 6,
         seed: 7,
         ..SynthConfig::default()
     })?;
 
-    // First start: teach each category from two views, and save the memory.
+    // First start: teach each category from its first view, and save the memory.
     let context = Context::default();
     if !memory.exists() {
         let members: Vec<MemberSpec> = ["good", "esf"]
@@ -49,7 +49,7 @@ fn main() -> Result<()> {
         for name in categories {
             let lesson: Vec<&[_]> = views
                 .iter()
-                .filter(|v| v.category == name && v.view < 2)
+                .filter(|v| v.category == name && v.view == 0)
                 .map(|v| v.cloud.points.as_slice())
                 .collect();
             robot.teach(name, &lesson)?;
@@ -61,7 +61,7 @@ fn main() -> Result<()> {
     // Every later start: load what the robot knows, recognise, learn from corrections.
     let mut robot = agent::load(&memory, &context)?;
     let (mut right, mut corrected) = (0, 0);
-    for view in views.iter().filter(|v| v.view >= 2) {
+    for view in views.iter().filter(|v| v.view > 0) {
         let answer = robot.ask(&view.cloud.points)?;
         let said = answer
             .verdict

@@ -201,13 +201,27 @@ where
                 SVGBackend::new(&path, size).into_drawing_area(),
             ))
         } else {
-            draw(Target::Png(
-                BitMapBackend::new(&path, size).into_drawing_area(),
-            ))
+            png(&path, size, &draw)
         };
         result.map_err(io_err(&path))?;
     }
     Ok(())
+}
+
+/// Draws into a pixel buffer and writes it as the PNG `path`.
+#[cfg(feature = "plots")]
+fn png<F>(path: &Path, size: (u32, u32), draw: &F) -> Result<(), String>
+where
+    F: for<'b> Fn(Target<'b>) -> Result<(), String>,
+{
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    draw(Target::Png(
+        BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area(),
+    ))?;
+    image::RgbImage::from_raw(size.0, size.1, pixels)
+        .ok_or_else(|| "the plot buffer has the wrong size".to_string())?
+        .save(path)
+        .map_err(|e| e.to_string())
 }
 
 /// The drawing area of one output file.
