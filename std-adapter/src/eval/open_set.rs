@@ -20,8 +20,8 @@ use super::{
     method::Method,
     metrics::ratio,
     open_ended::Order,
-    plot::{self, LineChart, Series},
-    report,
+    plot::{self, LineChart, PlotFormat, Series},
+    report::{self, Provenance},
 };
 use rayon::prelude::*;
 use serde::Serialize;
@@ -302,15 +302,20 @@ pub fn table(results: &[OpenSetResult]) -> String {
 /// `dir`.
 pub fn write(
     dir: &Path,
+    set: &FeatureSet,
     results: &[OpenSetResult],
     config: &OpenSetConfig,
+    plots: PlotFormat,
+    provenance: &Provenance,
 ) -> Result<(), EvalError> {
     std::fs::create_dir_all(dir).map_err(|e| EvalError::Output {
         path: dir.to_path_buf(),
         message: e.to_string(),
     })?;
-    let json = serde_json::json!({ "config": config, "methods": results });
-    report::write_json(&dir.join("results.json"), &json)?;
+    let mut json = report::head("open-set", provenance, set.categories());
+    json.insert("config".into(), serde_json::json!(config));
+    json.insert("methods".into(), serde_json::json!(results));
+    report::write_json(&dir.join("results.json"), &serde_json::Value::Object(json))?;
     let series: Vec<Series> = results
         .iter()
         .map(|r| {
@@ -323,7 +328,8 @@ pub fn write(
         })
         .collect();
     plot::line_chart(
-        &dir.join("open_set.png"),
+        &dir.join("open_set"),
+        plots,
         &LineChart {
             title: "open set: known accuracy against unknown recall as the thresholds move",
             x_label: "unknown recall",
