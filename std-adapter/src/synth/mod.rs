@@ -17,6 +17,7 @@ pub mod noise;
 pub mod obj;
 pub mod preview;
 pub mod raster;
+pub mod scene;
 pub mod shapes;
 pub mod trajectory;
 pub mod view;
@@ -173,6 +174,13 @@ pub enum SynthError {
     Config(String),
 }
 
+/// The generator of whatever sits at `place` (an object, a scene, a teaching view): the seed
+/// mixed with the place (SplitMix64's odd constant spreads nearby places far apart), so the
+/// result does not depend on the order things are generated in.
+fn place_rng(seed: u64, place: u64) -> InstanceRng {
+    InstanceRng::seed_from_u64(seed ^ place.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
 /// One object to render: a category's instance.
 #[derive(Debug, Clone)]
 struct Job<'a> {
@@ -186,11 +194,12 @@ impl Job<'_> {
         format!("{}_{}", self.category.name, self.instance_index)
     }
 
-    /// The object's own generator: the seed mixed with the object's place (SplitMix64's
-    /// odd constant spreads nearby places far apart).
+    /// The object's own generator ([`place_rng`] of its category and instance).
     fn rng(&self, seed: u64) -> InstanceRng {
-        let place = ((self.category_index as u64) << 32) | self.instance_index as u64;
-        InstanceRng::seed_from_u64(seed ^ place.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        place_rng(
+            seed,
+            ((self.category_index as u64) << 32) | self.instance_index as u64,
+        )
     }
 
     fn model(&self, rng: &mut InstanceRng) -> Result<Model, SynthError> {
