@@ -50,6 +50,10 @@ enum EvalCommand {
     /// Tabletop segmentation against per-point ground truth (mOSD format): P/R/F1 of objects
     /// matched at IoU >= 0.5, mIoU, over-/under-segmentation, per scene group.
     Segmentation(super::segment::EvalArgs),
+    /// Recognition in clutter: teach every category from isolated views, segment every
+    /// scene, recognise every segment; accuracy per ground-truth object and whether
+    /// segmentation or recognition caused each miss.
+    Scenes(super::scene::EvalArgs),
 }
 
 /// What both evaluations need: data, methods, seed, output.
@@ -138,6 +142,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         EvalCommand::OpenEnded(a) => open_ended_cmd(a),
         EvalCommand::Offline(a) => offline_cmd(a),
         EvalCommand::Segmentation(a) => super::segment::eval(a),
+        EvalCommand::Scenes(a) => super::scene::eval(a),
     }
 }
 

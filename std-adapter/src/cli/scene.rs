@@ -35,6 +35,11 @@ pub struct Args {
     /// are stored in one atomic update of the memory file.
     #[arg(long = "teach", value_name = "INDEX=LABEL")]
     teach: Vec<String>,
+    /// Voxel leaf, metres, every object view is reduced to before it is described, when
+    /// taught and when asked about (0: every point; see `lense::scene::view`). Teach and
+    /// ask a memory with the same leaf.
+    #[arg(long, default_value_t = scene::view::DEFAULT_VOXEL_M)]
+    voxel: f32,
 }
 
 /// One object's answer.
@@ -133,19 +138,19 @@ impl Agent {
     }
 }
 
-/// The points of object `index` (1-based) as a view.
-fn object_view(frame: &Frame, seg: &Segmentation, index: usize) -> Option<Vec<Point>> {
-    let object = seg.objects.get(index.checked_sub(1)?)?;
-    Some(
-        object
-            .pixels
-            .iter()
-            .map(|&i| {
-                let (p, c) = (frame.points[i as usize], frame.colours[i as usize]);
-                Point::xyz_rgb(p[0], p[1], p[2], c[0], c[1], c[2])
-            })
-            .collect(),
-    )
+/// The view of every object, at the density of leaf `voxel_m` ([`scene::view`]).
+fn object_views(
+    frame: &Frame,
+    seg: &Segmentation,
+    voxel_m: f32,
+) -> anyhow::Result<Vec<Vec<Point>>> {
+    seg.objects
+        .iter()
+        .map(|o| {
+            scene::view::object_view(frame, o, voxel_m)
+                .with_context(|| format!("object {}", o.index))
+        })
+        .collect()
 }
 
 /// Parses `--teach INDEX=LABEL` items against the objects found.
@@ -175,16 +180,17 @@ fn lessons(items: &[String], objects: usize) -> anyhow::Result<Vec<(usize, Strin
 /// Runs `lense scene`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let params = args.params.params()?;
+    scene::view::check_voxel(args.voxel).map_err(|e| anyhow::anyhow!("--voxel: {e}"))?;
     let frame = args.frame.read()?;
     let seg = scene::segment(&frame, &params)?;
     report_plane(&args.frame.frame, &seg);
     let lessons = lessons(&args.teach, seg.objects.len())?;
     let mut agent = Agent::load(&args.memory)?;
+    let views = object_views(&frame, &seg, args.voxel)?;
     let mut answers = Vec::with_capacity(seg.objects.len());
-    for object in &seg.objects {
-        let view = object_view(&frame, &seg, object.index as usize).unwrap_or_default();
+    for (object, view) in seg.objects.iter().zip(&views) {
         let answer = agent
-            .ask(&view)
+            .ask(view)
             .with_context(|| format!("{}: object {}", args.frame.frame.display(), object.index))?;
         println!(
             "{}: {} (votes {}, distance {:.4}; {} points)",
@@ -202,7 +208,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|(index, label)| {
                 (
                     label.clone(),
-                    object_view(&frame, &seg, *index).unwrap_or_default(),
+                    views.get(index - 1).cloned().unwrap_or_default(),
                 )
             })
             .collect();
@@ -227,6 +233,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let json = serde_json::json!({
             "frame": args.frame.frame,
             "plane": seg.plane,
+            "voxel_m": args.voxel,
             "objects": objects,
         });
         let path = out.join("scene.json");
@@ -238,6 +245,92 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .collect();
         scene::preview::write(&out.join("preview.png"), &frame, &seg, &names)?;
         eprintln!("wrote {} and preview.png", path.display());
+    }
+    Ok(())
+}
+
+/// Arguments of `lense eval scenes`.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// A scene dataset as `lense synth --scenes` writes it: `scenes/*.pcd` frames with their
+    /// `.json` ground truth, and `teach/<category>/*.pcd` isolated teaching views.
+    dataset: PathBuf,
+    #[command(flatten)]
+    params: ParamArgs,
+    /// The ensemble's members, `+`-separated, each
+    /// `representation[(key=value,...)][:distance[:k]]`.
+    #[arg(long, default_value = "good+esf+vfh+grsd")]
+    representations: String,
+    /// Voxel leaf, metres, of every object view, taught and asked (0: every point).
+    #[arg(long, default_value_t = scene::view::DEFAULT_VOXEL_M)]
+    voxel: f32,
+    /// Write results.json (every object's outcome and the summaries) into this folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Runs `lense eval scenes`.
+pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
+    use lense::eval::scenes::{self, ScenesConfig};
+    use lense::representation::{MemberSpec, split_outside_parentheses};
+    let params = args.params.params()?;
+    scene::view::check_voxel(args.voxel).map_err(|e| anyhow::anyhow!("--voxel: {e}"))?;
+    let members = split_outside_parentheses(&args.representations, '+')
+        .into_iter()
+        .map(|m| {
+            m.parse::<MemberSpec>()
+                .with_context(|| format!("--representations: `{m}`"))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let config = ScenesConfig {
+        members,
+        agent: AgentConfig::default(),
+        params,
+        voxel_m: args.voxel,
+    };
+    let style = indicatif::ProgressStyle::with_template(
+        "{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    let bar = indicatif::ProgressBar::new(0)
+        .with_style(style)
+        .with_message("teach, scenes");
+    let report = scenes::evaluate(&args.dataset, &config, &ModelContext::default(), &bar)?;
+    bar.finish_and_clear();
+    let views: usize = report.taught.iter().map(|t| t.1).sum();
+    println!(
+        "taught {} categories from {views} isolated views; {} scenes, median {:.0} ms per scene \
+         (segmentation + recognition)",
+        report.taught.len(),
+        report
+            .objects
+            .iter()
+            .map(|o| &o.scene)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len(),
+        report.median_scene_ms
+    );
+    if report.undescribed > 0 {
+        eprintln!(
+            "lense: {} segments could not be described and were answered unknown",
+            report.undescribed
+        );
+    }
+    print!("{}", scenes::table(&report));
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        let path = out.join("results.json");
+        let json = serde_json::json!({
+            "dataset": args.dataset,
+            "representations": args.representations,
+            "voxel_m": args.voxel,
+            "params": config.params,
+            "report": report,
+        });
+        std::fs::write(&path, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -18,6 +18,7 @@ pub mod open_ended;
 pub mod plot;
 pub mod report;
 pub mod robustness;
+pub mod scenes;
 
 pub use indicatif::ProgressBar;
 

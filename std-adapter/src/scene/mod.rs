@@ -6,7 +6,8 @@
 //! and stacked objects at concave creases and joining the surfaces of containers (the steps
 //! are in [`mod@segment`]); [`score`] and [`evaluate`] score a segmentation against
 //! per-point ground truth as the PCL peer's scorer does; [`tabletop`] renders hand-made
-//! frames for tests. Results on mOSD and the PCL frames: `SCENES.md`.
+//! frames for tests; [`view`] turns an object into the view the memory is taught and asked
+//! with, at one documented density. Results on mOSD and the PCL frames: `SCENES.md`.
 //!
 //! **Why in the host crate, not `lense-core`.** The algorithm is heap-free in principle —
 //! every buffer is one value per pixel, sized by the frame — but a 640 × 480 frame needs about
@@ -23,6 +24,7 @@ pub mod preview;
 pub mod score;
 pub mod segment;
 pub mod tabletop;
+pub mod view;
 
 pub use frame::{Frame, FrameError, Intrinsics};
 pub use segment::{Obb, Object, Params, Plane, Segmentation, Segmenter, segment};

@@ -63,69 +63,112 @@ pub struct Summary {
     pub under: usize,
 }
 
+/// Point counts of a scene's ground-truth objects, its predictions and their intersections:
+/// what matching and the over-/under-segmentation counts are computed from.
+#[derive(Debug, Clone, Default)]
+pub struct Overlaps {
+    gsize: BTreeMap<u32, usize>,
+    psize: BTreeMap<u32, usize>,
+    inter: BTreeMap<(u32, u32), usize>,
+}
+
+impl Overlaps {
+    /// Counts predictions `pred` (0 = none, k = segment k) against `truth` (`None` = not
+    /// scored, 0 = background, k = object k), point by point.
+    pub fn new(truth: &[Option<u32>], pred: &[u32]) -> Self {
+        let mut o = Overlaps::default();
+        for (t, &p) in truth.iter().zip(pred) {
+            let Some(g) = *t else { continue };
+            if g > 0 {
+                *o.gsize.entry(g).or_default() += 1;
+            }
+            if p > 0 {
+                *o.psize.entry(p).or_default() += 1;
+            }
+            if g > 0 && p > 0 {
+                *o.inter.entry((g, p)).or_default() += 1;
+            }
+        }
+        o
+    }
+
+    /// The ground-truth objects, ascending.
+    pub fn objects(&self) -> impl Iterator<Item = u32> + '_ {
+        self.gsize.keys().copied()
+    }
+
+    fn size(map: &BTreeMap<u32, usize>, k: u32) -> usize {
+        map.get(&k).copied().unwrap_or(0)
+    }
+
+    /// The one-to-one matches `(object, prediction, IoU)`, greedily by decreasing IoU,
+    /// IoU ≥ 0.5.
+    pub fn matches(&self) -> Vec<(u32, u32, f64)> {
+        let mut pairs: Vec<(f64, u32, u32)> = self
+            .inter
+            .iter()
+            .map(|(&(g, p), &c)| {
+                let union = Self::size(&self.gsize, g) + Self::size(&self.psize, p) - c;
+                (c as f64 / union as f64, g, p)
+            })
+            .collect();
+        pairs.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
+        let (mut used_g, mut used_p, mut out) = (Vec::new(), Vec::new(), Vec::new());
+        for (iou, g, p) in pairs {
+            if iou < 0.5 {
+                break;
+            }
+            if used_g.contains(&g) || used_p.contains(&p) {
+                continue;
+            }
+            used_g.push(g);
+            used_p.push(p);
+            out.push((g, p, iou));
+        }
+        out
+    }
+
+    /// Whether object `g` is split into ≥ 2 predictions that each lie at least half inside
+    /// it and together cover at least half of it.
+    pub fn over_segmented(&self, g: u32) -> bool {
+        let inside: Vec<usize> = self
+            .inter
+            .iter()
+            .filter(|&(&(a, b), &c)| a == g && 2 * c >= Self::size(&self.psize, b))
+            .map(|(_, &c)| c)
+            .collect();
+        inside.len() >= 2 && 2 * inside.iter().sum::<usize>() >= Self::size(&self.gsize, g)
+    }
+
+    /// Whether prediction `p` covers at least half of each of ≥ 2 ground-truth objects.
+    pub fn under_segmenting(&self, p: u32) -> bool {
+        self.inter
+            .iter()
+            .filter(|&(&(a, b), &c)| b == p && 2 * c >= Self::size(&self.gsize, a))
+            .count()
+            >= 2
+    }
+
+    /// Whether at least half of object `g` lies in an under-segmenting prediction.
+    pub fn under_segmented(&self, g: u32) -> bool {
+        self.inter.iter().any(|(&(a, b), &c)| {
+            a == g && 2 * c >= Self::size(&self.gsize, g) && self.under_segmenting(b)
+        })
+    }
+}
+
 /// Scores predictions `pred` (0 = none, k = segment k) against `truth` (`None` = not scored,
 /// 0 = background, k = object k), point by point.
 pub fn score_scene(truth: &[Option<u32>], pred: &[u32]) -> SceneScore {
-    let mut gsize: BTreeMap<u32, usize> = BTreeMap::new();
-    let mut psize: BTreeMap<u32, usize> = BTreeMap::new();
-    let mut inter: BTreeMap<(u32, u32), usize> = BTreeMap::new();
-    for (t, &p) in truth.iter().zip(pred) {
-        let Some(g) = *t else { continue };
-        if g > 0 {
-            *gsize.entry(g).or_default() += 1;
-        }
-        if p > 0 {
-            *psize.entry(p).or_default() += 1;
-        }
-        if g > 0 && p > 0 {
-            *inter.entry((g, p)).or_default() += 1;
-        }
-    }
-    let mut pairs: Vec<(f64, u32, u32)> = inter
-        .iter()
-        .map(|(&(g, p), &c)| (c as f64 / (gsize[&g] + psize[&p] - c) as f64, g, p))
-        .collect();
-    pairs.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
-    let (mut used_g, mut used_p, mut ious) = (Vec::new(), Vec::new(), Vec::new());
-    for (iou, g, p) in pairs {
-        if iou < 0.5 {
-            break;
-        }
-        if used_g.contains(&g) || used_p.contains(&p) {
-            continue;
-        }
-        used_g.push(g);
-        used_p.push(p);
-        ious.push(iou);
-    }
-    let over = gsize
-        .iter()
-        .filter(|&(&g, &gs)| {
-            let inside: Vec<usize> = inter
-                .iter()
-                .filter(|&(&(a, b), &c)| a == g && 2 * c >= psize[&b])
-                .map(|(_, &c)| c)
-                .collect();
-            inside.len() >= 2 && 2 * inside.iter().sum::<usize>() >= gs
-        })
-        .count();
-    let under = psize
-        .keys()
-        .filter(|&&p| {
-            inter
-                .iter()
-                .filter(|&(&(a, b), &c)| b == p && 2 * c >= gsize[&a])
-                .count()
-                >= 2
-        })
-        .count();
+    let o = Overlaps::new(truth, pred);
+    let ious: Vec<f64> = o.matches().into_iter().map(|m| m.2).collect();
     SceneScore {
-        n_gt: gsize.len(),
-        n_pred: psize.len(),
+        n_gt: o.gsize.len(),
+        n_pred: o.psize.len(),
         tp: ious.len(),
         ious,
-        over,
-        under,
+        over: o.objects().filter(|&g| o.over_segmented(g)).count(),
+        under: o.psize.keys().filter(|&&p| o.under_segmenting(p)).count(),
     }
 }
 
