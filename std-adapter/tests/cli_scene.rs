@@ -163,6 +163,117 @@ fn scene_answers_unknown_then_what_it_was_taught() {
     assert!(out.contains("2: short (votes"), "{out}");
 }
 
+#[test]
+fn scene_on_frames_without_a_table_answers_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let memory = dir.path().join("robot.lense");
+    // All NaN, and a box alone in space (no plane below it).
+    let (empty, _) = render(&[], 64, 48, 52.5);
+    let empty = lense::scene::Frame {
+        points: vec![[f32::NAN; 3]; empty.len()],
+        source: vec![u32::MAX; empty.len()],
+        ..empty
+    };
+    let path = dir.path().join("nan.pcd");
+    std::fs::write(&path, empty.to_pcd_bytes(None).unwrap()).unwrap();
+    let (ok, out) = lense(&[
+        "scene",
+        path.to_str().unwrap(),
+        "--memory",
+        memory.to_str().unwrap(),
+    ]);
+    assert!(
+        ok && out.contains("no support plane found, no objects"),
+        "{out}"
+    );
+    assert!(!out.contains("unknown ("), "{out}");
+    let (ok, out) = lense(&[
+        "scene",
+        path.to_str().unwrap(),
+        "--memory",
+        memory.to_str().unwrap(),
+        "--teach",
+        "1=cup",
+    ]);
+    assert!(!ok && out.contains("the frame has objects 1..=0"), "{out}");
+    assert!(!memory.exists());
+    let (ok, out) = lense(&[
+        "scene",
+        path.to_str().unwrap(),
+        "--memory",
+        memory.to_str().unwrap(),
+        "--voxel",
+        "-1",
+    ]);
+    assert!(!ok && out.contains("--voxel: voxel leaf -1 m"), "{out}");
+}
+
+#[test]
+fn eval_scenes_teaches_segments_and_recognises_synthetic_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let data = data.to_str().unwrap();
+    let (ok, out) = lense(&[
+        "synth",
+        "--scenes",
+        "3",
+        "--categories",
+        "3",
+        "--teach-views",
+        "2",
+        "--min-objects",
+        "2",
+        "--max-objects",
+        "3",
+        "--out",
+        data,
+    ]);
+    assert!(ok, "{out}");
+    let results = dir.path().join("results");
+    let (ok, out) = lense(&[
+        "eval",
+        "scenes",
+        data,
+        "--representations",
+        "good+esf",
+        "--out",
+        results.to_str().unwrap(),
+    ]);
+    assert!(ok, "{out}");
+    assert!(
+        out.contains("taught 3 categories from 6 isolated views; 3 scenes"),
+        "{out}"
+    );
+    for layout in ["separate", "touching", "stacked", "ALL"] {
+        assert!(
+            out.lines().any(|l| l.starts_with(layout)),
+            "{layout}: {out}"
+        );
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(results.join("results.json")).unwrap())
+            .unwrap();
+    let objects = json["report"]["objects"].as_array().unwrap();
+    let truth: usize = (0..3)
+        .map(|k| {
+            let path = Path::new(data).join(format!("scenes/scene_{k:03}.pcd"));
+            let t = lense::synth::scene::read_truth(&path).unwrap();
+            t.objects.iter().filter(|o| o.points > 0).count()
+        })
+        .sum();
+    assert_eq!(objects.len(), truth);
+    let all = &json["report"]["groups"].as_array().unwrap().last().unwrap()[1];
+    let n = |k: &str| all[k].as_u64().unwrap();
+    assert_eq!(n("objects") as usize, truth);
+    assert_eq!(
+        n("correct") + n("wrong") + n("unknown") + n("over") + n("under") + n("missed"),
+        n("objects")
+    );
+    // The segmenter finds most objects of these scenes and the ensemble names some.
+    assert!(n("segmented") * 2 >= n("objects"), "{all}");
+    assert!(n("correct") >= 1, "{all}");
+}
+
 /// The shared data folder (`$LENSE_SHARED`, else `../shared` beside the repository).
 fn shared() -> PathBuf {
     let dir = std::env::var_os("LENSE_SHARED")

@@ -2,14 +2,24 @@
 //! lense's tabletop segmentation (segmentation only: the frame is read before timing, one
 //! thread, one [`Segmenter`] reused from frame to frame as in a robot's loop), and in the same run the PCL peer's three pipelines (`../shared/peer/
 //! pcl_tabletop`, which times its own segmentation and prints `median_ms=`) on the same
-//! frames, interleaved frame by frame so machine load hits all alike.
+//! frames, interleaved frame by frame so machine load hits all alike. With `--teach DIR`
+//! (category folders of object views, e.g. `lense synth --scenes`' `teach/`), also the whole
+//! `lense scene` loop per frame: segmentation, every object's view at the memory's voxel leaf
+//! and the handcrafted ensemble's answer for it (`lense::eval::scenes::name_objects`, the
+//! code `lense eval scenes` runs), one thread.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use lense::eval::{
+    NoProgress,
+    scenes::{self, ScenesConfig},
+};
+use lense::representation::Context as ModelContext;
 use lense::scene::{Frame, Segmenter};
+use lense_core::AgentConfig;
 
 use super::segment::ParamArgs;
 
@@ -31,6 +41,13 @@ pub struct Args {
     peer: Option<PathBuf>,
     #[command(flatten)]
     params: ParamArgs,
+    /// Also time segmentation + recognition of every object with an agent of the default
+    /// ensemble (good+esf+vfh+grsd) taught these category folders of views.
+    #[arg(long)]
+    teach: Option<PathBuf>,
+    /// Voxel leaf of the object views, metres, taught and asked (with --teach).
+    #[arg(long, default_value_t = lense::scene::view::DEFAULT_VOXEL_M)]
+    voxel: f32,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -74,6 +91,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .or_else(|| std::env::var_os("LENSE_PCL_TABLETOP").map(PathBuf::from));
     let mut ours = Vec::new();
     let mut theirs: Vec<Vec<f64>> = vec![Vec::new(); PIPELINES.len()];
+    lense::scene::view::check_voxel(args.voxel).map_err(|e| anyhow::anyhow!("--voxel: {e}"))?;
+    let mut agent = match &args.teach {
+        Some(dir) => {
+            let config = ScenesConfig {
+                members: super::agent::default_members()?,
+                agent: AgentConfig::default(),
+                params: params.clone(),
+                voxel_m: args.voxel,
+            };
+            let (agent, taught) =
+                scenes::taught_agent(dir, &config, &ModelContext::default(), &NoProgress)?;
+            eprintln!("taught {} categories from {}", taught.len(), dir.display());
+            Some(agent)
+        }
+        None => None,
+    };
+    let mut scene_ms = Vec::new();
+    let mut objects = Vec::new();
     let mut segmenter = Segmenter::new(params)?;
     for path in &args.frames {
         let frame = Frame::read(path)?;
@@ -88,6 +123,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let m = median(times);
         ours.push(m);
         let mut line = format!("{}: lense {m:.1} ms", path.display());
+        if let Some(agent) = agent.as_mut() {
+            let mut times = Vec::with_capacity(reps);
+            let mut found = 0;
+            for _ in 0..reps {
+                let start = Instant::now();
+                let seg = segmenter.run(&frame);
+                std::hint::black_box(scenes::name_objects(agent, &frame, &seg, args.voxel)?);
+                times.push(start.elapsed().as_secs_f64() * 1e3);
+                found = seg.objects.len();
+            }
+            let t = median(times);
+            line.push_str(&format!(", lense scene {t:.1} ms ({found} objects)"));
+            scene_ms.push(t);
+            objects.push(found);
+        }
         if let Some(peer) = &peer {
             for (k, pipeline) in PIPELINES.iter().enumerate() {
                 let t = peer_ms(peer, pipeline, path, reps)?;
@@ -101,6 +151,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("| implementation | frames | median ms per frame | PCL time / lense time |");
     println!("|---|---:|---:|---:|");
     println!("| lense | {} | {ours:.1} | 1.0 |", args.frames.len());
+    if !scene_ms.is_empty() {
+        let (lo, hi) = (
+            objects.iter().min().copied().unwrap_or(0),
+            objects.iter().max().copied().unwrap_or(0),
+        );
+        println!(
+            "| lense scene (segmentation + good+esf+vfh+grsd, {lo}-{hi} objects, voxel {} mm) | {} | {:.1} | |",
+            args.voxel * 1000.0,
+            scene_ms.len(),
+            median(scene_ms)
+        );
+    }
     if peer.is_some() {
         for (pipeline, times) in PIPELINES.iter().zip(theirs) {
             let m = median(times);

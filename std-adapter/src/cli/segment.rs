@@ -252,3 +252,84 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn depth_args(frame: PathBuf) -> FrameArgs {
+        FrameArgs {
+            frame,
+            rgb: None,
+            intrinsics: None,
+            fx: Some(525.0),
+            fy: Some(525.0),
+            cx: Some(4.0),
+            cy: Some(3.0),
+            depth_scale: None,
+        }
+    }
+
+    #[test]
+    fn depth_images_need_sane_intrinsics() {
+        let dir = tempfile::tempdir().unwrap();
+        let depth = dir.path().join("d.png");
+        let mut d = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(8, 6);
+        d.put_pixel(2, 3, image::Luma([1000]));
+        d.save(&depth).unwrap();
+        assert_eq!(depth_args(depth.clone()).read().unwrap().width, 8);
+        // Missing: the flag is named.
+        let err = FrameArgs {
+            fy: None,
+            ..depth_args(depth.clone())
+        }
+        .read()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("needs intrinsics") && err.contains("--fy missing"),
+            "{err}"
+        );
+        // Absurd: refused with the value at fault.
+        for (args, what) in [
+            (
+                FrameArgs {
+                    fx: Some(0.0),
+                    ..depth_args(depth.clone())
+                },
+                "focal lengths",
+            ),
+            (
+                FrameArgs {
+                    cx: Some(f32::INFINITY),
+                    ..depth_args(depth.clone())
+                },
+                "principal point",
+            ),
+            (
+                FrameArgs {
+                    depth_scale: Some(1000.0),
+                    ..depth_args(depth.clone())
+                },
+                "depth scale",
+            ),
+        ] {
+            let err = args.read().unwrap_err().to_string();
+            assert!(err.contains(what), "{err}");
+        }
+        // An intrinsics file that is not one names the file.
+        let bad = dir.path().join("k.toml");
+        std::fs::write(&bad, "fx = 'wide'\n").unwrap();
+        let err = FrameArgs {
+            intrinsics: Some(bad),
+            ..depth_args(depth)
+        }
+        .read()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("k.toml") && err.contains("not an intrinsics file"),
+            "{err}"
+        );
+    }
+}

@@ -468,6 +468,18 @@ mod tests {
     }
 
     #[test]
+    fn ten_million_unorganized_points_are_refused_not_rasterised() {
+        let n = 10_000_000;
+        let err = Frame::unorganized(&vec![[0.1, 0.2, 1.0]; n], &vec![[0; 3]; n], None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("10000000 points exceed the 8388608-point limit"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn intrinsics_must_be_sane() {
         let good = Intrinsics {
             fx: 525.0,
