@@ -202,8 +202,7 @@ fn scene_on_frames_without_a_table_answers_nothing() {
         path.to_str().unwrap(),
         "--memory",
         memory.to_str().unwrap(),
-        "--voxel",
-        "-1",
+        "--voxel=-1",
     ]);
     assert!(!ok && out.contains("--voxel: voxel leaf -1 m"), "{out}");
 }
