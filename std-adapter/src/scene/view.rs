@@ -19,9 +19,12 @@ use super::segment::Object;
 use crate::io::PointCloud;
 use crate::perturb::{PerturbError, voxel_downsample};
 
-/// The default voxel leaf of object views, metres (4 mm: a 10 cm object keeps ~600–1 200
-/// points, each VFH normal at its 6 mm radius still has its 8 grid neighbours).
-pub const DEFAULT_VOXEL_M: f32 = 0.004;
+/// The default voxel leaf of object views, metres. 6 mm: a 10 cm object keeps 300–600
+/// points. Measured on five-object frames (`lense bench segmentation --teach`, one thread,
+/// `SCENES.md`): 574 ms per frame at full density, 166 ms at 4 mm, 133 ms at 5 mm, 91 ms at
+/// 6 mm; accuracy on 30 synthetic scenes (`lense eval scenes`) 0.852, 0.817, 0.870 and 0.870
+/// (8 mm: 0.826), so the leaf that meets the 100 ms goal costs no accuracy there.
+pub const DEFAULT_VOXEL_M: f32 = 0.006;
 
 /// The points of `object` (coordinates and colour of its pixels), in pixel order.
 pub fn object_points(frame: &Frame, object: &Object) -> Vec<Point> {
@@ -92,12 +95,12 @@ mod tests {
         assert_eq!(full.len(), object.pixels.len());
         let reduced = object_view(&frame, object, DEFAULT_VOXEL_M).unwrap();
         assert!(
-            reduced.len() * 4 < full.len() && reduced.len() > 200,
+            reduced.len() * 4 < full.len() && reduced.len() > 100,
             "{} of {}",
             reduced.len(),
             full.len()
         );
-        // At most one point per 4 mm cell.
+        // At most one point per voxel.
         let mut cells: Vec<[i64; 3]> = reduced
             .iter()
             .map(|p| p.position().map(|v| (v / DEFAULT_VOXEL_M).floor() as i64))
