@@ -19,6 +19,7 @@ pub mod open_set;
 pub mod plot;
 pub mod report;
 pub mod robustness;
+pub mod scenes;
 pub mod vote_analysis;
 
 pub use indicatif::ProgressBar;
