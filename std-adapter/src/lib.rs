@@ -17,6 +17,8 @@ pub mod label_check;
 pub mod perturb;
 pub mod representation;
 pub mod scene;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod surface;
 pub mod synth;
 pub mod view_limits;

@@ -12,13 +12,17 @@
 
 pub mod memory;
 pub mod memory_file;
+pub mod recognition;
 
 pub use memory::{
     HOST_CATEGORIES, HOST_NAME_BYTES, HostAgent, HostLearner, HostMembers, VecMemory,
 };
 pub use memory_file::MemoryFileError;
+pub use recognition::{MemberReport, RecognitionReport};
 
-use crate::representation::{Context, MemberSpec, RepresentationError, Spec, ViewRepresentation};
+use crate::representation::{
+    Context, MemberSpec, RepresentationError, Spec, ViewRepresentation, split_outside_parentheses,
+};
 use lense_core::{
     Point, learning::agent::AgentConfig, learning::learner::Learner, learning::persist::SavedState,
 };
@@ -29,6 +33,18 @@ pub type ViewLearner = HostLearner<ViewRepresentation>;
 
 /// The agent a memory file holds.
 pub type ViewAgent = HostAgent<[Point], ViewLearner>;
+
+/// The members of a memory created without naming any (`lense teach`, `lense scene
+/// --teach`, the service's first teach): the handcrafted ensemble of paper §3.1.
+pub const DEFAULT_MEMBERS: &str = "good+esf+vfh+grsd";
+
+/// [`DEFAULT_MEMBERS`] parsed, with the paper's distance and k.
+pub fn default_members() -> Result<Vec<MemberSpec>, RepresentationError> {
+    split_outside_parentheses(DEFAULT_MEMBERS, '+')
+        .into_iter()
+        .map(str::parse)
+        .collect()
+}
 
 /// A new agent with one learner per member.
 pub fn new_agent(
@@ -62,12 +78,21 @@ fn learner(
 /// (deep members with the matching model among `context.models`, else the model config the
 /// memory file names).
 pub fn load(path: &Path, context: &Context) -> Result<ViewAgent, MemoryFileError> {
-    let bytes = memory_file::read_verified(path)?;
+    from_bytes(path, &memory_file::read_verified(path)?, context)
+}
+
+/// The agent saved in `bytes`, the contents of the memory file `path` (named in errors), as
+/// [`load`] rebuilds it.
+pub fn from_bytes(
+    path: &Path,
+    bytes: &[u8],
+    context: &Context,
+) -> Result<ViewAgent, MemoryFileError> {
     let invalid = |cause| MemoryFileError::Invalid {
         path: path.to_owned(),
         cause,
     };
-    let state = SavedState::parse(&bytes).map_err(invalid)?;
+    let state = SavedState::parse(bytes).map_err(invalid)?;
     let mut members = Vec::new();
     let mut saved_names = Vec::new();
     for (index, m) in state.members().enumerate() {
@@ -90,7 +115,7 @@ pub fn load(path: &Path, context: &Context) -> Result<ViewAgent, MemoryFileError
         cause,
     };
     let mut agent = HostAgent::new(HostMembers(members), state.config).map_err(agent_error)?;
-    agent.load(&bytes).map_err(invalid)?;
+    agent.load(bytes).map_err(invalid)?;
     // Saved again, every member records its full specification.
     for learner in &mut agent.members_mut().0 {
         let full = learner.representation.resolved().full();
@@ -101,14 +126,19 @@ pub fn load(path: &Path, context: &Context) -> Result<ViewAgent, MemoryFileError
 
 /// Saves `agent` into `path` atomically.
 pub fn save(path: &Path, agent: &ViewAgent) -> Result<(), MemoryFileError> {
+    memory_file::write_atomic(path, &to_bytes(path, agent)?)
+}
+
+/// The bytes of the memory file `path` (named in errors) that holds `agent`.
+pub fn to_bytes(path: &Path, agent: &ViewAgent) -> Result<Vec<u8>, MemoryFileError> {
     let agent_error = |cause| MemoryFileError::Agent {
         path: path.to_owned(),
         cause,
     };
     let mut buf = vec![0u8; agent.saved_len().map_err(agent_error)?];
     let n = agent.save(&mut buf).map_err(agent_error)?;
-    memory_file::write_atomic(path, buf.get(..n).unwrap_or_default())?;
-    Ok(())
+    buf.truncate(n);
+    Ok(buf)
 }
 
 /// Short labels for the members named `names` (their specifications without defaults and

@@ -3,7 +3,7 @@
 
 use anyhow::{Context as _, bail};
 use lense::{
-    agent::{self, ViewAgent},
+    agent::{self, RecognitionReport, ViewAgent},
     file_guard::{DEFAULT_LOCK_TIMEOUT, MemoryFileLock},
     io::{self, PointCloud},
     label_check::check_label,
@@ -82,16 +82,14 @@ impl MemoryArg {
     }
 }
 
-/// The members of a memory `teach` creates when none is given.
-const DEFAULT_REPRESENTATIONS: &str = "good+esf+vfh+grsd";
-
 /// `--representations`' long help: the syntax, then every representation with its defaults.
 fn representations_help() -> String {
     format!(
         "Members of a new memory, `+`-separated, each \
          `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep` \
-         [default: {DEFAULT_REPRESENTATIONS}]. Refused for an existing memory. \
+         [default: {}]. Refused for an existing memory. \
          Representations and their defaults:\n{}",
+        agent::DEFAULT_MEMBERS,
         lense::representation::catalogue()
     )
 }
@@ -125,6 +123,10 @@ pub struct TeachArgs {
 pub struct RecognizeArgs {
     #[command(flatten)]
     memory: MemoryArg,
+    /// Print one JSON object per view (`view` and the recognition: `label`, null for
+    /// unknown, `votes`, `distance`, `members`), the shape the service answers with.
+    #[arg(long)]
+    json: bool,
     /// Views (PCD or PLY).
     #[arg(required = true)]
     views: Vec<PathBuf>,
@@ -170,14 +172,6 @@ fn failing_view(agent: &mut ViewAgent, views: &[(&PathBuf, PointCloud)]) -> Opti
     None
 }
 
-/// The members of a memory created with no `--representations` (by `teach` or `scene`).
-pub(super) fn default_members() -> anyhow::Result<Vec<MemberSpec>> {
-    split_outside_parentheses(DEFAULT_REPRESENTATIONS, '+')
-        .into_iter()
-        .map(|m| Ok(m.parse()?))
-        .collect()
-}
-
 /// The members `args` asks for a new memory.
 fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
     let name = args.distance.as_deref().unwrap_or("motyka");
@@ -189,7 +183,7 @@ fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
     let text = args
         .representations
         .as_deref()
-        .unwrap_or(DEFAULT_REPRESENTATIONS);
+        .unwrap_or(agent::DEFAULT_MEMBERS);
     let mut members = Vec::new();
     for item in split_outside_parentheses(text, '+') {
         let mut grid = MemberSpec::parse_grid(item, distance, k)?;
@@ -263,7 +257,6 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
 /// Runs `lense recognize`.
 pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
     let mut agent = args.memory.load()?;
-    let labels = agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
     for view in &args.views {
         let cloud = read_view(view)?;
         let r = agent.ask(&cloud.points).with_context(|| {
@@ -273,30 +266,14 @@ pub fn recognize(args: RecognizeArgs) -> anyhow::Result<()> {
                 view_limits::diagnose(&cloud)
             )
         })?;
-        let name = r
-            .verdict
-            .label
-            .and_then(|id| agent.labels().name(id))
-            .unwrap_or("unknown");
-        let members: Vec<String> = r
-            .answers
-            .iter()
-            .zip(&labels)
-            .map(|(a, member)| {
-                let label = a
-                    .label
-                    .and_then(|id| agent.labels().name(id))
-                    .unwrap_or("unknown");
-                format!("{member}={label} ({} votes, d={:.4})", a.votes, a.distance)
-            })
-            .collect();
-        println!(
-            "{}: {name} (votes {}, distance {:.4}) [{}]",
-            view.display(),
-            r.verdict.votes,
-            r.verdict.distance,
-            members.join(", ")
-        );
+        let report = RecognitionReport::new(&agent, &r);
+        if args.json {
+            let mut line = serde_json::to_value(&report)?;
+            line["view"] = serde_json::json!(view);
+            println!("{line}");
+        } else {
+            println!("{}: {}", view.display(), report.line());
+        }
     }
     Ok(())
 }

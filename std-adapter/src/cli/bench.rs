@@ -41,6 +41,9 @@ enum What {
     Descriptors(DescriptorArgs),
     /// Time the tabletop segmentation per frame, side by side with the PCL tabletop peer.
     Segmentation(super::bench_segmentation::Args),
+    /// The recognition service under load on loopback, beside the cost without it.
+    #[cfg(feature = "serve")]
+    Serve(super::bench_serve::Args),
 }
 
 #[derive(Debug, clap::Args)]
@@ -70,6 +73,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
         What::Descriptors(a) => descriptors(a),
         What::Segmentation(a) => super::bench_segmentation::run(a),
+        #[cfg(feature = "serve")]
+        What::Serve(a) => super::bench_serve::run(a),
     }
 }
 

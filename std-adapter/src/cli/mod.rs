@@ -8,6 +8,8 @@ mod bench;
 mod bench_deep;
 mod bench_recognition;
 mod bench_segmentation;
+#[cfg(feature = "serve")]
+mod bench_serve;
 mod dataset;
 mod demo;
 mod describe;
@@ -17,6 +19,8 @@ mod memory;
 mod perturb;
 mod scene;
 mod segment;
+#[cfg(feature = "serve")]
+mod serve;
 mod synth;
 mod views;
 
@@ -69,6 +73,9 @@ enum Command {
     /// The paper's evaluations: open-ended simulated user, offline k-fold and robustness.
     #[command(subcommand_value_name = "EVALUATION")]
     Eval(eval::Args),
+    /// The recognition service and teaching page: HTTP + JSON API, memory kept loaded.
+    #[cfg(feature = "serve")]
+    Serve(serve::Args),
 }
 
 impl Cli {
@@ -92,6 +99,8 @@ impl Cli {
             Command::Segment(args) => segment::run(args),
             Command::Scene(args) => scene::run(args),
             Command::Eval(args) => eval::run(args),
+            #[cfg(feature = "serve")]
+            Command::Serve(args) => serve::run(args),
         }
     }
 }

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use lense::agent::{self, ViewAgent};
+use lense::agent::{self, RecognitionReport, ViewAgent};
 use lense::file_guard::{DEFAULT_LOCK_TIMEOUT, MemoryFileLock};
 use lense::label_check::check_label;
 use lense::representation::Context as ModelContext;
@@ -37,23 +37,6 @@ pub struct Args {
     teach: Vec<String>,
 }
 
-/// One object's answer.
-#[derive(Debug, Clone, serde::Serialize)]
-struct Answer {
-    label: Option<String>,
-    votes: usize,
-    distance: f32,
-    members: Vec<MemberAnswer>,
-}
-
-#[derive(Debug, Clone, serde::Serialize)]
-struct MemberAnswer {
-    member: String,
-    label: Option<String>,
-    votes: usize,
-    distance: f32,
-}
-
 /// The memory's agent, or none yet; the only code here that calls the agent API.
 struct Agent(Option<ViewAgent>);
 
@@ -66,37 +49,13 @@ impl Agent {
         }))
     }
 
-    fn ask(&mut self, view: &[Point]) -> anyhow::Result<Answer> {
-        let Some(agent) = self.0.as_mut() else {
-            return Ok(Answer {
-                label: None,
-                votes: 0,
-                distance: f32::INFINITY,
-                members: Vec::new(),
-            });
-        };
-        let r = agent.ask(view)?;
-        let name = |id: Option<_>| {
-            id.and_then(|id| agent.labels().name(id))
-                .map(str::to_string)
-        };
-        let names = agent::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
-        let members = r
-            .answers
-            .iter()
-            .zip(names)
-            .map(|(a, member)| MemberAnswer {
-                member,
-                label: name(a.label),
-                votes: a.votes,
-                distance: a.distance,
-            })
-            .collect();
-        Ok(Answer {
-            label: name(r.verdict.label),
-            votes: r.verdict.votes,
-            distance: r.verdict.distance,
-            members,
+    fn ask(&mut self, view: &[Point]) -> anyhow::Result<RecognitionReport> {
+        Ok(match self.0.as_mut() {
+            Some(agent) => {
+                let r = agent.ask(view)?;
+                RecognitionReport::new(agent, &r)
+            }
+            None => RecognitionReport::nothing_known(),
         })
     }
 
@@ -116,11 +75,7 @@ impl Agent {
         let mut agent = if path.exists() {
             agent::load(path, &context)?
         } else {
-            agent::new_agent(
-                &super::agent::default_members()?,
-                AgentConfig::default(),
-                &context,
-            )?
+            agent::new_agent(&agent::default_members()?, AgentConfig::default(), &context)?
         };
         for (label, view) in lessons {
             agent
@@ -136,16 +91,7 @@ impl Agent {
 /// The points of object `index` (1-based) as a view.
 fn object_view(frame: &Frame, seg: &Segmentation, index: usize) -> Option<Vec<Point>> {
     let object = seg.objects.get(index.checked_sub(1)?)?;
-    Some(
-        object
-            .pixels
-            .iter()
-            .map(|&i| {
-                let (p, c) = (frame.points[i as usize], frame.colours[i as usize]);
-                Point::xyz_rgb(p[0], p[1], p[2], c[0], c[1], c[2])
-            })
-            .collect(),
-    )
+    Some(scene::object_view(frame, object))
 }
 
 /// Parses `--teach INDEX=LABEL` items against the objects found.
@@ -189,7 +135,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!(
             "{}: {} (votes {}, distance {:.4}; {} points)",
             object.index,
-            answer.label.as_deref().unwrap_or("unknown"),
+            answer.label_or_unknown(),
             answer.votes,
             answer.distance,
             object.pixels.len()
@@ -234,7 +180,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
         let names: Vec<String> = answers
             .iter()
-            .map(|a| a.label.clone().unwrap_or_else(|| "unknown".into()))
+            .map(|a| a.label_or_unknown().to_owned())
             .collect();
         scene::preview::write(&out.join("preview.png"), &frame, &seg, &names)?;
         eprintln!("wrote {} and preview.png", path.display());

@@ -191,12 +191,18 @@ impl Frame {
             path: path.into(),
             cause,
         })?;
+        Self::parse(path, &bytes)
+    }
+
+    /// Parses the bytes of a frame file named `path` (its extension, `.pcd` or `.ply`,
+    /// chooses the format; it is quoted in errors and need not exist, e.g. a request body).
+    pub fn parse(path: &Path, bytes: &[u8]) -> Result<Self, FrameError> {
         let is_pcd = path
             .extension()
             .and_then(|e| e.to_str())
             .is_some_and(|e| e.eq_ignore_ascii_case("pcd"));
         if is_pcd {
-            let raw = pcd::parse_frame(&bytes).map_err(|cause| IoError::Pcd {
+            let raw = pcd::parse_frame(bytes).map_err(|cause| IoError::Pcd {
                 path: path.into(),
                 cause,
             })?;
@@ -208,7 +214,7 @@ impl Frame {
                 Self::unorganized(&points, &colours, raw.labels)
             }
         } else {
-            let cloud = io::parse_cloud(path, &bytes)?;
+            let cloud = io::parse_cloud(path, bytes)?;
             let points: Vec<[f32; 3]> = cloud.points.iter().map(|p| [p.x, p.y, p.z]).collect();
             let colours: Vec<[u8; 3]> = cloud.points.iter().map(|p| [p.r, p.g, p.b]).collect();
             Self::unorganized(&points, &colours, None)

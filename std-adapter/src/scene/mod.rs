@@ -37,3 +37,21 @@ pub fn object_json(object: &Object) -> serde_json::Value {
         "obb": object.obb,
     })
 }
+
+/// The points of `object` in `frame`, with their colours: the object as a view, as the
+/// recognisers take it.
+pub fn object_view(frame: &Frame, object: &Object) -> Vec<lense_core::Point> {
+    object
+        .pixels
+        .iter()
+        .filter_map(|&i| {
+            let (p, c) = (
+                frame.points.get(i as usize)?,
+                frame.colours.get(i as usize)?,
+            );
+            Some(lense_core::Point::xyz_rgb(
+                p[0], p[1], p[2], c[0], c[1], c[2],
+            ))
+        })
+        .collect()
+}

@@ -1,0 +1,106 @@
+//! One answer's shape for every program that asks the agent: `lense recognize --json`,
+//! `lense scene`'s `scene.json` and the service's `/v1/recognize` and `/v1/scene` replies
+//! (paper §3.2: each member answers by k-NN, the ensemble votes). [`RecognitionReport::new`]
+//! is the only place a core [`Recognition`] becomes names and numbers, so a field the core
+//! adds to its answer is one line here.
+
+use super::ViewAgent;
+use lense_core::learning::{agent::Recognition, labels::CategoryId};
+use serde::{Deserialize, Serialize};
+
+/// The ensemble's answer for one view, with every member's own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecognitionReport {
+    /// The winning category, `null` for *unknown*.
+    pub label: Option<String>,
+    /// Members that voted for the winner.
+    pub votes: usize,
+    /// The smallest distance of a member that voted for the winner (`f32::MAX` when no
+    /// member has an instance).
+    pub distance: f32,
+    /// Each member's answer, in member order.
+    pub members: Vec<MemberReport>,
+    /// In self-supervised mode, the category this unknown view founded.
+    pub new_category: Option<String>,
+}
+
+/// One member's answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MemberReport {
+    /// The member's short label (`good`, `esf`, `deep#2`: [`super::member_labels`]).
+    pub member: String,
+    /// Its category, `null` for *unknown*.
+    pub label: Option<String>,
+    /// Votes the category got among the member's k neighbours.
+    pub votes: usize,
+    /// Distance of the category's nearest neighbour.
+    pub distance: f32,
+}
+
+impl RecognitionReport {
+    /// The report of `recognition`, an answer of `agent`, with names for its categories.
+    pub fn new(agent: &ViewAgent, recognition: &Recognition) -> Self {
+        let name =
+            |id: Option<CategoryId>| id.and_then(|id| agent.labels().name(id)).map(str::to_owned);
+        let members =
+            super::member_labels(agent.members().0.iter().map(|l| l.representation.name()));
+        RecognitionReport {
+            label: name(recognition.verdict.label),
+            votes: recognition.verdict.votes,
+            distance: recognition.verdict.distance,
+            members: recognition
+                .answers
+                .iter()
+                .zip(members)
+                .map(|(a, member)| MemberReport {
+                    member,
+                    label: name(a.label),
+                    votes: a.votes,
+                    distance: a.distance,
+                })
+                .collect(),
+            new_category: name(recognition.new_category),
+        }
+    }
+
+    /// The answer of a memory that does not exist yet: *unknown*, no members.
+    pub fn nothing_known() -> Self {
+        RecognitionReport {
+            label: None,
+            votes: 0,
+            distance: f32::MAX,
+            members: Vec::new(),
+            new_category: None,
+        }
+    }
+
+    /// The label as printed: the category or `unknown`.
+    pub fn label_or_unknown(&self) -> &str {
+        self.label.as_deref().unwrap_or(crate::label_check::UNKNOWN)
+    }
+
+    /// The one-line text `lense recognize` prints after the view's name:
+    /// `mug (votes 3, distance 0.1234) [good=mug (2 votes, d=0.1234), ...]`.
+    pub fn line(&self) -> String {
+        let members: Vec<String> = self
+            .members
+            .iter()
+            .map(|m| {
+                format!(
+                    "{}={} ({} votes, d={:.4})",
+                    m.member,
+                    m.label.as_deref().unwrap_or(crate::label_check::UNKNOWN),
+                    m.votes,
+                    m.distance
+                )
+            })
+            .collect();
+        format!(
+            "{} (votes {}, distance {:.4}) [{}]",
+            self.label_or_unknown(),
+            self.votes,
+            self.distance,
+            members.join(", ")
+        )
+    }
+}
