@@ -61,11 +61,13 @@ async fn wait_for_text(client: &fantoccini::Client, css: &str, want: &str) -> St
         }
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
-    let error = match client.find(Locator::Id("error")).await {
-        Ok(e) => e.text().await.unwrap_or_default(),
-        Err(_) => String::new(),
-    };
-    panic!("`{css}` never showed `{want}`: last `{last}`; page error `{error}`");
+    let mut shown = Vec::new();
+    for id in ["error", "history", "selected"] {
+        if let Ok(e) = client.find(Locator::Id(id)).await {
+            shown.push(format!("{id}: `{}`", e.text().await.unwrap_or_default()));
+        }
+    }
+    panic!("`{css}` never showed `{want}`: last `{last}`; page {}", shown.join("; "));
 }
 
 #[test]
@@ -74,15 +76,9 @@ fn a_person_teaches_through_the_page_in_a_real_browser() {
     let dir = tempfile::tempdir().unwrap();
     let memory = dir.path().join("robot.lense");
     let server = Server::start(&memory, &[]);
-    // The robot already knows plates.
-    for i in 0..3 {
-        assert_eq!(
-            server
-                .call("POST", "/v1/teach?label=plate", Some(&plate(i)))
-                .status,
-            200
-        );
-    }
+    // The robot already knows a plate (one view: one correction outweighs it, k = 3).
+    let taught = server.call("POST", "/v1/teach?label=plate", Some(&plate(0)));
+    assert_eq!(taught.status, 200, "{}", taught.json);
     let view = dir.path().join("can.pcd");
     std::fs::write(&view, can(2)).unwrap();
     let profile = tempfile::tempdir().unwrap();
@@ -148,7 +144,7 @@ fn a_person_teaches_through_the_page_in_a_real_browser() {
         wait_for_text(&client, ".object span", &want).await;
         wait_for_text(&client, "#answer-text", &want).await;
         wait_for_text(&client, "#categories tbody", "can").await;
-        wait_for_text(&client, "#history", "correct a view as `can`").await;
+        wait_for_text(&client, "#history", "correct object 1 of item 1 as `can` → stored").await;
 
         // The robot posts a frame: the page shows it by itself.
         let posted = server.call("POST", "/v1/scene", Some(&two_box_frame()));
