@@ -98,8 +98,8 @@ pub struct MemorySummary {
 /// One member of a memory file.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct MemberSummary {
-    /// Its short label (as `recognize` prints it).
-    pub label: String,
+    /// Its short label (as `recognize` prints it and names it in a recognition).
+    pub member: String,
     /// Its full representation specification.
     pub representation: String,
     /// Length of its feature vectors.
@@ -127,6 +127,18 @@ pub struct CategoryCounts {
 }
 
 impl MemorySummary {
+    /// The summary of a memory not created yet: no members, no categories, the default
+    /// settings.
+    pub fn empty() -> Self {
+        let config = lense_core::learning::agent::AgentConfig::default();
+        MemorySummary {
+            fusion: config.fusion.name(),
+            self_supervised: config.self_supervised,
+            members: Vec::new(),
+            categories: Vec::new(),
+        }
+    }
+
     /// The summary of a parsed memory file.
     pub fn of(state: &SavedState<'_>) -> Self {
         let members: Vec<_> = state.members().collect();
@@ -156,10 +168,10 @@ impl MemorySummary {
         let members = members
             .iter()
             .zip(labels)
-            .map(|(m, label)| {
+            .map(|(m, member)| {
                 let h = m.header;
                 MemberSummary {
-                    label,
+                    member,
                     representation: h.name.to_string(),
                     dim: h.dim,
                     k: h.knn.k,
@@ -206,7 +218,7 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
             out,
             "member {} = {}: dim {}, k {}, distance {}, unknown threshold {} \
              (calibrated: {calibrated}), {} instances",
-            member.label,
+            member.member,
             member.representation,
             member.dim,
             member.k,
@@ -227,10 +239,10 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
     let widths: Vec<usize> = summary
         .members
         .iter()
-        .map(|m| m.label.len().max(8))
+        .map(|m| m.member.len().max(8))
         .collect();
     for (member, w) in summary.members.iter().zip(&widths) {
-        write!(out, "  {:>w$}", member.label).ok();
+        write!(out, "  {:>w$}", member.member).ok();
     }
     out.push('\n');
     for category in &summary.categories {

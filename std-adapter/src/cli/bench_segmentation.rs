@@ -95,7 +95,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut agent = match &args.teach {
         Some(dir) => {
             let config = ScenesConfig {
-                members: super::agent::default_members()?,
+                members: lense::agent::default_members()?,
                 agent: AgentConfig::default(),
                 params: params.clone(),
                 voxel_m: args.voxel,

@@ -9,6 +9,8 @@ mod bench;
 mod bench_deep;
 mod bench_recognition;
 mod bench_segmentation;
+#[cfg(feature = "serve")]
+mod bench_serve;
 mod completions;
 mod convert;
 mod dataset;
@@ -22,6 +24,8 @@ mod options;
 mod perturb;
 mod scene;
 mod segment;
+#[cfg(feature = "serve")]
+mod serve;
 mod synth;
 #[cfg(not(feature = "cnn"))]
 mod unbuilt;
@@ -90,6 +94,9 @@ enum Command {
     /// The paper's evaluations: open-ended simulated user, offline k-fold and robustness.
     #[command(subcommand_value_name = "EVALUATION")]
     Eval(eval::Args),
+    /// The recognition service and teaching page: HTTP + JSON API, memory kept loaded.
+    #[cfg(feature = "serve")]
+    Serve(serve::Args),
 }
 
 /// `n` and the noun for it: "1 view", "2 views".
@@ -127,6 +134,8 @@ impl Cli {
             Command::Segment(args) => segment::run(args),
             Command::Scene(args) => scene::run(args),
             Command::Eval(args) => eval::run(args),
+            #[cfg(feature = "serve")]
+            Command::Serve(args) => serve::run(args),
         }
     }
 }
