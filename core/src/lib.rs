@@ -87,6 +87,7 @@ pub use learning::{
     agent::{Agent, AgentConfig, Members, Recognition},
     distance::Distance,
     ensemble::Verdict,
+    flash::{FlashMemory, FlashRegion},
     knn::{Answer, KnnParams},
     labels::CategoryId,
     learner::{Learner, Member},

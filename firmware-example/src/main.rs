@@ -1,20 +1,27 @@
-//! lense-core on a Cortex-M4F, under QEMU (mps2-an386) with semihosting.
+//! lense-core on a Cortex-M4F with the budget of a real part (an STM32F407VG: 1 MiB flash,
+//! 128 KiB SRAM; memory.x), under QEMU (mps2-an386) with semihosting.
 //!
-//! Real object views (Restaurant dataset, 1300–2600 points each, embedded in flash) are
-//! described on the device with ESF, GOOD and VFH (the paper's handcrafted-only ensemble,
-//! normals estimated on the device too), three categories are taught with four views each, the held-out views are recognised, the agent is saved into a static buffer (as it
-//! would be into flash) and loaded into a fresh agent, which must answer the same. Every
-//! check is printed; the exit code is 0 only if all passed (a panic exits 1, a hang is
-//! killed by the runner's timeout).
+//! Real object views (Restaurant dataset, SIMULATED, 1 327–1 500 points each, read in place
+//! from flash) are described on the device with ESF, GOOD and VFH (the paper's
+//! handcrafted-only ensemble, normals estimated on the device too), three categories are
+//! taught with four views each, the held-out views are recognised, the agent is saved into
+//! flash and loaded into a fresh agent, which must answer the same.
+//!
+//! RAM holds only working buffers: the descriptors' scratch (a static, so the linker
+//! enforces it), each member's query vector and one category id per instance. The
+//! instances themselves live in flash ([`FlashMemory`] over the STORE sectors), where the
+//! k-NN reads them in place; so does the saved agent. The peak stack is measured by
+//! painting it and printed with the flash and RAM used; a check fails when the stack came
+//! within [`STACK_MARGIN`] bytes of the statics. Every check is printed; the exit code is 0
+//! only if all passed (a panic exits 1, a hang is killed by the runner's timeout).
 #![no_std]
 #![no_main]
 
-use core::cell::RefCell;
-use cortex_m::interrupt::{self, Mutex};
+use core::sync::atomic::{AtomicBool, Ordering};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use lense_core::{
-    Agent, AgentConfig, Distance, Error, Esf, EsfParams, FixedMemory, Good, GoodParams, KnnParams,
+    Agent, AgentConfig, Distance, Error, Esf, EsfParams, FlashMemory, Good, GoodParams, KnnParams,
     Learner, Member, NormalParams, Point, SurfaceScratch, Vfh,
     descriptor::{esf, good, vfh},
     geometry::{
@@ -24,72 +31,83 @@ use lense_core::{
 };
 use panic_semihosting as _;
 
-/// The embedded views: x, y, z as f32 LE, then r, g, b (see tools/extract_views.py).
-const VIEWS: [(&str, &[u8]); 21] = [
-    ("bowl", include_bytes!("../data/bowl_0.bin")),
-    ("bowl", include_bytes!("../data/bowl_1.bin")),
-    ("bowl", include_bytes!("../data/bowl_2.bin")),
-    ("bowl", include_bytes!("../data/bowl_3.bin")),
-    ("bowl", include_bytes!("../data/bowl_4.bin")),
-    ("bowl", include_bytes!("../data/bowl_5.bin")),
-    ("bowl", include_bytes!("../data/bowl_6.bin")),
-    ("milk", include_bytes!("../data/milk_0.bin")),
-    ("milk", include_bytes!("../data/milk_1.bin")),
-    ("milk", include_bytes!("../data/milk_2.bin")),
-    ("milk", include_bytes!("../data/milk_3.bin")),
-    ("milk", include_bytes!("../data/milk_4.bin")),
-    ("milk", include_bytes!("../data/milk_5.bin")),
-    ("milk", include_bytes!("../data/milk_6.bin")),
-    ("mug", include_bytes!("../data/mug_0.bin")),
-    ("mug", include_bytes!("../data/mug_1.bin")),
-    ("mug", include_bytes!("../data/mug_2.bin")),
-    ("mug", include_bytes!("../data/mug_3.bin")),
-    ("mug", include_bytes!("../data/mug_4.bin")),
-    ("mug", include_bytes!("../data/mug_5.bin")),
-    ("mug", include_bytes!("../data/mug_6.bin")),
-];
+include!(concat!(env!("OUT_DIR"), "/views.rs"));
+
 const PER_CATEGORY: usize = 7;
 const TAUGHT: usize = 4;
-const MAX_POINTS: usize = 2600;
+/// Most points a view may have: the surface scratch holds this many.
+const MAX_POINTS: usize = 1500;
+/// Grid cells of 3 cm (the normal radius) lent to normal estimation: an object view of up
+/// to 2 600 points occupies at most 66 (measured on the embedded views before decimation).
+const MAX_CELLS: usize = 96;
 const GOOD_DIM: usize = good::len(9);
+/// Instances each member's flash memory holds.
 const CAPACITY: usize = 16;
+/// The stack must stay this many bytes clear of the statics.
+const STACK_MARGIN: usize = 1024;
 
-/// Where the agent is saved, as it would be in a flash sector.
-static FLASH: Mutex<RefCell<[u8; 64 * 1024]>> = Mutex::new(RefCell::new([0; 64 * 1024]));
-
-type GoodLearner = Learner<Good, FixedMemory<CAPACITY, GOOD_DIM>, [f32; GOOD_DIM]>;
-type EsfLearner<'s> = Learner<Esf<'s>, FixedMemory<CAPACITY, { esf::LEN }>, [f32; esf::LEN]>;
-type VfhLearner<'s> = Learner<Vfh<'s>, FixedMemory<CAPACITY, { vfh::LEN }>, [f32; vfh::LEN]>;
+/// A member's memory: its features in flash, its category ids in RAM.
+type Memory<'f> = FlashMemory<&'f mut [f32], CAPACITY>;
+type GoodLearner<'f> = Learner<Good, Memory<'f>, [f32; GOOD_DIM]>;
+type EsfLearner<'s, 'f> = Learner<Esf<'s>, Memory<'f>, [f32; esf::LEN]>;
+type VfhLearner<'s, 'f> = Learner<Vfh<'s>, Memory<'f>, [f32; vfh::LEN]>;
 /// The members of this firmware's agent: ESF, GOOD and VFH.
 type Members<'m> = [&'m mut dyn Member<[Point], Error = Error>; 3];
 /// The agent of this firmware: its members, up to 8 categories of 16-byte names.
 type FirmwareAgent<'m> = Agent<[Point], Members<'m>, 8, 16>;
 
 /// Working memory of the descriptors, allocated once and lent to each agent in turn: the
-/// ESF occupancy grid and VFH's normals and neighbour grid for views of up to
-/// [`MAX_POINTS`] points.
+/// ESF occupancy grid and VFH's normals and neighbour grid.
 struct Scratch {
     esf: [u32; esf::SCRATCH_LEN],
     normals: [Normal; MAX_POINTS],
     slots: [Slot; MAX_POINTS],
-    cells: [Cell; MAX_POINTS],
+    cells: [Cell; MAX_CELLS],
+}
+
+/// The STORE sectors (memory.x): each member's instance features, then the saved agent.
+struct Store {
+    memories: Regions,
+    saved: &'static mut [u8],
+}
+
+/// Each member's instance features in STORE.
+struct Regions {
+    esf: &'static mut [f32],
+    good: &'static mut [f32],
+    vfh: &'static mut [f32],
 }
 
 #[entry]
 fn main() -> ! {
-    let ok = run().unwrap_or_else(|e| {
+    // `#[entry]` turns this into a `&'static mut`, taken once: no unsafe needed.
+    static mut SCRATCH: Scratch = Scratch {
+        esf: [0; esf::SCRATCH_LEN],
+        // Zero rather than `Normal::INVALID` (NaN): the scratch stays in .bss instead of
+        // costing its initial image in flash; every normal is written before it is read.
+        normals: [Normal {
+            n: [0.0; 3],
+            curvature: 0.0,
+        }; MAX_POINTS],
+        slots: [Slot::EMPTY; MAX_POINTS],
+        cells: [Cell::EMPTY; MAX_CELLS],
+    };
+    stack::paint();
+    let mut all = true;
+    if let Err(e) = store().and_then(|store| run(SCRATCH, store, &mut all)) {
         hprintln!("FAIL: {}", e);
-        false
-    });
+        all = false;
+    }
+    report_budget(&mut all);
     hprintln!(
         "{}",
-        if ok {
+        if all {
             "all checks passed"
         } else {
             "SOME CHECKS FAILED"
         }
     );
-    debug::exit(if ok {
+    debug::exit(if all {
         debug::EXIT_SUCCESS
     } else {
         debug::EXIT_FAILURE
@@ -99,24 +117,120 @@ fn main() -> ! {
     }
 }
 
-/// Decodes embedded view `i` into `buf` and returns its points.
-fn view(i: usize, buf: &mut [Point; MAX_POINTS]) -> Result<&[Point], Error> {
-    let (_, bytes) = VIEWS.get(i).ok_or(Error::InvalidParameter("view index"))?;
-    let n = bytes.len() / 15;
-    let slots = buf.get_mut(..n).ok_or(Error::BufferTooSmall {
-        needed: n,
-        got: MAX_POINTS,
-    })?;
-    for (p, rec) in slots.iter_mut().zip(bytes.chunks_exact(15)) {
-        let f = |k: usize| {
-            rec.get(k..k + 4)
-                .and_then(|b| b.try_into().ok())
-                .map_or(f32::NAN, f32::from_le_bytes)
-        };
-        let c = |k: usize| rec.get(k).copied().unwrap_or(0);
-        *p = Point::xyz_rgb(f(0), f(4), f(8), c(12), c(13), c(14));
+// Linker symbols (cortex-m-rt's link.x and memory.x).
+unsafe extern "C" {
+    static __sidata: u8;
+    static __sdata: u8;
+    static __edata: u8;
+    static _stack_end: u8;
+    static _stack_start: u8;
+    static _store_start: u8;
+    static _store_end: u8;
+}
+
+fn addr(symbol: &u8) -> usize {
+    symbol as *const u8 as usize
+}
+
+/// The STORE sectors, split per member; `None` after the first call.
+fn store() -> Result<Store, Error> {
+    static TAKEN: AtomicBool = AtomicBool::new(false);
+    if TAKEN.swap(true, Ordering::SeqCst) {
+        return Err(Error::InvalidParameter("the store is taken"));
     }
-    Ok(slots)
+    // SAFETY: `_store_start.._store_end` is the STORE region of memory.x, which the linker
+    // places nothing in; it is 4-aligned (a sector boundary), and TAKEN makes this the only
+    // reference to it for the program's life. Under QEMU the addresses are SSRAM, readable
+    // and writable like RAM.
+    let bytes: &'static mut [u8] = unsafe {
+        let start = &raw const _store_start as *mut u8;
+        let len = addr(&_store_end) - addr(&_store_start);
+        core::slice::from_raw_parts_mut(start, len)
+    };
+    let words_needed = |dim| Memory::words_needed(dim) * 4;
+    let (esf_bytes, rest) = bytes.split_at_mut(words_needed(esf::LEN));
+    let (good_bytes, rest) = rest.split_at_mut(words_needed(GOOD_DIM));
+    let (vfh_bytes, saved) = rest.split_at_mut(words_needed(vfh::LEN));
+    Ok(Store {
+        memories: Regions {
+            esf: as_words(esf_bytes),
+            good: as_words(good_bytes),
+            vfh: as_words(vfh_bytes),
+        },
+        saved,
+    })
+}
+
+/// `bytes` (4-aligned, a multiple of 4 long) as f32 words.
+fn as_words(bytes: &'static mut [u8]) -> &'static mut [f32] {
+    // SAFETY: every caller passes a piece of STORE cut at multiples of 4 bytes from its
+    // 4-aligned start, so the pointer is aligned for f32; any bit pattern is a valid f32;
+    // the length is bytes / 4, so the words cover exactly the bytes, which are given up.
+    unsafe { core::slice::from_raw_parts_mut(bytes.as_mut_ptr().cast::<f32>(), bytes.len() / 4) }
+}
+
+/// Stack painting: every free word below the stack pointer gets [`stack::PAINT`] at start;
+/// the lowest word no longer painted at the end is the stack's high-water mark.
+mod stack {
+    use super::{_stack_end, addr};
+
+    pub const PAINT: u32 = 0xDEAD_BEEF;
+
+    /// Paints from the end of the statics up to just below the current stack pointer.
+    pub fn paint() {
+        let mut p = addr(unsafe { &_stack_end });
+        let top = cortex_m::register::msp::read() as usize - 64;
+        while p < top {
+            // SAFETY: `_stack_end..msp` is RAM above every static and below the live stack:
+            // nothing uses it yet; the address is 4-aligned (cortex-m-rt aligns _stack_end).
+            unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
+            p += 4;
+        }
+    }
+
+    /// Lowest address the stack reached (the first word, from the statics up, that is no
+    /// longer painted).
+    pub fn high_water() -> usize {
+        let mut p = addr(unsafe { &_stack_end });
+        let top = cortex_m::register::msp::read() as usize;
+        // SAFETY: reads of RAM between the statics and the live stack, 4-aligned.
+        while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
+            p += 4;
+        }
+        p
+    }
+}
+
+/// Prints flash, static RAM and peak stack, and checks the stack kept its margin.
+fn report_budget(all: &mut bool) {
+    // SAFETY: only the addresses of linker symbols are taken, never their contents.
+    let (sidata, sdata, edata, stack_end, stack_start) = unsafe {
+        (
+            addr(&__sidata),
+            addr(&__sdata),
+            addr(&__edata),
+            addr(&_stack_end),
+            addr(&_stack_start),
+        )
+    };
+    let flash = sidata + (edata - sdata);
+    let statics = stack_end - 0x2000_0000;
+    let low = stack::high_water();
+    let peak = stack_start - low;
+    hprintln!(
+        "  budget: flash {} of {} B (program and views), static RAM {} B, peak stack {} B, RAM {} of {} B",
+        flash,
+        768 * 1024,
+        statics,
+        peak,
+        statics + peak,
+        128 * 1024
+    );
+    check(
+        "the stack stayed clear of the statics",
+        low - stack_end >= STACK_MARGIN,
+        all,
+    );
 }
 
 fn check(name: &str, passed: bool, all: &mut bool) {
@@ -124,7 +238,10 @@ fn check(name: &str, passed: bool, all: &mut bool) {
     *all &= passed;
 }
 
-fn new_learners(s: &mut Scratch) -> Result<(GoodLearner, EsfLearner<'_>, VfhLearner<'_>), Error> {
+fn new_learners<'s, 'f>(
+    s: &'s mut Scratch,
+    store: &'f mut Regions,
+) -> Result<(GoodLearner<'f>, EsfLearner<'s, 'f>, VfhLearner<'s, 'f>), Error> {
     let params = KnnParams {
         k: 3,
         distance: Distance::Motyka,
@@ -132,58 +249,63 @@ fn new_learners(s: &mut Scratch) -> Result<(GoodLearner, EsfLearner<'_>, VfhLear
     };
     let good = Learner::new(
         Good::new(GoodParams::default())?,
-        FixedMemory::new(),
+        FlashMemory::new(&mut *store.good, GOOD_DIM)?,
         params,
         [0.0; GOOD_DIM],
     )?;
     let esf = Learner::new(
         Esf::new(EsfParams::default(), &mut s.esf)?,
-        FixedMemory::new(),
+        FlashMemory::new(&mut *store.esf, esf::LEN)?,
         params,
         [0.0; esf::LEN],
     )?;
     let surface = SurfaceScratch::new(&mut s.normals, &mut s.slots, &mut s.cells)?;
     let vfh = Learner::new(
         Vfh::new(NormalParams::default(), surface)?,
-        FixedMemory::new(),
+        FlashMemory::new(&mut *store.vfh, vfh::LEN)?,
         params,
         [0.0; vfh::LEN],
     )?;
     Ok((good, esf, vfh))
 }
 
-fn run() -> Result<bool, Error> {
-    let mut all = true;
-    let mut points = [Point::default(); MAX_POINTS];
-    let mut scratch = Scratch {
-        esf: [0; esf::SCRATCH_LEN],
-        normals: [Normal::INVALID; MAX_POINTS],
-        slots: [Slot::default(); MAX_POINTS],
-        cells: [Cell::default(); MAX_POINTS],
-    };
-    let (mut g, mut e, mut v) = new_learners(&mut scratch)?;
+fn held_out(i: usize) -> bool {
+    i % PER_CATEGORY >= TAUGHT
+}
+
+fn run(scratch: &mut Scratch, mut store: Store, all: &mut bool) -> Result<(), Error> {
+    let mut answers = [None; VIEWS.len()];
+    let saved = teach_ask_and_save(scratch, &mut store, &mut answers, all)?;
+    // The first agent is gone: its scratch and flash memories serve the fresh one.
+    reload_and_compare(scratch, &mut store, saved, &answers, all)
+}
+
+/// Teaches four views per category, recognises the held-out ones into `answers`, saves the
+/// agent into flash; returns the saved length.
+fn teach_ask_and_save(
+    scratch: &mut Scratch,
+    store: &mut Store,
+    answers: &mut [Option<lense_core::CategoryId>; VIEWS.len()],
+    all: &mut bool,
+) -> Result<usize, Error> {
+    let (mut g, mut e, mut v) = new_learners(scratch, &mut store.memories)?;
     let members: Members = [&mut e, &mut g, &mut v];
     let mut agent: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
-
-    for (i, (label, _)) in VIEWS.iter().enumerate() {
-        if i % PER_CATEGORY < TAUGHT {
-            agent.teach(label, &[view(i, &mut points)?])?;
+    for (i, (label, points)) in VIEWS.iter().enumerate() {
+        if !held_out(i) {
+            agent.teach(label, &[points])?;
         }
     }
     check(
         "taught 3 categories x 4 views with ESF, GOOD and VFH",
         agent.labels().len() == 3,
-        &mut all,
+        all,
     );
-
-    let mut answers = [None; VIEWS.len()];
-    for (i, (label, _)) in VIEWS.iter().enumerate() {
-        if i % PER_CATEGORY < TAUGHT {
+    for (i, (label, points)) in VIEWS.iter().enumerate() {
+        if !held_out(i) {
             continue;
         }
-        let pts = view(i, &mut points)?;
-        let n = pts.len();
-        let r = agent.ask(pts)?;
+        let r = agent.ask(points)?;
         let got = r
             .verdict
             .label
@@ -197,52 +319,78 @@ fn run() -> Result<bool, Error> {
         hprintln!(
             "  held-out view {} ({} points): {} (votes {})",
             i,
-            n,
+            points.len(),
             got,
             r.verdict.votes
         );
-        check("held-out view recognised", got == expected, &mut all);
-        answers[i] = r.verdict.label;
-    }
-
-    let saved = interrupt::free(|cs| {
-        let mut flash = FLASH.borrow(cs).borrow_mut();
-        agent.save(&mut flash[..])
-    })?;
-    hprintln!("  saved agent: {} bytes", saved);
-    drop(agent);
-
-    // The first agent is gone: its scratch serves the fresh one.
-    let (mut g2, mut e2, mut v2) = new_learners(&mut scratch)?;
-    let members: Members = [&mut e2, &mut g2, &mut v2];
-    let mut reloaded: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
-    interrupt::free(|cs| reloaded.load(&FLASH.borrow(cs).borrow()[..saved]))?;
-    check(
-        "reloaded agent has the 3 categories",
-        reloaded.labels().len() == 3,
-        &mut all,
-    );
-    let mut same = true;
-    for (i, expected) in answers.iter().enumerate() {
-        if i % PER_CATEGORY < TAUGHT {
-            continue;
+        check("held-out view recognised", got == expected, all);
+        if let Some(slot) = answers.get_mut(i) {
+            *slot = r.verdict.label;
         }
-        let pts = view(i, &mut points)?;
-        same &= reloaded.ask(pts)?.verdict.label == *expected;
     }
-    check("reloaded agent gives the same answers", same, &mut all);
+    let saved = agent.save(store.saved)?;
+    hprintln!("  saved agent: {} bytes (in flash)", saved);
+    Ok(saved)
+}
 
-    let corrupted = interrupt::free(|cs| {
-        let mut flash = FLASH.borrow(cs).borrow_mut();
-        if let Some(b) = flash.get_mut(40) {
+/// Loads the saved agent into a fresh one, which must answer the same; then a corrupted
+/// image must be refused.
+fn reload_and_compare(
+    scratch: &mut Scratch,
+    store: &mut Store,
+    saved: usize,
+    answers: &[Option<lense_core::CategoryId>; VIEWS.len()],
+    all: &mut bool,
+) -> Result<(), Error> {
+    let image = &mut *store.saved;
+    let regions = &mut store.memories;
+    reload_with(
+        scratch,
+        regions,
+        image.get(..saved).unwrap_or_default(),
+        answers,
+        all,
+    )?;
+    let corrupted = match image.get_mut(40) {
+        Some(b) => {
             *b ^= 1;
+            let (mut g, mut e, mut v) = new_learners(scratch, regions)?;
+            let members: Members = [&mut e, &mut g, &mut v];
+            let mut agent: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
+            agent.load(image.get(..saved).unwrap_or_default())
         }
-        reloaded.load(&flash[..saved])
-    });
+        None => Ok(()),
+    };
     check(
         "corrupted flash refused",
         corrupted == Err(Error::ChecksumMismatch),
-        &mut all,
+        all,
     );
-    Ok(all)
+    Ok(())
+}
+
+fn reload_with(
+    scratch: &mut Scratch,
+    regions: &mut Regions,
+    image: &[u8],
+    answers: &[Option<lense_core::CategoryId>; VIEWS.len()],
+    all: &mut bool,
+) -> Result<(), Error> {
+    let (mut g, mut e, mut v) = new_learners(scratch, regions)?;
+    let members: Members = [&mut e, &mut g, &mut v];
+    let mut reloaded: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
+    reloaded.load(image)?;
+    check(
+        "reloaded agent has the 3 categories",
+        reloaded.labels().len() == 3,
+        all,
+    );
+    let mut same = true;
+    for (i, (_, points)) in VIEWS.iter().enumerate() {
+        if held_out(i) {
+            same &= Some(&reloaded.ask(points)?.verdict.label) == answers.get(i);
+        }
+    }
+    check("reloaded agent gives the same answers", same, all);
+    Ok(())
 }

@@ -2,8 +2,12 @@
 """Extracts the real object views the firmware example embeds.
 
 Reads views straight from the Restaurant dataset archives (../shared/datasets/restaurant,
-binary PCD with fields x y z rgb) and writes each as a flat little-endian blob of points:
-x, y, z as f32 (metres) followed by r, g, b as u8 (15 bytes a point), to data/<name>.bin.
+SIMULATED, binary PCD with fields x y z rgb) and writes each as a flat little-endian blob of
+points: x, y, z as f32 (metres) followed by r, g, b as u8 (15 bytes a point), to
+data/<name>.bin. A view of n > DEVICE_POINTS points is decimated to exactly DEVICE_POINTS,
+point i of the result being point floor(i * n / DEVICE_POINTS), as a sensor driver
+decimates: the board's RAM holds the surface scratch of DEVICE_POINTS points (main.rs,
+MAX_POINTS).
 Run from firmware-example/:  python3 tools/extract_views.py [SHARED_DIR]
 """
 import struct
@@ -15,6 +19,7 @@ from pathlib import Path
 # firmware teaches the first four and holds out the other three.
 VIEWS = {"bowl": 7, "milk": 7, "mug": 7}
 MIN_POINTS, MAX_POINTS = 1000, 2600
+DEVICE_POINTS = 1500
 
 
 def parse_pcd(data: bytes, name: str):
@@ -37,6 +42,14 @@ def parse_pcd(data: bytes, name: str):
     return points
 
 
+def decimate(points, most):
+    """At most `most` points, evenly spread over the cloud's order."""
+    n = len(points)
+    if n <= most:
+        return points
+    return [points[i * n // most] for i in range(most)]
+
+
 def main():
     shared = Path(sys.argv[1] if len(sys.argv) > 1 else "../../shared")
     out = Path("data")
@@ -51,9 +64,10 @@ def main():
                 points = parse_pcd(data, name)
                 if not MIN_POINTS <= len(points) <= MAX_POINTS:
                     continue
-                blob = b"".join(struct.pack("<fffBBB", *p) for p in points)
+                kept = decimate(points, DEVICE_POINTS)
+                blob = b"".join(struct.pack("<fffBBB", *p) for p in kept)
                 (out / f"{category}_{chosen}.bin").write_bytes(blob)
-                print(f"{name}: {len(points)} points -> data/{category}_{chosen}.bin")
+                print(f"{name}: {len(points)} points, kept {len(kept)} -> data/{category}_{chosen}.bin")
                 chosen += 1
                 if chosen == count:
                     break

@@ -34,8 +34,13 @@ use crate::geometry::spatial::{Cell, Slot};
 use crate::{Cloud, Error};
 
 /// Working memory of the surface descriptors (VFH, GRSD) for views of up to
-/// [`SurfaceScratch::capacity`] points: one normal, one grid slot and one grid cell per point.
-/// On a host, about 170 bytes a point; sized once, it never grows.
+/// [`SurfaceScratch::capacity`] points: one normal and one grid slot per point, and one grid
+/// cell per occupied cell of the neighbour grid ([`SurfaceScratch::len`] cells are always
+/// enough: every point in its own cell). On a host, about 170 bytes a point; sized once, it
+/// never grows. A firmware that knows its views can lend far fewer cells than points (a
+/// 2 600-point object view occupies about 60 cells of 3 cm, a cell is 128 bytes on a
+/// Cortex-M): a view that occupies more cells than lent is refused with
+/// [`Error::BufferTooSmall`].
 #[derive(Debug)]
 pub struct SurfaceScratch<'s> {
     normals: &'s mut [Normal],
@@ -49,8 +54,8 @@ impl<'s> SurfaceScratch<'s> {
         max_points
     }
 
-    /// Scratch over the caller's slices; its capacity is the shortest one's length.
-    /// Fails when one is empty.
+    /// Scratch over the caller's slices; its capacity is the shorter of `normals` and
+    /// `slots`. Fails when one of the three is empty.
     pub fn new(
         normals: &'s mut [Normal],
         slots: &'s mut [Slot],
@@ -67,12 +72,10 @@ impl<'s> SurfaceScratch<'s> {
         })
     }
 
-    /// Most points a view may have.
+    /// Most points a view may have (it must also occupy at most as many grid cells as
+    /// were lent).
     pub fn capacity(&self) -> usize {
-        self.normals
-            .len()
-            .min(self.slots.len())
-            .min(self.cells.len())
+        self.normals.len().min(self.slots.len())
     }
 
     /// Estimates the normals of `cloud` into the scratch; returns them (one per point) and
@@ -95,9 +98,7 @@ impl<'s> SurfaceScratch<'s> {
             self.slots
                 .get_mut(..n)
                 .ok_or(Error::CapacityExceeded { capacity })?,
-            self.cells
-                .get_mut(..n)
-                .ok_or(Error::CapacityExceeded { capacity })?,
+            &mut *self.cells,
         );
         normals::estimate(cloud, params, slots, cells, normals)?;
         Ok(Estimated {
@@ -263,6 +264,42 @@ mod tests {
         assert_eq!(
             vfh.describe(&pts, &mut out),
             Err(Error::CapacityExceeded { capacity: len })
+        );
+    }
+
+    #[test]
+    fn fewer_cells_than_points_serve_a_view_that_occupies_fewer() {
+        let pts = box_view();
+        let n = pts.len();
+        let mut full = [0.0f32; vfh::LEN];
+        let (mut nv, mut sv, mut cv) = (
+            vec![Normal::INVALID; n],
+            vec![Slot::default(); n],
+            vec![Cell::default(); n],
+        );
+        let scratch = SurfaceScratch::new(&mut nv, &mut sv, &mut cv).unwrap();
+        Vfh::new(NormalParams::default(), scratch)
+            .unwrap()
+            .describe(&pts, &mut full)
+            .unwrap();
+        // The box (6 cm x 4 cm x 4 cm) spans 3 x 2 x 2 cells of 3 cm: at most 12 occupied.
+        let mut few = vec![Cell::default(); 12];
+        let scratch = SurfaceScratch::new(&mut nv, &mut sv, &mut few).unwrap();
+        assert_eq!(scratch.capacity(), n);
+        let mut out = [0.0f32; vfh::LEN];
+        Vfh::new(NormalParams::default(), scratch)
+            .unwrap()
+            .describe(&pts, &mut out)
+            .unwrap();
+        assert_eq!(out, full);
+        let mut one = vec![Cell::default(); 1];
+        let scratch = SurfaceScratch::new(&mut nv, &mut sv, &mut one).unwrap();
+        let got = Vfh::new(NormalParams::default(), scratch)
+            .unwrap()
+            .describe(&pts, &mut out);
+        assert!(
+            matches!(got, Err(Error::BufferTooSmall { got: 1, .. })),
+            "{got:?}"
         );
     }
 

@@ -17,14 +17,27 @@
 use crate::{Error, Point};
 
 /// One point in grid order: its cell key, position and index in the original cloud.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slot {
     key: u64,
     pos: [f32; 3],
     index: u32,
 }
 
+impl Default for Slot {
+    fn default() -> Self {
+        Slot::EMPTY
+    }
+}
+
 impl Slot {
+    /// An unused slot (the default), usable in a `static` scratch's initialiser.
+    pub const EMPTY: Slot = Slot {
+        key: 0,
+        pos: [0.0; 3],
+        index: 0,
+    };
+
     /// Index of this point in the cloud the grid was built from.
     pub fn index(&self) -> u32 {
         self.index
@@ -38,7 +51,7 @@ impl Slot {
 
 /// One occupied cell: the range of its points in the slot order, their bounding box and
 /// their first and second moments about the cell's first point (f64).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cell {
     key: u64,
     start: u32,
@@ -51,7 +64,26 @@ pub struct Cell {
     label: u8,
 }
 
+impl Default for Cell {
+    fn default() -> Self {
+        Cell::EMPTY
+    }
+}
+
 impl Cell {
+    /// An unused cell (the default), usable in a `static` scratch's initialiser.
+    pub const EMPTY: Cell = Cell {
+        key: 0,
+        start: 0,
+        len: 0,
+        lo: [0.0; 3],
+        hi: [0.0; 3],
+        origin: [0.0; 3],
+        sum: [0.0; 3],
+        sq: [0.0; 6],
+        label: 0,
+    };
+
     /// Number of points in the cell (at least 1).
     pub fn len(&self) -> usize {
         self.len as usize

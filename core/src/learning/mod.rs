@@ -1,10 +1,11 @@
 //! Learning from object views for a lifetime (paper §3.2): distance functions, instance
 //! memories, the k-NN learner, the ensemble vote, category names, the agent that is taught,
-//! asked and corrected, and its checksummed persistence.
+//! asked and corrected, its checksummed persistence, and memories kept in flash.
 
 pub mod agent;
 pub mod distance;
 pub mod ensemble;
+pub mod flash;
 pub mod knn;
 pub mod labels;
 pub mod learner;
