@@ -22,7 +22,7 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use lense_core::{
     Agent, AgentConfig, Distance, Error, Esf, EsfParams, FlashMemory, Good, GoodParams, KnnParams,
-    Learner, Member, NormalParams, Point, SurfaceScratch, Vfh,
+    Learner, Member, Members as _, NormalParams, Point, SurfaceScratch, Vfh,
     descriptor::{esf, good, vfh},
     geometry::{
         normals::Normal,
@@ -33,6 +33,14 @@ use panic_semihosting as _;
 
 include!(concat!(env!("OUT_DIR"), "/views.rs"));
 
+/// The image `lense memory export` wrote of a memory `lense teach` built on a host from
+/// views 0–3 of each category (std-adapter/tests/firmware_image.rs rebuilds it and fails
+/// when this one is stale). Loaded from flash into the flash memories, never into RAM.
+static HOST_TAUGHT: &[u8] = include_bytes!("../data/host_taught.lense");
+/// What `lense recognize` answers on the host with that memory for the held-out views, one
+/// `<view index> <category>` line each.
+static HOST_ANSWERS: &str = include_str!("../data/host_answers.txt");
+
 const PER_CATEGORY: usize = 7;
 const TAUGHT: usize = 4;
 /// Most points a view may have: the surface scratch holds this many.
@@ -41,6 +49,9 @@ const MAX_POINTS: usize = 1500;
 /// to 2 600 points occupies at most 66 (measured on the embedded views before decimation).
 const MAX_CELLS: usize = 96;
 const GOOD_DIM: usize = good::len(9);
+/// Held-out views whose cost is profiled: the largest (1 500 points) and the smallest
+/// (1 391).
+const PROFILED: [usize; 2] = [4, 13];
 /// Instances each member's flash memory holds.
 const CAPACITY: usize = 16;
 /// The stack must stay this many bytes clear of the statics.
@@ -93,6 +104,9 @@ fn main() -> ! {
         cells: [Cell::EMPTY; MAX_CELLS],
     };
     stack::paint();
+    if let Some(p) = cortex_m::Peripherals::take() {
+        instructions::start(p.SYST);
+    }
     let mut all = true;
     if let Err(e) = store().and_then(|store| run(SCRATCH, store, &mut all)) {
         hprintln!("FAIL: {}", e);
@@ -201,6 +215,136 @@ mod stack {
     }
 }
 
+/// Instruction counts, deterministic under QEMU's `-icount shift=0` (the runner's flag):
+/// virtual time then advances one nanosecond per executed instruction, and SysTick
+/// (processor clock, 25 MHz on mps2-an386) ticks every 40 of them. A SysTick exception
+/// counts wraps of its 24-bit counter. [`instructions::calibrate`] measures the ratio on a
+/// loop of known length rather than assuming it. These are instructions, not cycles: a
+/// real Cortex-M4F takes more cycles than instructions (loads, branches, divisions, flash
+/// wait states).
+mod instructions {
+    use core::sync::atomic::{AtomicU32, Ordering};
+    use cortex_m::peripheral::{SYST, syst::SystClkSource};
+    use cortex_m_rt::exception;
+
+    const RELOAD: u32 = 0x00FF_FFFF;
+    static WRAPS: AtomicU32 = AtomicU32::new(0);
+    /// Instructions per SysTick tick, times 1000 (set by [`calibrate`]).
+    static MILLI_PER_TICK: AtomicU32 = AtomicU32::new(0);
+
+    #[exception]
+    fn SysTick() {
+        WRAPS.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Starts SysTick free-running on the processor clock.
+    pub fn start(mut syst: SYST) {
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(RELOAD);
+        syst.clear_current();
+        syst.enable_interrupt();
+        syst.enable_counter();
+        calibrate();
+    }
+
+    /// SysTick ticks since [`start`].
+    pub fn ticks() -> u64 {
+        loop {
+            let wraps = WRAPS.load(Ordering::Relaxed);
+            let value = SYST::get_current();
+            if WRAPS.load(Ordering::Relaxed) == wraps {
+                return u64::from(wraps) * u64::from(RELOAD + 1) + u64::from(RELOAD - value);
+            }
+        }
+    }
+
+    /// Measures instructions per tick on `asm::delay(n)`, which executes n + 1 iterations
+    /// of two instructions (`subs`, `bne`).
+    fn calibrate() {
+        const N: u32 = 4_000_000;
+        // `clear_current` left the counter at 0: it reloads on its first tick, without
+        // counting a wrap; reading before that would see a full period elapse.
+        while SYST::get_current() == 0 {}
+        let t0 = ticks();
+        cortex_m::asm::delay(N);
+        let t = ticks().saturating_sub(t0).max(1);
+        let milli = 2 * (u64::from(N) + 1) * 1000 / t;
+        MILLI_PER_TICK.store(u32::try_from(milli).unwrap_or(u32::MAX), Ordering::Relaxed);
+    }
+
+    /// Instructions per tick as calibrated, times 1000.
+    pub fn milli_per_tick() -> u32 {
+        MILLI_PER_TICK.load(Ordering::Relaxed)
+    }
+
+    /// Runs `f` and returns its result with the instructions it executed (to one tick).
+    pub fn count<T>(f: impl FnOnce() -> T) -> (T, u64) {
+        let t0 = ticks();
+        let r = f();
+        let t = ticks().saturating_sub(t0);
+        (r, t * u64::from(milli_per_tick()) / 1000)
+    }
+}
+
+/// Prints the instructions each member takes to describe held-out view `i` and to search
+/// its memory.
+fn profile(agent: &mut FirmwareAgent, i: usize) -> Result<(), Error> {
+    let (_, points) = VIEWS.get(i).ok_or(Error::InvalidParameter("view index"))?;
+    let members = agent.members_mut();
+    for m in 0..members.count() {
+        let member = members
+            .get_mut(m)
+            .ok_or(Error::InvalidParameter("member index"))?;
+        let (described, describe) = instructions::count(|| member.describe(points));
+        described?;
+        let (answered, knn) = instructions::count(|| member.answer_described());
+        answered?;
+        hprintln!(
+            "  instructions, view {} ({} points), {}: describe {}, k-NN over {} instances {}",
+            i,
+            points.len(),
+            member.name(),
+            describe,
+            member.storage().len(),
+            knn
+        );
+    }
+    Ok(())
+}
+
+/// Prints the instructions normal estimation alone takes on view `i` (VFH's first stage).
+fn profile_normals(scratch: &mut Scratch, i: usize) -> Result<(), Error> {
+    let (_, points) = VIEWS.get(i).ok_or(Error::InvalidParameter("view index"))?;
+    let n = points.len();
+    let normals = scratch
+        .normals
+        .get_mut(..n)
+        .ok_or(Error::CapacityExceeded {
+            capacity: MAX_POINTS,
+        })?;
+    let slots = scratch.slots.get_mut(..n).ok_or(Error::CapacityExceeded {
+        capacity: MAX_POINTS,
+    })?;
+    let cloud = lense_core::Cloud::new(points)?;
+    let (estimated, count) = instructions::count(|| {
+        lense_core::geometry::normals::estimate(
+            &cloud,
+            &NormalParams::default(),
+            slots,
+            &mut scratch.cells,
+            normals,
+        )
+    });
+    estimated?;
+    hprintln!(
+        "  instructions, view {} ({} points), normals (part of vfh's describe): {}",
+        i,
+        n,
+        count
+    );
+    Ok(())
+}
+
 /// Prints flash, static RAM and peak stack, and checks the stack kept its margin.
 fn report_budget(all: &mut bool) {
     // SAFETY: only the addresses of linker symbols are taken, never their contents.
@@ -276,8 +420,49 @@ fn held_out(i: usize) -> bool {
 fn run(scratch: &mut Scratch, mut store: Store, all: &mut bool) -> Result<(), Error> {
     let mut answers = [None; VIEWS.len()];
     let saved = teach_ask_and_save(scratch, &mut store, &mut answers, all)?;
+    for i in PROFILED {
+        profile_normals(scratch, i)?;
+    }
     // The first agent is gone: its scratch and flash memories serve the fresh one.
-    reload_and_compare(scratch, &mut store, saved, &answers, all)
+    reload_and_compare(scratch, &mut store, saved, &answers, all)?;
+    host_taught(scratch, &mut store.memories, all)
+}
+
+/// Loads the host-taught image and checks every held-out view gets the host's answer.
+fn host_taught(scratch: &mut Scratch, regions: &mut Regions, all: &mut bool) -> Result<(), Error> {
+    let (mut g, mut e, mut v) = new_learners(scratch, regions)?;
+    let members: Members = [&mut e, &mut g, &mut v];
+    let mut agent: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
+    agent.load(HOST_TAUGHT)?;
+    hprintln!("  host-taught image: {} bytes", HOST_TAUGHT.len());
+    let (mut same, mut compared) = (true, 0);
+    for line in HOST_ANSWERS.lines() {
+        let mut fields = line.split(' ');
+        let index = fields.next().and_then(|i| i.parse::<usize>().ok());
+        let (Some(index), Some(host)) = (index, fields.next()) else {
+            return Err(Error::Malformed(
+                "host answers: expected `<index> <category>`",
+            ));
+        };
+        let (_, points) = VIEWS
+            .get(index)
+            .ok_or(Error::Malformed("host answers: no such view"))?;
+        let r = agent.ask(points)?;
+        let got = r
+            .verdict
+            .label
+            .and_then(|id| agent.labels().name(id))
+            .unwrap_or("unknown");
+        hprintln!("  host-taught, view {}: {} (host: {})", index, got, host);
+        same &= got == host;
+        compared += 1;
+    }
+    check(
+        "the host-taught memory answers every held-out view as the host does",
+        same && compared == VIEWS.len() / PER_CATEGORY * (PER_CATEGORY - TAUGHT),
+        all,
+    );
+    Ok(())
 }
 
 /// Teaches four views per category, recognises the held-out ones into `answers`, saves the
@@ -328,8 +513,22 @@ fn teach_ask_and_save(
             *slot = r.verdict.label;
         }
     }
+    hprintln!(
+        "  instructions per SysTick tick (calibrated): {}.{:03}",
+        instructions::milli_per_tick() / 1000,
+        instructions::milli_per_tick() % 1000
+    );
+    for i in PROFILED {
+        profile(&mut agent, i)?;
+    }
     let saved = agent.save(store.saved)?;
     hprintln!("  saved agent: {} bytes (in flash)", saved);
+    // Same views, same order, same descriptors to the bit: the host's image is this one.
+    check(
+        "the agent saved here is byte for byte the image taught on the host",
+        store.saved.get(..saved) == Some(HOST_TAUGHT),
+        all,
+    );
     Ok(saved)
 }
 

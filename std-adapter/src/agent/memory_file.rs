@@ -40,6 +40,19 @@ pub enum MemoryFileError {
         /// Why it cannot be rebuilt.
         cause: Box<crate::representation::RepresentationError>,
     },
+    /// A member cannot run on a device ([`super::device`]): a host-only representation, or
+    /// parameters other than those the device describes with.
+    #[error("{path}: member {index} `{name}` cannot run on the device: {reason}")]
+    NotForDevice {
+        /// The file.
+        path: PathBuf,
+        /// The member's position (0 = first).
+        index: usize,
+        /// The member's saved specification.
+        name: String,
+        /// Why.
+        reason: String,
+    },
     /// The agent refused an operation (capacity, dimensions, names).
     #[error("{path}: {cause}")]
     Agent {

@@ -10,6 +10,7 @@
 //! `vfh`, `grsd`) loads with that release's defaults and is upgraded when saved again.
 //! Views are taken in the sensor frame with the sensor at the origin, as PCD files store them.
 
+pub mod device;
 pub mod memory;
 pub mod memory_file;
 

@@ -1,7 +1,8 @@
-//! `lense memory show FILE`: what the agent of a memory file knows.
+//! `lense memory show FILE`: what the agent of a memory file knows; `lense memory export FILE
+//! --out IMAGE`: its image for a device.
 
 use clap::Subcommand;
-use lense::agent::memory_file;
+use lense::agent::{self, memory_file};
 use std::path::PathBuf;
 
 /// Inspect memory files.
@@ -18,6 +19,17 @@ enum Action {
         /// The memory file (written by `lense teach` or any lense agent).
         file: PathBuf,
     },
+    /// Write the memory as the core's memory image for a device (the format the firmware
+    /// saves and loads), members named as the core names them. Refused, naming the member,
+    /// when one cannot run on a device (the CNN, or parameters other than the core's
+    /// defaults, e.g. `vfh(radius=0.006)`: teach with `vfh(radius=0.03)`).
+    Export {
+        /// The memory file.
+        file: PathBuf,
+        /// Where to write the image.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// Runs `lense memory ...`.
@@ -28,6 +40,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let state = lense_core::learning::persist::SavedState::parse(&bytes)?;
             println!("{}: {} bytes", file.display(), bytes.len());
             print!("{}", memory_file::summary_table(&state));
+            Ok(())
+        }
+        Action::Export { file, out } => {
+            let image = agent::device::device_image(&file)?;
+            agent::memory_file::write_atomic(&out, &image)?;
+            let state = lense_core::learning::persist::SavedState::parse(&image)?;
+            let names: Vec<&str> = state.members().map(|m| m.header.name).collect();
+            println!(
+                "{}: device image of {}, {} bytes, members {}",
+                out.display(),
+                file.display(),
+                image.len(),
+                names.join(", ")
+            );
             Ok(())
         }
     }
