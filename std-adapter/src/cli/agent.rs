@@ -86,7 +86,7 @@ impl MemoryArg {
 fn representations_help() -> String {
     format!(
         "Members of a new memory, `+`-separated, each \
-         `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep` \
+         `representation[(key=value,...)][:distance[:k[:unknown]]]`, e.g. `esf+good(bins=15)+deep` \
          [default: {}]. Refused for an existing memory. \
          Representations and their defaults:\n{}",
         agent::DEFAULT_MEMBERS,
@@ -103,7 +103,7 @@ pub struct TeachArgs {
     #[arg(long)]
     label: String,
     /// Members of a new memory, `+`-separated, each
-    /// `representation[(key=value,...)][:distance[:k]]`, e.g. `esf+good(bins=15)+deep`
+    /// `representation[(key=value,...)][:distance[:k[:unknown]]]`, e.g. `esf+good(bins=15)+deep`
     /// [default: good+esf+vfh+grsd]. Refused for an existing memory.
     #[arg(long, long_help = representations_help(), value_parser = super::options::members)]
     representations: Option<String>,
@@ -120,8 +120,9 @@ pub struct TeachArgs {
     #[arg(long, value_parser = super::options::unknown)]
     unknown: Option<UnknownThreshold>,
     /// How the members' answers are combined: `vote` (the paper's majority), `accuracy`
-    /// (weighted by each member's accuracy on what it was taught) or `distance` (product of
-    /// calibrated distances) [default for a new memory: vote]; saved.
+    /// (each member weighted by how often it named a taught view's category before storing
+    /// it) or `distance` (members' log distances weighted by how well each separates the
+    /// categories of its memory) [default for a new memory: vote]; saved.
     #[arg(long, value_parser = super::options::fusion())]
     fusion: Option<Fusion>,
     /// Views (PCD or PLY).

@@ -27,7 +27,7 @@ fn method_help() -> String {
     format!(
         "A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, `good(bins=15)`, ... \
          (repeat, or separate with commas). Members are \
-         `representation[(key=value,...)][:distance[:k]]`; a value list `a|b` is a grid, one \
+         `representation[(key=value,...)][:distance[:k[:unknown]]]`; a value list `a|b` is a grid, one \
          method per value (`good(bins=5|9|15)`, `ensemble:esf+good(bins=5|9)`). \
          Representations and their defaults:\n{}",
         lense::representation::catalogue()
@@ -68,7 +68,7 @@ pub(super) struct DataArgs {
     dataset: PathBuf,
     /// A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, `good(bins=15)`, ...
     /// (repeat, or separate with commas). Members are
-    /// `representation[(key=value,...)][:distance[:k]]`; a value list `a|b` is a grid, one
+    /// `representation[(key=value,...)][:distance[:k[:unknown]]]`; a value list `a|b` is a grid, one
     /// method per value (`good(bins=5|9|15)`).
     #[arg(long = "method", required = true, long_help = method_help(), value_parser = super::options::method_list)]
     methods: Vec<String>,
@@ -90,9 +90,10 @@ pub(super) struct DataArgs {
     #[arg(long, value_parser = lense::deep::parse_view_order)]
     view_order: Option<lense_core::geometry::views::ViewOrder>,
     /// Fusion rule of ensemble methods that name none (`ensemble(fusion=NAME):…`): `vote`
-    /// (the paper's majority), `accuracy` (weighted by each member's accuracy on what it was
-    /// taught), `distance` (product of calibrated distances); several, comma-separated, run
-    /// each ensemble once per rule [default: vote].
+    /// (the paper's majority), `accuracy` (each member weighted by how often it named a
+    /// taught view's category before storing it), `distance` (members' log distances
+    /// weighted by how well each separates the categories of its memory); several,
+    /// comma-separated, run each ensemble once per rule [default: vote].
     #[arg(long, value_delimiter = ',', value_parser = super::options::fusion())]
     fusion: Vec<Fusion>,
     /// Unknown threshold of members that set none (`esf:motyka:3:auto`): `off` (the paper's

@@ -1,7 +1,7 @@
 //! Method specifications on the command line: a single learner (`good`, `esf:motyka:3`,
 //! `good(bins=15)`) or an ensemble (`ensemble:esf+good+vfh`,
 //! `ensemble:esf:motyka:3+good:chi2:5`), paper §3.2. Members are
-//! [`MemberSpec`]s, `representation[(key=value,...)][:distance[:k]]`.
+//! [`MemberSpec`]s, `representation[(key=value,...)][:distance[:k[:unknown]]]`.
 //!
 //! A value list is a grid: `good(bins=5|9|15)` is three methods, and
 //! `ensemble:esf+good(bins=5|9)` two ensembles (every combination of the members' grids), so
