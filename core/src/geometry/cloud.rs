@@ -5,7 +5,11 @@
 use crate::Error;
 
 /// One point of an object view: position in metres, colour as 8-bit RGB.
+///
+/// `repr(C)` (16 bytes: x, y, z, r, g, b, one byte of padding) so that C passes views to
+/// lense-ffi as arrays of its `lense_point` in place, without a copy into RAM.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[repr(C)]
 pub struct Point {
     /// x coordinate in metres.
     pub x: f32,
