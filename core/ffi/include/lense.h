@@ -105,6 +105,13 @@
 #define LENSE_E_OTHER -7
 
 /**
+ * Bytes of agent memory that suffice on every target (a static buffer of this size works;
+ * checked when this crate compiles, for the target it compiles for); `lense_agent_size()`
+ * is the exact need, a little less on a 32-bit target.
+ */
+#define LENSE_AGENT_BYTES 110600
+
+/**
  * An agent (`lense_agent`): ESF, GOOD and VFH members (k = 3, Motyka distance, automatic
  * unknown threshold) and their descriptors' working memory, in the caller's memory.
  */

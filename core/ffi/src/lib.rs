@@ -189,6 +189,12 @@ struct Layout {
     agent: LenseAgent,
 }
 
+/// Bytes of agent memory that suffice on every target (a static buffer of this size works;
+/// checked when this crate compiles, for the target it compiles for); `lense_agent_size()`
+/// is the exact need, a little less on a 32-bit target.
+pub const LENSE_AGENT_BYTES: usize = 110_600;
+const _: () = assert!(mem::size_of::<Layout>() + mem::align_of::<Layout>() <= LENSE_AGENT_BYTES);
+
 /// Bytes of memory `lense_agent_init` needs (alignment padding included).
 #[unsafe(no_mangle)]
 pub extern "C" fn lense_agent_size() -> usize {
