@@ -287,6 +287,8 @@ pub unsafe extern "C" fn lense_agent_init(
     // caller gives the memory to the agent for its life, so `'static` borrows of it are
     // never aliased.
     let base = unsafe { memory.add(offset).cast::<Layout>() };
+    // SAFETY: `base` points to the checked, aligned region (above); zeroing makes the
+    // scratch a valid value before the reference to it exists.
     let scratch: &'static mut Scratch = unsafe {
         let s = ptr::addr_of_mut!((*base).scratch);
         ptr::write_bytes(s, 0, 1);
@@ -311,7 +313,10 @@ pub unsafe extern "C" fn lense_agent_init(
 /// # Safety
 /// `agent` is null or came from `lense_agent_init` and its memory is still the caller's.
 unsafe fn agent_mut<'a>(agent: *mut LenseAgent) -> Result<&'a mut CoreAgent, i32> {
-    // SAFETY: as the caller promises.
+    if !agent.is_aligned() {
+        return Err(LENSE_E_ARGUMENT);
+    }
+    // SAFETY: aligned (checked); null or from `lense_agent_init`, as the caller promises.
     unsafe { agent.as_mut() }
         .map(|a| &mut a.agent)
         .ok_or(LENSE_E_ARGUMENT)
@@ -360,15 +365,24 @@ pub unsafe extern "C" fn lense_teach(
     points: *const LensePoint,
     n: usize,
 ) -> i32 {
-    // SAFETY: forwarded from this function's contract.
-    let taught = unsafe { agent_mut(agent) }.and_then(|a| {
-        let label = unsafe { read_str(label) }?;
-        let view = unsafe { self::points(points, n) }?;
-        a.teach(label, &[view]).map_err(code)
-    });
-    match taught {
+    // SAFETY: `agent` is null or from `lense_agent_init` (this function's contract).
+    let a = match unsafe { agent_mut(agent) } {
+        Ok(a) => a,
+        Err(c) => return c,
+    };
+    // SAFETY: `label` is null or NUL-terminated (contract).
+    let label = match unsafe { read_str(label) } {
+        Ok(l) => l,
+        Err(c) => return c,
+    };
+    // SAFETY: `points` is null or valid for `n` points (contract).
+    let view = match unsafe { self::points(points, n) } {
+        Ok(v) => v,
+        Err(c) => return c,
+    };
+    match a.teach(label, &[view]) {
         Ok(_) => LENSE_OK,
-        Err(c) => c,
+        Err(e) => code(e),
     }
 }
 
@@ -388,10 +402,13 @@ pub unsafe extern "C" fn lense_recognize(
     label_len: usize,
     votes: *mut u32,
 ) -> i32 {
-    // SAFETY: forwarded from this function's contract.
-    let (a, view) = match unsafe { agent_mut(agent) }
-        .and_then(|a| Ok((a, unsafe { self::points(points, n) }?)))
-    {
+    // SAFETY: `agent` is null or from `lense_agent_init` (this function's contract).
+    let a = match unsafe { agent_mut(agent) } {
+        Ok(a) => a,
+        Err(c) => return c,
+    };
+    // SAFETY: `points` is null or valid for `n` points (contract).
+    let view = match unsafe { self::points(points, n) } {
         Ok(v) => v,
         Err(c) => return c,
     };
@@ -448,10 +465,13 @@ unsafe fn describe(
     out: *mut f32,
     out_len: usize,
 ) -> i32 {
-    // SAFETY: forwarded from the caller's contract.
-    let (a, view) = match unsafe { agent_mut(agent) }
-        .and_then(|a| Ok((a, unsafe { self::points(points, n) }?)))
-    {
+    // SAFETY: `agent` is null or from `lense_agent_init` (the caller's contract).
+    let a = match unsafe { agent_mut(agent) } {
+        Ok(a) => a,
+        Err(c) => return c,
+    };
+    // SAFETY: `points` is null or valid for `n` points (contract).
+    let view = match unsafe { self::points(points, n) } {
         Ok(v) => v,
         Err(c) => return c,
     };
