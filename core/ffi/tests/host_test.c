@@ -67,6 +67,8 @@ int main(int argc, char **argv) {
     check("the store size is the header's", lense_store_floats() == LENSE_STORE_FLOATS);
     check("init refuses too little memory", lense_agent_init(memory, 1000, store, LENSE_STORE_FLOATS, &agent) == LENSE_E_BUFFER);
     check("init refuses too small a store", lense_agent_init(memory, size, store, LENSE_STORE_FLOATS - 1, &agent) == LENSE_E_BUFFER);
+    check("LENSE_AGENT_BYTES suffices", lense_agent_size() <= LENSE_AGENT_BYTES);
+    check("init refuses a misaligned store", lense_agent_init(memory, size, (float *)((char *)store + 1), LENSE_STORE_FLOATS, &agent) == LENSE_E_ARGUMENT);
     check("init refuses a null store", lense_agent_init(memory, size, NULL, LENSE_STORE_FLOATS, &agent) == LENSE_E_ARGUMENT);
     check("init over caller memory", lense_agent_init(memory, size, store, LENSE_STORE_FLOATS, &agent) == LENSE_OK);
     printf("  agent memory: %zu bytes, store: %d floats\n", size, LENSE_STORE_FLOATS);
