@@ -145,7 +145,7 @@ fn unknown_by_default_overridable_per_call_and_saved() {
     assert!(text.contains("fusion: distance"), "{text}");
     assert!(text.contains("unknown threshold 0.7 "), "{text}");
     let (ok, text) = lense(&["recognize", "--memory", &memory, "--fusion", "majority", &can]);
-    assert!(!ok && text.contains("known: vote, accuracy, distance"), "{text}");
+    assert!(!ok && text.contains("possible values: vote, accuracy, distance"), "{text}");
     let (ok, text) = lense(&["recognize", "--memory", &memory, "--unknown", "sometimes", &can]);
     assert!(!ok && text.contains("`off`, `auto` or a distance"), "{text}");
 }
