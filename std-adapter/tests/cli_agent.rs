@@ -107,7 +107,11 @@ fn unknown_by_default_overridable_per_call_and_saved() {
             })
             .collect();
         let mut args = vec!["teach", "--memory", &memory, "--label", label];
-        args.extend(["--representations", "good+esf"].iter().filter(|_| label == "can"));
+        args.extend(
+            ["--representations", "good+esf"]
+                .iter()
+                .filter(|_| label == "can"),
+        );
         args.extend(views.iter().map(String::as_str));
         let (ok, text) = lense(&args);
         assert!(ok, "{text}");
@@ -115,7 +119,10 @@ fn unknown_by_default_overridable_per_call_and_saved() {
     let (ok, text) = lense(&["memory", "show", &memory]);
     assert!(ok, "{text}");
     assert!(text.contains("fusion: vote"), "{text}");
-    assert!(text.contains("unknown threshold auto (calibrated: 0."), "{text}");
+    assert!(
+        text.contains("unknown threshold auto (calibrated: 0."),
+        "{text}"
+    );
 
     let can = half_cylinder(d, "query_can.pcd", 0.031, 0.118);
     let rod = half_cylinder(d, "rod.pcd", 0.004, 0.4);
@@ -130,24 +137,55 @@ fn unknown_by_default_overridable_per_call_and_saved() {
     let (ok, text) = lense(&["recognize", "--memory", &memory, "--unknown", "off", &rod]);
     assert!(ok && !text.contains("unknown"), "{text}");
     let (ok, text) = lense(&["recognize", "--memory", &memory, "--unknown", "0", &can]);
-    assert!(ok && text.contains("query_can.pcd: unknown (nearest: can)"), "{text}");
+    assert!(
+        ok && text.contains("query_can.pcd: unknown (nearest: can)"),
+        "{text}"
+    );
     // Nothing of that was saved; `teach` saves both settings.
     let (_, text) = lense(&["memory", "show", &memory]);
     assert!(text.contains("unknown threshold auto"), "{text}");
     let more = half_cylinder(d, "can3.pcd", 0.033, 0.12);
     let args = [
-        "teach", "--memory", &memory, "--label", "can", "--unknown", "0.7", "--fusion",
-        "distance", &more,
+        "teach",
+        "--memory",
+        &memory,
+        "--label",
+        "can",
+        "--unknown",
+        "0.7",
+        "--fusion",
+        "distance",
+        &more,
     ];
     let (ok, text) = lense(&args);
     assert!(ok, "{text}");
     let (_, text) = lense(&["memory", "show", &memory]);
     assert!(text.contains("fusion: distance"), "{text}");
     assert!(text.contains("unknown threshold 0.7 "), "{text}");
-    let (ok, text) = lense(&["recognize", "--memory", &memory, "--fusion", "majority", &can]);
-    assert!(!ok && text.contains("possible values: vote, accuracy, distance"), "{text}");
-    let (ok, text) = lense(&["recognize", "--memory", &memory, "--unknown", "sometimes", &can]);
-    assert!(!ok && text.contains("`off`, `auto` or a distance"), "{text}");
+    let (ok, text) = lense(&[
+        "recognize",
+        "--memory",
+        &memory,
+        "--fusion",
+        "majority",
+        &can,
+    ]);
+    assert!(
+        !ok && text.contains("possible values: vote, accuracy, distance"),
+        "{text}"
+    );
+    let (ok, text) = lense(&[
+        "recognize",
+        "--memory",
+        &memory,
+        "--unknown",
+        "sometimes",
+        &can,
+    ]);
+    assert!(
+        !ok && text.contains("`off`, `auto` or a distance"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -67,7 +67,10 @@ async fn wait_for_text(client: &fantoccini::Client, css: &str, want: &str) -> St
             shown.push(format!("{id}: `{}`", e.text().await.unwrap_or_default()));
         }
     }
-    panic!("`{css}` never showed `{want}`: last `{last}`; page {}", shown.join("; "));
+    panic!(
+        "`{css}` never showed `{want}`: last `{last}`; page {}",
+        shown.join("; ")
+    );
 }
 
 #[test]
@@ -144,7 +147,12 @@ fn a_person_teaches_through_the_page_in_a_real_browser() {
         wait_for_text(&client, ".object span", &want).await;
         wait_for_text(&client, "#answer-text", &want).await;
         wait_for_text(&client, "#categories tbody", "can").await;
-        wait_for_text(&client, "#history", "correct object 1 of item 1 as `can` → stored").await;
+        wait_for_text(
+            &client,
+            "#history",
+            "correct object 1 of item 1 as `can` → stored",
+        )
+        .await;
 
         // The robot posts a frame: the page shows it by itself.
         let posted = server.call("POST", "/v1/scene", Some(&two_box_frame()));

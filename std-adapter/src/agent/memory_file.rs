@@ -190,9 +190,7 @@ impl MemorySummary {
                     k: h.knn.k,
                     distance: h.knn.distance.name(),
                     unknown: crate::representation::unknown_name(h.knn.unknown),
-                    calibrated_threshold: m
-                        .calibration
-                        .and_then(|c| c.threshold(h.knn.distance)),
+                    calibrated_threshold: m.calibration.and_then(|c| c.threshold(h.knn.distance)),
                     instances: h.instances,
                 }
             })

@@ -26,7 +26,8 @@ use crate::representation::{
     split_outside_parentheses,
 };
 use lense_core::{
-    Point, UnknownThreshold, learning::agent::AgentConfig, learning::learner::Learner, learning::persist::SavedState,
+    Point, UnknownThreshold, learning::agent::AgentConfig, learning::learner::Learner,
+    learning::persist::SavedState,
 };
 use std::path::Path;
 

@@ -114,7 +114,9 @@ impl RecognitionReport {
             })
             .collect();
         let name = match (&self.label, &self.nearest) {
-            (None, Some(nearest)) => format!("{} (nearest: {nearest})", crate::label_check::UNKNOWN),
+            (None, Some(nearest)) => {
+                format!("{} (nearest: {nearest})", crate::label_check::UNKNOWN)
+            }
             _ => self.label_or_unknown().to_owned(),
         };
         let novelty = self

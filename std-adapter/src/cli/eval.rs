@@ -343,7 +343,14 @@ fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
     print!("{}", open_set::table(&results));
     if let Some(dir) = &args.data.out {
         let made = provenance(&args.data, &loaded);
-        open_set::write(dir, &set, &results, &config, args.data.plot_format.into(), &made)?;
+        open_set::write(
+            dir,
+            &set,
+            &results,
+            &config,
+            args.data.plot_format.into(),
+            &made,
+        )?;
         written(dir);
     }
     Ok(())

@@ -243,7 +243,9 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
         let grid = MemberSpec::parse_grid(m, &defaults)
             .with_context(|| format!("--representations: `{m}`"))?;
         if grid.len() != 1 {
-            anyhow::bail!("--representations: `{m}` is a grid; a scene evaluation needs one value each");
+            anyhow::bail!(
+                "--representations: `{m}` is a grid; a scene evaluation needs one value each"
+            );
         }
         members.extend(grid);
     }
