@@ -7,7 +7,7 @@ use lense::{
     file_guard::{DEFAULT_LOCK_TIMEOUT, MemoryFileLock},
     io::{self, PointCloud},
     label_check::check_label,
-    representation::{Context, MemberDefaults, MemberSpec, split_outside_parentheses},
+    representation::{Context, MemberDefaults, MemberSpec},
     view_limits,
 };
 use lense_core::{AgentConfig, Distance, Fusion, Member, UnknownThreshold};
@@ -204,15 +204,7 @@ fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
         .representations
         .as_deref()
         .unwrap_or(agent::DEFAULT_MEMBERS);
-    let mut members = Vec::new();
-    for item in split_outside_parentheses(text, '+') {
-        let mut grid = MemberSpec::parse_grid(item, &defaults)?;
-        match (grid.pop(), grid.is_empty()) {
-            (Some(m), true) => members.push(m),
-            _ => bail!("--representations: `{item}` is a grid; a memory needs one value each"),
-        }
-    }
-    Ok(members)
+    MemberSpec::parse_members(text, &defaults).context("--representations")
 }
 
 /// Runs `lense teach`.

@@ -126,6 +126,30 @@ impl MemberSpec {
             .collect())
     }
 
+    /// The members of one memory, `+`-separated (`good+esf:chi2:1`), one value per parameter:
+    /// a grid (`good(bins=5|9)`) is refused, since a memory holds one learner per member.
+    /// What a member does not write comes from `defaults`. Checks the syntax only, like
+    /// [`MemberSpec::parse_grid`]; building the agent resolves each in the registry.
+    pub fn parse_members(
+        text: &str,
+        defaults: &MemberDefaults,
+    ) -> Result<Vec<MemberSpec>, RepresentationError> {
+        let mut members = Vec::new();
+        for item in split_outside_parentheses(text, '+') {
+            let mut grid = MemberSpec::parse_grid(item, defaults)?;
+            match (grid.pop(), grid.is_empty()) {
+                (Some(m), true) => members.push(m),
+                _ => {
+                    return Err(RepresentationError::Syntax {
+                        text: item.trim().to_string(),
+                        reason: "is a grid; a memory needs one value each".to_string(),
+                    });
+                }
+            }
+        }
+        Ok(members)
+    }
+
     /// The representation in the registry.
     pub fn spec(&self) -> Result<Spec, RepresentationError> {
         self.representation.parse()

@@ -264,3 +264,32 @@ fn a_missing_model_is_an_error_naming_the_config() {
         "the --model default is used: {e}"
     );
 }
+
+#[test]
+fn a_memory_s_members_take_the_defaults_and_refuse_grids() {
+    use super::{MemberDefaults, MemberSpec};
+    use lense_core::learning::{distance::Distance, unknown::UnknownThreshold};
+    let defaults = MemberDefaults {
+        distance: Distance::Motyka,
+        k: 5,
+        unknown: UnknownThreshold::Auto,
+    };
+    let members =
+        MemberSpec::parse_members("good + esf:euclidean:1:off", &defaults).expect("parses");
+    assert_eq!(members.len(), 2);
+    assert_eq!(members[0].representation, "good");
+    assert_eq!((members[0].distance, members[0].k), (Distance::Motyka, 5));
+    assert_eq!(members[0].unknown, UnknownThreshold::Auto);
+    assert_eq!(
+        (members[1].distance, members[1].k),
+        (Distance::Euclidean, 1)
+    );
+    assert_eq!(members[1].unknown, UnknownThreshold::Off);
+    let grid =
+        MemberSpec::parse_members("esf+good(bins=5|9)", &defaults).expect_err("a grid is refused");
+    assert!(
+        grid.to_string().contains("`good(bins=5|9)`: is a grid"),
+        "{grid}"
+    );
+    assert!(MemberSpec::parse_members("esf:nodistance", &defaults).is_err());
+}
