@@ -24,8 +24,16 @@ start=$(date +%s)
 (cd "$HERE" && maturin develop --release --quiet)
 echo "lense python package built and installed in $(( $(date +%s) - start )) s"
 
+# The suite compares its answers with the command line's when a lense binary is at hand.
+if [ -z "${LENSE_BIN:-}" ]; then
+  for candidate in "${CARGO_TARGET_DIR:-$ROOT/target}/debug/lense" "$ROOT/target/debug/lense"; do
+    if [ -x "$candidate" ]; then export LENSE_BIN="$candidate"; break; fi
+  done
+fi
+echo "lense binary for the comparison test: ${LENSE_BIN:-none (that test is skipped)}"
+
 cd "$HERE"
-python -m pytest -q tests
+python -m pytest -q -rs tests
 echo "failing-check proof: with LENSE_PY_FAIL_CHECK=1 the recognition test must fail"
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT

@@ -237,3 +237,38 @@ def test_cross_val_score_runs_in_parallel_workers(views):
     serial = cross_val_score(lense.Classifier("good"), X, y, cv=3)
     parallel = cross_val_score(lense.Classifier("good"), X, y, cv=3, n_jobs=2)
     np.testing.assert_array_equal(serial, parallel)
+
+
+def test_the_command_line_reads_the_memory_and_gives_the_same_answer(views, tmp_path):
+    """Python and `lense recognize --json` are one library: same memory file, same answer.
+    Needs the `lense` binary in LENSE_BIN (run-tests.sh sets it when target/debug/lense
+    exists, as after the workspace tests)."""
+    import json
+    import subprocess
+
+    binary = os.environ.get("LENSE_BIN")
+    if not binary:
+        pytest.skip("LENSE_BIN is not set: no lense binary to compare with")
+    agent = taught_agent(views, per_category=3)
+    memory = tmp_path / "robot.lense"
+    agent.save(memory)
+    query = tmp_path / "query.pcd"
+    # The query as a file the command reads: an ascii PCD of x y z.
+    cloud = views(UNSEEN, 2)[1]
+    header = (
+        "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+        f"WIDTH {len(cloud)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {len(cloud)}\nDATA ascii\n"
+    )
+    query.write_text(header + "\n".join(" ".join(repr(float(v)) for v in p[:3]) for p in cloud) + "\n")
+    run = subprocess.run(
+        [binary, "recognize", "--memory", str(memory), "--json", str(query)],
+        capture_output=True, text=True, check=True,
+    )
+    command = json.loads(run.stdout)
+    command.pop("view")
+    ours = agent.recognize(cloud[:, :3])
+
+    def rounded(answer):
+        return json.loads(json.dumps(answer), parse_float=lambda s: round(float(s), 5))
+
+    assert rounded(command) == rounded(ours)
