@@ -24,6 +24,9 @@ fn categories(server: &Server) -> BTreeSet<String> {
         .collect()
 }
 
+/// A request that must fail: method, path, body, the status and a word of the message.
+type BadRequest = (&'static str, String, Option<Vec<u8>>, u16, &'static str);
+
 #[test]
 fn every_route_answers_and_every_error_changes_nothing() {
     let dir = tempfile::tempdir().unwrap();
@@ -105,7 +108,7 @@ fn every_route_answers_and_every_error_changes_nothing() {
         lense::io::pcd::Encoding::Ascii,
     )
     .unwrap();
-    let errors: Vec<(&str, String, Option<Vec<u8>>, u16, &str)> = vec![
+    let errors: Vec<BadRequest> = vec![
         (
             "POST",
             "/v1/teach?label=unknown".into(),

@@ -77,6 +77,9 @@ pub struct ObjectResult {
     pub outcome: Outcome,
 }
 
+/// One ground-truth object's outcome: `(object, segment, IoU, predicted, outcome)`.
+pub type ObjectOutcome = (u32, Option<u32>, f64, Option<String>, Outcome);
+
 /// The outcome of every ground-truth object of one scene, given the per-point ground truth
 /// (`None` unscored, 0 background, k object k), the per-point segment labels (0 none, k
 /// segment k), the category of each object and the label given to each segment
@@ -86,7 +89,7 @@ pub fn outcomes(
     segments: &[u32],
     categories: &BTreeMap<u32, String>,
     names: &[Option<String>],
-) -> Vec<(u32, Option<u32>, f64, Option<String>, Outcome)> {
+) -> Vec<ObjectOutcome> {
     let overlaps = Overlaps::new(truth, segments);
     let matches = overlaps.matches();
     categories
