@@ -290,8 +290,11 @@ fn set_unknown_and_fusion(
     if let Some(fusion) = fusion {
         agent.set_fusion(fusion);
     }
-    // A memory taught with thresholds off has no calibration yet.
-    agent.recalibrate(false);
+    // Loading calibrated what the saved settings use; a memory taught with thresholds off
+    // has no calibration yet for the ones given here.
+    if unknown.is_some() || fusion.is_some() {
+        agent.recalibrate(false);
+    }
 }
 
 /// Runs `lense recognize`.
