@@ -93,6 +93,7 @@ pub use learning::{
     learner::{Learner, Member},
     memory::{EvictionPolicy, FixedMemory, Storage},
     persist::SavedState,
+    quantize::{Features, Quantization},
     unknown::{Calibration, UnknownThreshold},
 };
 pub use representation::Representation;

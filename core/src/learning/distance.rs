@@ -6,6 +6,7 @@
 //! never NaN, and nothing panics. Vectors of different lengths are compared over the
 //! shorter prefix; the instance memory guarantees equal dimensions before calling.
 
+use crate::learning::quantize::Features;
 use serde::{Deserialize, Serialize};
 
 /// The distance functions lense offers. The first ten are those the paper compares.
@@ -111,10 +112,28 @@ impl Distance {
 
     /// The distance between query `p` and stored instance `q`; never NaN.
     pub fn eval(self, p: &[f32], q: &[f32]) -> f32 {
+        self.of_bins(p.iter().copied(), q.iter().copied())
+    }
+
+    /// [`Distance::eval`] of two vectors in whichever form their memories store them
+    /// ([`crate::learning::quantize`]): quantised bins are read as their values, with no
+    /// buffer. Two full-precision vectors give exactly [`Distance::eval`].
+    pub fn between(self, p: Features<'_>, q: Features<'_>) -> f32 {
+        match (p, q) {
+            (Features::F32(p), Features::F32(q)) => self.eval(p, q),
+            (p, q) => self.of_bins(p.bins(), q.bins()),
+        }
+    }
+
+    fn of_bins<P, Q>(self, p: P, q: Q) -> f32
+    where
+        P: Iterator<Item = f32> + Clone,
+        Q: Iterator<Item = f32> + Clone,
+    {
         let value = match self {
             Distance::Cosine => cosine(p, q),
             Distance::Gower => {
-                let d = p.len().min(q.len());
+                let d = p.clone().zip(q.clone()).count();
                 if d == 0 {
                     0.0
                 } else {
@@ -185,12 +204,16 @@ impl Distance {
     }
 }
 
-fn sum(p: &[f32], q: &[f32], term: impl Fn(f32, f32) -> f32) -> f32 {
-    p.iter().zip(q).map(|(&a, &b)| term(a, b)).sum()
+/// The bins of one vector, as [`Distance::of_bins`] walks them.
+trait Bins: Iterator<Item = f32> + Clone {}
+impl<I: Iterator<Item = f32> + Clone> Bins for I {}
+
+fn sum(p: impl Bins, q: impl Bins, term: impl Fn(f32, f32) -> f32) -> f32 {
+    p.zip(q).map(|(a, b)| term(a, b)).sum()
 }
 
-fn sums(p: &[f32], q: &[f32], terms: impl Fn(f32, f32) -> (f32, f32)) -> (f32, f32) {
-    p.iter().zip(q).fold((0.0, 0.0), |(x, y), (&a, &b)| {
+fn sums(p: impl Bins, q: impl Bins, terms: impl Fn(f32, f32) -> (f32, f32)) -> (f32, f32) {
+    p.zip(q).fold((0.0, 0.0), |(x, y), (a, b)| {
         let (dx, dy) = terms(a, b);
         (x + dx, y + dy)
     })
@@ -198,9 +221,11 @@ fn sums(p: &[f32], q: &[f32], terms: impl Fn(f32, f32) -> (f32, f32)) -> (f32, f
 
 /// Sums `term` over the bins of p and q normalised to distributions (negative entries as
 /// 0); a zero query gives 0, a zero instance counts as all-ε.
-fn kl(p: &[f32], q: &[f32], term: impl Fn(f32, f32) -> f32) -> f32 {
-    let mass = |v: &[f32]| v.iter().map(|x| x.max(0.0)).sum::<f32>();
-    let (sp, sq) = (mass(p), mass(q));
+fn kl(p: impl Bins, q: impl Bins, term: impl Fn(f32, f32) -> f32) -> f32 {
+    fn mass(v: impl Bins) -> f32 {
+        v.map(|x| x.max(0.0)).sum()
+    }
+    let (sp, sq) = (mass(p.clone()), mass(q.clone()));
     if sp <= 0.0 {
         return 0.0;
     }
@@ -208,14 +233,14 @@ fn kl(p: &[f32], q: &[f32], term: impl Fn(f32, f32) -> f32) -> f32 {
     sum(p, q, |a, b| term(a.max(0.0) / sp, norm_q(b)))
 }
 
-fn manhattan(p: &[f32], q: &[f32]) -> f32 {
+fn manhattan(p: impl Bins, q: impl Bins) -> f32 {
     sum(p, q, |a, b| (a - b).abs())
 }
 
-fn cosine(p: &[f32], q: &[f32]) -> f32 {
+fn cosine(p: impl Bins, q: impl Bins) -> f32 {
+    let np = libm::sqrtf(p.clone().map(|a| a * a).sum());
+    let nq = libm::sqrtf(q.clone().map(|b| b * b).sum());
     let dot = sum(p, q, |a, b| a * b);
-    let np = libm::sqrtf(p.iter().map(|a| a * a).sum());
-    let nq = libm::sqrtf(q.iter().map(|b| b * b).sum());
     match (np > 0.0, nq > 0.0) {
         (true, true) => (1.0 - dot / (np * nq)).clamp(0.0, 2.0),
         (false, false) => 0.0,
@@ -370,6 +395,33 @@ mod tests {
         let n = [f32::NAN, 0.0, 0.0];
         for d in Distance::ALL {
             assert!(!d.eval(&n, &P).is_nan(), "{d:?}");
+        }
+    }
+
+    /// Quantised vectors are compared through their decoded values: exactly the distance of
+    /// the decoded vectors, and close to the full-precision one.
+    #[test]
+    fn between_reads_quantised_bins_as_their_values() {
+        use crate::learning::quantize::{Code, Features};
+        const R: [f32; 3] = [0.2, 0.3, 0.5];
+        let (mut p8, mut r16) = ([0u8; 3], [0u16; 3]);
+        let (sp, sr) = (u8::encode(&P, &mut p8), u16::encode(&R, &mut r16));
+        let (fp, fr) = (Features::U8(&p8, sp), Features::U16(&r16, sr));
+        let decoded = |f: Features<'_>| -> [f32; 3] {
+            let mut out = [0.0; 3];
+            out.iter_mut().zip(f.bins()).for_each(|(o, v)| *o = v);
+            out
+        };
+        for d in Distance::ALL {
+            let exact = d.eval(&decoded(fp), &decoded(fr));
+            assert_eq!(d.between(fp, fr), exact, "{d:?}");
+            assert_eq!(
+                d.between(Features::F32(&P), Features::F32(&R)),
+                d.eval(&P, &R),
+                "{d:?}"
+            );
+            let full = d.eval(&P, &R);
+            assert!((d.between(fp, fr) - full).abs() < 0.02, "{d:?}");
         }
     }
 

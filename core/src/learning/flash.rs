@@ -5,35 +5,41 @@
 //! VFH: 1 191 floats, 4 764 bytes, per view), its flash is not. [`FlashMemory`] is a
 //! [`Storage`] whose feature vectors live in a [`FlashRegion`] the firmware provides: the
 //! k-NN reads them in place, teaching appends by programming the region, and RAM holds only
-//! one category id per instance. The region is a small trait so that a firmware can back it
-//! by its flash controller; `&mut [f32]` implements it for memory-mapped writable storage
-//! (RAM, or the SSRAM an emulator maps where a part has flash).
+//! one category id per instance (and, for a quantised memory, its 8-byte scale). The region
+//! is a small trait so that a firmware can back it by its flash controller; `&mut [W]`
+//! implements it for memory-mapped writable storage (RAM, or the SSRAM an emulator maps
+//! where a part has flash). Its word type is the memory's code: `f32`, or `u16`/`u8` for a
+//! quantised memory ([`crate::learning::quantize`]), a half or a quarter of the flash.
 
 use crate::{
     Error,
-    learning::{labels::CategoryId, memory::Storage},
+    learning::{
+        labels::CategoryId,
+        memory::Storage,
+        quantize::{Code, Features, Quantization},
+    },
 };
 
 /// Words programmed per step when moving or decoding records, so no record is ever copied
 /// whole into RAM.
 const CHUNK: usize = 16;
 
-/// A flash-like region of `f32` words: read in place like memory, changed only by
-/// programming words.
-pub trait FlashRegion {
+/// A flash-like region of words of type `W` (`f32` by default): read in place like memory,
+/// changed only by programming words.
+pub trait FlashRegion<W = f32> {
     /// The region's words, read in place.
-    fn words(&self) -> &[f32];
+    fn words(&self) -> &[W];
     /// Programs `words` at word offset `at`. Fails, changing nothing, when they do not fit
     /// or the region cannot be written. A driver for NOR flash, which programs only erased
     /// words, implements rewriting (used by [`Storage::remove`]) with its sector buffer.
-    fn program(&mut self, at: usize, words: &[f32]) -> Result<(), Error>;
+    fn program(&mut self, at: usize, words: &[W]) -> Result<(), Error>;
 }
 
-impl FlashRegion for &mut [f32] {
-    fn words(&self) -> &[f32] {
+impl<W: Copy> FlashRegion<W> for &mut [W] {
+    fn words(&self) -> &[W] {
         self
     }
-    fn program(&mut self, at: usize, words: &[f32]) -> Result<(), Error> {
+    fn program(&mut self, at: usize, words: &[W]) -> Result<(), Error> {
         let got = self.len();
         let end = at.checked_add(words.len()).ok_or(Error::BufferTooSmall {
             needed: usize::MAX,
@@ -47,15 +53,17 @@ impl FlashRegion for &mut [f32] {
 }
 
 /// A memory of at most `N` instances of dimension `dim` whose features live in the region
-/// `F` (`N · dim` words of it) and whose category ids, `2 · N` bytes, live in RAM.
+/// `F` (`N · dim` words of type `C` of it) and whose category ids, `2 · N` bytes, and (when
+/// quantised) scales, `8 · N` bytes, live in RAM.
 #[derive(Debug)]
-pub struct FlashMemory<F, const N: usize> {
+pub struct FlashMemory<F, const N: usize, C: Code = f32> {
     region: F,
     dim: usize,
     labels: heapless::Vec<CategoryId, N>,
+    scales: heapless::Vec<C::Scale, N>,
 }
 
-impl<F: FlashRegion, const N: usize> FlashMemory<F, N> {
+impl<F: FlashRegion<C>, const N: usize, C: Code> FlashMemory<F, N, C> {
     /// An empty memory over `region` (whatever it held is ignored). Fails when `dim` is zero
     /// or the region has fewer than `N · dim` words.
     pub fn new(region: F, dim: usize) -> Result<Self, Error> {
@@ -74,6 +82,7 @@ impl<F: FlashRegion, const N: usize> FlashMemory<F, N> {
             region,
             dim,
             labels: heapless::Vec::new(),
+            scales: heapless::Vec::new(),
         })
     }
 
@@ -95,11 +104,21 @@ impl<F: FlashRegion, const N: usize> FlashMemory<F, N> {
             Ok(())
         }
     }
+
+    /// Records the label and scale of the instance just programmed (room was checked).
+    fn push_entry(&mut self, label: CategoryId, scale: C::Scale) -> Result<(), Error> {
+        let full = Error::CapacityExceeded { capacity: N };
+        self.scales.push(scale).map_err(|_| full)?;
+        self.labels.push(label).map_err(|_| full)
+    }
 }
 
-impl<F: FlashRegion, const N: usize> Storage for FlashMemory<F, N> {
+impl<F: FlashRegion<C>, const N: usize, C: Code> Storage for FlashMemory<F, N, C> {
     fn dim(&self) -> usize {
         self.dim
+    }
+    fn quantization(&self) -> Quantization {
+        C::QUANTIZATION
     }
     fn len(&self) -> usize {
         self.labels.len()
@@ -107,14 +126,15 @@ impl<F: FlashRegion, const N: usize> Storage for FlashMemory<F, N> {
     fn capacity(&self) -> Option<usize> {
         Some(N)
     }
-    fn instance(&self, index: usize) -> Option<(CategoryId, &[f32])> {
+    fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)> {
         let label = *self.labels.get(index)?;
+        let scale = *self.scales.get(index)?;
         let start = index.checked_mul(self.dim)?;
-        let features = self
+        let codes = self
             .region
             .words()
             .get(start..start.checked_add(self.dim)?)?;
-        Some((label, features))
+        Some((label, C::features(codes, scale)))
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         if features.len() != self.dim {
@@ -124,37 +144,43 @@ impl<F: FlashRegion, const N: usize> Storage for FlashMemory<F, N> {
             });
         }
         self.check_room()?;
-        self.region
-            .program(self.labels.len() * self.dim, features)?;
-        self.labels
-            .push(label)
-            .map_err(|_| Error::CapacityExceeded { capacity: N })
+        // Encoded a chunk at a time (no whole record in RAM), with the scale of the whole
+        // vector: a quantised encoding of a prefix equals the prefix of the encoding.
+        let scale = C::fit(features);
+        let base = self.labels.len() * self.dim;
+        let mut chunk = [C::default(); CHUNK];
+        for (i, block) in features.chunks(CHUNK).enumerate() {
+            let codes = chunk
+                .get_mut(..block.len())
+                .ok_or(Error::Malformed("chunk"))?;
+            C::encode_with(block, scale, codes);
+            self.region.program(base + i * CHUNK, codes)?;
+        }
+        self.push_entry(label, scale)
     }
     fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
-        if bytes.len() != 4 * self.dim {
+        let q = C::QUANTIZATION;
+        if Some(bytes.len()) != q.record_len(self.dim) {
             return Err(Error::DimensionMismatch {
                 expected: self.dim,
-                got: bytes.len() / 4,
+                got: bytes.len().saturating_sub(q.scale_bytes()) / q.code_bytes(),
             });
         }
         self.check_room()?;
+        let (scale_bytes, body) = bytes.split_at(q.scale_bytes());
+        let scale = C::scale_from_le(scale_bytes).ok_or(Error::Malformed("record scale"))?;
         let base = self.labels.len() * self.dim;
-        let mut chunk = [0.0f32; CHUNK];
-        for (i, block) in bytes.chunks(4 * CHUNK).enumerate() {
+        let mut chunk = [C::default(); CHUNK];
+        for (i, block) in body.chunks(q.code_bytes() * CHUNK).enumerate() {
             let mut n = 0;
-            for (slot, word) in chunk.iter_mut().zip(block.chunks_exact(4)) {
-                let word: [u8; 4] = word
-                    .try_into()
-                    .map_err(|_| Error::Malformed("f32 record"))?;
-                *slot = f32::from_le_bytes(word);
+            for (slot, word) in chunk.iter_mut().zip(block.chunks_exact(q.code_bytes())) {
+                *slot = C::from_le(word).ok_or(Error::Malformed("record code"))?;
                 n += 1;
             }
-            let words = chunk.get(..n).ok_or(Error::Malformed("f32 record"))?;
+            let words = chunk.get(..n).ok_or(Error::Malformed("record"))?;
             self.region.program(base + i * CHUNK, words)?;
         }
-        self.labels
-            .push(label)
-            .map_err(|_| Error::CapacityExceeded { capacity: N })
+        self.push_entry(label, scale)
     }
     fn remove(&mut self, index: usize) -> Result<(), Error> {
         let len = self.labels.len();
@@ -163,7 +189,7 @@ impl<F: FlashRegion, const N: usize> Storage for FlashMemory<F, N> {
         }
         // Moves the later records down one slot, a chunk at a time.
         let (from, end) = ((index + 1) * self.dim, len * self.dim);
-        let mut chunk = [0.0f32; CHUNK];
+        let mut chunk = [C::default(); CHUNK];
         let mut at = from;
         while at < end {
             let n = CHUNK.min(end - at);
@@ -178,10 +204,12 @@ impl<F: FlashRegion, const N: usize> Storage for FlashMemory<F, N> {
             at += n;
         }
         self.labels.remove(index);
+        self.scales.remove(index);
         Ok(())
     }
     fn truncate(&mut self, len: usize) {
         self.labels.truncate(len);
+        self.scales.truncate(len);
     }
 }
 
@@ -198,8 +226,8 @@ mod tests {
         let mut m: FlashMemory<&mut [f32], 3> = FlashMemory::new(&mut words[..], 2).unwrap();
         m.push(A, &[1.0, 2.0]).unwrap();
         m.push_le_bytes(B, &[0, 0, 64, 64, 0, 0, 128, 64]).unwrap();
-        assert_eq!(m.instance(0), Some((A, &[1.0f32, 2.0][..])));
-        assert_eq!(m.instance(1), Some((B, &[3.0f32, 4.0][..])));
+        assert_eq!(m.instance(0), Some((A, Features::F32(&[1.0f32, 2.0]))));
+        assert_eq!(m.instance(1), Some((B, Features::F32(&[3.0f32, 4.0]))));
         assert_eq!(m.instance(2), None);
         let region = m.into_region();
         // The features are in the region itself, not in a copy.
@@ -227,7 +255,47 @@ mod tests {
             Err(Error::CapacityExceeded { capacity: 1 })
         );
         assert_eq!(m.len(), 1);
-        assert_eq!(m.instance(0), Some((A, &[1.0f32, 2.0][..])));
+        assert_eq!(m.instance(0), Some((A, Features::F32(&[1.0f32, 2.0]))));
+    }
+
+    #[test]
+    fn a_quantised_flash_memory_keeps_codes_in_the_region_and_scales_in_ram() {
+        use crate::learning::quantize::Affine;
+        // Longer than a chunk, so encoding and decoding cross chunk boundaries.
+        const D: usize = CHUNK + 5;
+        let mut values = [0.0f32; D];
+        for (i, v) in values.iter_mut().enumerate() {
+            *v = i as f32 / (D - 1) as f32;
+        }
+        let mut bytes = [0u8; 2 * D];
+        let mut m: FlashMemory<&mut [u8], 2, u8> = FlashMemory::new(&mut bytes[..], D).unwrap();
+        assert_eq!(m.quantization(), Quantization::U8);
+        m.push(A, &values).unwrap();
+        let Some((A, Features::U8(codes, scale))) = m.instance(0) else {
+            panic!("stored as u8");
+        };
+        let mut whole = [0u8; D];
+        let whole_scale = u8::encode(&values, &mut whole);
+        assert_eq!((codes, scale), (&whole[..], whole_scale), "chunked = whole");
+        // A saved record reloads into the second slot unchanged.
+        let mut record = [0u8; 8 + D];
+        record[..8].copy_from_slice(&scale.to_le_bytes());
+        record[8..].copy_from_slice(codes);
+        m.push_le_bytes(B, &record).unwrap();
+        assert_eq!(m.instance(1).map(|(_, f)| f), m.instance(0).map(|(_, f)| f));
+        assert_eq!(
+            m.push_le_bytes(B, &record),
+            Err(Error::CapacityExceeded { capacity: 2 })
+        );
+        assert!(matches!(
+            m.push_le_bytes(B, &record[1..]),
+            Err(Error::DimensionMismatch { .. })
+        ));
+        m.remove(0).unwrap();
+        assert_eq!(m.instance(0).map(|(l, _)| l), Some(B));
+        let region = m.into_region();
+        assert_eq!(&region[..D], &whole[..], "codes live in the region");
+        assert_eq!(Affine::from_le_bytes(&record[..8]), Some(whole_scale));
     }
 
     #[test]
@@ -251,12 +319,12 @@ mod tests {
             m.push(l, &[v; D]).unwrap();
         }
         m.remove(0).unwrap();
-        assert_eq!(m.instance(0), Some((B, &[2.0f32; D][..])));
-        assert_eq!(m.instance(1), Some((A, &[3.0f32; D][..])));
+        assert_eq!(m.instance(0), Some((B, Features::F32(&[2.0f32; D]))));
+        assert_eq!(m.instance(1), Some((A, Features::F32(&[3.0f32; D]))));
         assert!(m.remove(9).is_err());
         assert_eq!(m.forget_category(B), 2);
         assert_eq!(m.len(), 1);
-        assert_eq!(m.instance(0), Some((A, &[3.0f32; D][..])));
+        assert_eq!(m.instance(0), Some((A, Features::F32(&[3.0f32; D]))));
         m.truncate(0);
         assert!(m.is_empty());
     }

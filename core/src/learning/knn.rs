@@ -14,6 +14,7 @@ use crate::{
     learning::distance::Distance,
     learning::labels::CategoryId,
     learning::memory::Storage,
+    learning::quantize::Features,
     learning::unknown::{Calibration, MIN_OFFSET, UnknownThreshold},
 };
 use serde::{Deserialize, Serialize};
@@ -130,7 +131,7 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
         let Some((label, features)) = memory.instance(index) else {
             continue;
         };
-        let distance = params.distance.eval(query, features);
+        let distance = params.distance.between(Features::F32(query), features);
         let at = neighbours
             .iter()
             .position(|n| n.distance >= distance)

@@ -2,16 +2,27 @@
 //! (paper §3.2, `../shared/spec/protocol.md` §3.1).
 //!
 //! The learning logic (k-NN, voting, the agent) is written once over the [`Storage`] trait.
-//! [`FixedMemory`] is the heap-free implementation with const-generic capacity `N` and
-//! dimension `D`, for firmware; the std adapter adds a Vec-backed one for hosts.
+//! [`FixedMemory`] is the heap-free implementation with const-generic capacity `N`,
+//! dimension `D` and code `C` (full-precision `f32`, or `u16`/`u8` quantised,
+//! [`crate::learning::quantize`]), for firmware; the std adapter adds a Vec-backed one for
+//! hosts.
 
-use crate::{Error, learning::labels::CategoryId};
+use crate::{
+    Error,
+    learning::{
+        labels::CategoryId,
+        quantize::{Code, Features, Quantization, decode_record},
+    },
+};
 
 /// A store of (category, feature vector) instances, all of dimension [`Storage::dim`], in
 /// insertion order.
 pub trait Storage {
     /// Dimension of every stored vector.
     fn dim(&self) -> usize;
+    /// How the vectors are stored: full precision or quantised (the memory quantises what
+    /// [`Storage::push`] gives it).
+    fn quantization(&self) -> Quantization;
     /// Number of stored instances.
     fn len(&self) -> usize;
     /// True when nothing is stored.
@@ -20,13 +31,15 @@ pub trait Storage {
     }
     /// Maximum number of instances, `None` when only the host's memory limits it.
     fn capacity(&self) -> Option<usize>;
-    /// The instance at `index` (insertion order).
-    fn instance(&self, index: usize) -> Option<(CategoryId, &[f32])>;
-    /// Appends an instance. Fails, changing nothing, with [`Error::DimensionMismatch`] on a
-    /// wrong length or [`Error::CapacityExceeded`] when full.
+    /// The instance at `index` (insertion order), as stored.
+    fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)>;
+    /// Appends an instance, quantised as the memory stores it. Fails, changing nothing, with
+    /// [`Error::DimensionMismatch`] on a wrong length or [`Error::CapacityExceeded`] when
+    /// full.
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error>;
-    /// Appends an instance whose features are `dim` little-endian f32 values (a saved
-    /// state's record). Fails like [`Storage::push`], and on a wrong byte length.
+    /// Appends an instance from a saved state's record in this memory's quantisation
+    /// ([`Quantization::record_len`] bytes: scale, then codes, little endian), exactly as it
+    /// was stored. Fails like [`Storage::push`], and on a wrong byte length.
     fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error>;
     /// Removes the instance at `index`, keeping the order of the others.
     fn remove(&mut self, index: usize) -> Result<(), Error>;
@@ -110,33 +123,51 @@ fn oldest_of_largest<S: Storage + ?Sized>(storage: &S) -> Option<usize> {
     best.map(|(_, _, index)| index)
 }
 
-/// A heap-free memory of at most `N` instances of dimension `D`:
-/// `N · (4·D + 2)` bytes plus two lengths, all inline.
+/// A heap-free memory of at most `N` instances of dimension `D`, each bin stored as a `C`
+/// (`f32`, or quantised as `u16`/`u8` with an 8-byte scale per instance):
+/// `N · (size_of::<C>()·D + 2)` bytes, plus `8·N` when quantised, plus three lengths, all
+/// inline.
 #[derive(Debug, Clone)]
-pub struct FixedMemory<const N: usize, const D: usize> {
+pub struct FixedMemory<const N: usize, const D: usize, C: Code = f32> {
     labels: heapless::Vec<CategoryId, N>,
-    features: heapless::Vec<[f32; D], N>,
+    codes: heapless::Vec<[C; D], N>,
+    scales: heapless::Vec<C::Scale, N>,
 }
 
-impl<const N: usize, const D: usize> FixedMemory<N, D> {
+impl<const N: usize, const D: usize, C: Code> FixedMemory<N, D, C> {
     /// An empty memory.
     pub const fn new() -> Self {
         FixedMemory {
             labels: heapless::Vec::new(),
-            features: heapless::Vec::new(),
+            codes: heapless::Vec::new(),
+            scales: heapless::Vec::new(),
         }
+    }
+
+    /// Stores one encoded row; the three vectors have equal lengths before and after.
+    fn push_row(&mut self, label: CategoryId, row: [C; D], scale: C::Scale) -> Result<(), Error> {
+        let full = Error::CapacityExceeded { capacity: N };
+        if self.labels.is_full() {
+            return Err(full);
+        }
+        self.codes.push(row).map_err(|_| full)?;
+        self.scales.push(scale).map_err(|_| full)?;
+        self.labels.push(label).map_err(|_| full)
     }
 }
 
-impl<const N: usize, const D: usize> Default for FixedMemory<N, D> {
+impl<const N: usize, const D: usize, C: Code> Default for FixedMemory<N, D, C> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<const N: usize, const D: usize> Storage for FixedMemory<N, D> {
+impl<const N: usize, const D: usize, C: Code> Storage for FixedMemory<N, D, C> {
     fn dim(&self) -> usize {
         D
+    }
+    fn quantization(&self) -> Quantization {
+        C::QUANTIZATION
     }
     fn len(&self) -> usize {
         self.labels.len()
@@ -144,55 +175,41 @@ impl<const N: usize, const D: usize> Storage for FixedMemory<N, D> {
     fn capacity(&self) -> Option<usize> {
         Some(N)
     }
-    fn instance(&self, index: usize) -> Option<(CategoryId, &[f32])> {
+    fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)> {
         Some((
             *self.labels.get(index)?,
-            self.features.get(index)?.as_slice(),
+            C::features(self.codes.get(index)?, *self.scales.get(index)?),
         ))
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
-        let row: [f32; D] = features.try_into().map_err(|_| Error::DimensionMismatch {
-            expected: D,
-            got: features.len(),
-        })?;
-        if self.labels.is_full() {
-            return Err(Error::CapacityExceeded { capacity: N });
-        }
-        self.features
-            .push(row)
-            .map_err(|_| Error::CapacityExceeded { capacity: N })?;
-        self.labels
-            .push(label)
-            .map_err(|_| Error::CapacityExceeded { capacity: N })
-    }
-    fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
-        let mut row = [0.0f32; D];
-        let chunks = bytes.chunks_exact(4);
-        if bytes.len() != 4 * D {
+        if features.len() != D {
             return Err(Error::DimensionMismatch {
                 expected: D,
-                got: bytes.len() / 4,
+                got: features.len(),
             });
         }
-        for (slot, chunk) in row.iter_mut().zip(chunks) {
-            let word: [u8; 4] = chunk
-                .try_into()
-                .map_err(|_| Error::Malformed("f32 record"))?;
-            *slot = f32::from_le_bytes(word);
-        }
-        self.push(label, &row)
+        let mut row = [C::default(); D];
+        let scale = C::encode(features, &mut row);
+        self.push_row(label, row, scale)
+    }
+    fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
+        let mut row = [C::default(); D];
+        let scale = decode_record(bytes, &mut row)?;
+        self.push_row(label, row, scale)
     }
     fn remove(&mut self, index: usize) -> Result<(), Error> {
         if index >= self.labels.len() {
             return Err(Error::InvalidParameter("instance index out of range"));
         }
         self.labels.remove(index);
-        self.features.remove(index);
+        self.codes.remove(index);
+        self.scales.remove(index);
         Ok(())
     }
     fn truncate(&mut self, len: usize) {
         self.labels.truncate(len);
-        self.features.truncate(len);
+        self.codes.truncate(len);
+        self.scales.truncate(len);
     }
 }
 
@@ -213,8 +230,8 @@ mod tests {
             Err(Error::CapacityExceeded { capacity: 2 })
         );
         assert_eq!(m.len(), 2);
-        assert_eq!(m.instance(0), Some((A, &[1.0f32, 0.0][..])));
-        assert_eq!(m.instance(1), Some((B, &[0.0f32, 1.0][..])));
+        assert_eq!(m.instance(0), Some((A, Features::F32(&[1.0f32, 0.0]))));
+        assert_eq!(m.instance(1), Some((B, Features::F32(&[0.0f32, 1.0]))));
         let never = EvictionPolicy::Never;
         assert_eq!(
             never.push(&mut m, A, &[0.5, 0.5]),
@@ -243,12 +260,41 @@ mod tests {
             m.push(l, &[v]).unwrap();
         }
         m.remove(0).unwrap();
-        assert_eq!(m.instance(0), Some((B, &[2.0f32][..])));
+        assert_eq!(m.instance(0), Some((B, Features::F32(&[2.0f32]))));
         assert!(m.remove(9).is_err());
         assert_eq!(m.forget_category(B), 2);
         assert_eq!(m.len(), 1);
-        assert_eq!(m.instance(0), Some((A, &[3.0f32][..])));
+        assert_eq!(m.instance(0), Some((A, Features::F32(&[3.0f32]))));
         assert_eq!(m.count(A), 1);
+    }
+
+    #[test]
+    fn quantised_memory_stores_codes_and_reloads_them_exactly() {
+        let mut m: FixedMemory<2, 3, u8> = FixedMemory::new();
+        assert_eq!(m.quantization(), Quantization::U8);
+        m.push(A, &[0.0, 0.6, 1.0]).unwrap();
+        let Some((A, Features::U8(codes, scale))) = m.instance(0) else {
+            panic!("stored as u8: {:?}", m.instance(0));
+        };
+        assert_eq!(codes, &[0, 153, 255]);
+        assert_eq!((scale.min, scale.step), (0.0, 1.0 / 255.0));
+        // A saved record (scale, then codes) reloads to the same codes.
+        let mut record = [0u8; 11];
+        record[..8].copy_from_slice(&scale.to_le_bytes());
+        record[8..].copy_from_slice(codes);
+        m.push_le_bytes(B, &record).unwrap();
+        assert_eq!(m.instance(1).map(|(_, f)| f), m.instance(0).map(|(_, f)| f));
+        assert!(matches!(
+            m.push_le_bytes(B, &record[..10]),
+            Err(Error::DimensionMismatch { .. })
+        ));
+        assert_eq!(
+            m.push(B, &[0.0; 3]),
+            Err(Error::CapacityExceeded { capacity: 2 })
+        );
+        m.remove(0).unwrap();
+        assert_eq!(m.len(), 1);
+        assert_eq!(m.instance(0).map(|(l, _)| l), Some(B));
     }
 
     #[test]
@@ -263,7 +309,7 @@ mod tests {
         // A had two instances: its oldest (2.0) went.
         let values: heapless::Vec<f32, 3> = (0..3)
             .filter_map(|i| m.instance(i))
-            .map(|(_, f)| f[0])
+            .filter_map(|(_, f)| f.bins().next())
             .collect();
         assert_eq!(values.as_slice(), &[1.0, 3.0, 4.0]);
     }

@@ -4,13 +4,15 @@
 //! Layout: a 16-byte header — magic `LNSE`, format version (u16 LE), reserved (u16), body
 //! length (u32 LE), CRC-32/IEEE of the body (u32 LE) — then the body: postcard-encoded
 //! [`AgentConfig`], the label slots, and per member its representation name, dimension,
-//! k-NN settings, eviction policy, its [`Calibration`] and its instances (label, then the
-//! features as raw f32 LE).
+//! k-NN settings, eviction policy, instance count and quantisation, its [`Calibration`] and
+//! its instances (label, then the record: the features as raw f32 LE, or for a quantised
+//! member its scale and codes, [`Quantization::record_len`] bytes).
 //!
 //! Version 2 added the fusion rule to the configuration, the calibration to each member,
 //! and the calibrated unknown mode to the k-NN settings (encoded so that version 1's
 //! `Option<f32>` threshold reads unchanged). Version 1 states still load: fusion `Vote`, and
 //! each member's calibration rebuilt from its memory where it is used ([`Agent::recalibrate`]).
+//! Version 3 added each member's quantisation; versions 1 and 2 load as full precision.
 //!
 //! Loading checks magic, version, the zero reserved field, length and checksum (distinct
 //! errors), then decodes the whole body and checks that it fits the agent before changing
@@ -23,6 +25,7 @@ use super::{
     labels::CategoryId,
     learner::Member,
     memory::EvictionPolicy,
+    quantize::Quantization,
     unknown::Calibration,
 };
 use crate::Error;
@@ -30,8 +33,8 @@ use serde::{Deserialize, Serialize};
 
 /// First bytes of every saved state.
 pub const MAGIC: [u8; 4] = *b"LNSE";
-/// The format version this build writes (it reads this one and version 1).
-pub const VERSION: u16 = 2;
+/// The format version this build writes (it reads this one and versions 1 and 2).
+pub const VERSION: u16 = 3;
 
 /// The agent settings as version 1 saved them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -54,6 +57,18 @@ pub struct MemberHeader<'a> {
     pub eviction: EvictionPolicy,
     /// Number of stored instances.
     pub instances: u32,
+    /// How the instances are stored (full precision before version 3).
+    pub quantization: Quantization,
+}
+
+/// A member's settings as versions 1 and 2 saved them (no quantisation: full precision).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct MemberHeaderV2<'a> {
+    name: &'a str,
+    dim: u32,
+    knn: KnnParams,
+    eviction: EvictionPolicy,
+    instances: u32,
 }
 
 impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C, NAME> {
@@ -161,15 +176,14 @@ fn write_body<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
             knn: *m.knn(),
             eviction: m.eviction(),
             instances: storage.len() as u32,
+            quantization: storage.quantization(),
         };
         w.put(&header)?;
         w.put(m.calibration())?;
         for j in 0..storage.len() {
             let (label, features) = storage.instance(j).ok_or(Error::Malformed("instance"))?;
             w.put(&label.0)?;
-            for f in features {
-                w.raw(&f.to_le_bytes())?;
-            }
+            features.write_le(|bytes| w.raw(bytes))?;
         }
     }
     Ok(())
@@ -253,7 +267,7 @@ impl<'a> SavedState<'a> {
             .and_then(|b| b.try_into().ok())
             .map(u16::from_le_bytes);
         let version = version.ok_or(Error::BadMagic)?;
-        if version != VERSION && version != 1 {
+        if !(1..=VERSION).contains(&version) {
             return Err(Error::UnsupportedVersion { found: version });
         }
         // The reserved field is written as zero and not covered by the checksum: anything
@@ -335,18 +349,37 @@ impl<'a> SavedState<'a> {
     }
 }
 
+impl MemberHeader<'_> {
+    /// Bytes of one instance record (checked when the state was parsed).
+    fn record_len(&self) -> Result<usize, Error> {
+        self.quantization
+            .record_len(self.dim as usize)
+            .ok_or(Error::Malformed("dimension"))
+    }
+}
+
 impl<'a> SavedMember<'a> {
     fn take(r: &mut Reader<'a>) -> Result<Self, Error> {
-        let header: MemberHeader<'a> = r.take()?;
+        let header: MemberHeader<'a> = if r.version < 3 {
+            let old: MemberHeaderV2<'a> = r.take()?;
+            MemberHeader {
+                name: old.name,
+                dim: old.dim,
+                knn: old.knn,
+                eviction: old.eviction,
+                instances: old.instances,
+                quantization: Quantization::Off,
+            }
+        } else {
+            r.take()?
+        };
         let calibration = if r.version == 1 {
             None
         } else {
             Some(r.take()?)
         };
         let instances = *r;
-        let record = (header.dim as usize)
-            .checked_mul(4)
-            .ok_or(Error::Malformed("dimension"))?;
+        let record = header.record_len()?;
         for _ in 0..header.instances {
             let _: u16 = r.take()?;
             r.raw(record)?;
@@ -358,10 +391,14 @@ impl<'a> SavedMember<'a> {
         })
     }
 
-    /// The instances: category and the features as raw little-endian f32 bytes.
+    /// The instances: category and the record as saved (the features as raw little-endian
+    /// f32 bytes, or a quantised member's scale and codes), as [`Storage::push_le_bytes`]
+    /// reads it.
+    ///
+    /// [`Storage::push_le_bytes`]: super::memory::Storage::push_le_bytes
     pub fn instances(&self) -> impl Iterator<Item = (CategoryId, &'a [u8])> + 'a {
         let mut r = self.instances;
-        let record = self.header.dim as usize * 4;
+        let record = self.header.record_len().unwrap_or(0);
         (0..self.header.instances).map_while(move |_| {
             let label: u16 = r.take().ok()?;
             Some((CategoryId(label), r.raw(record).ok()?))
@@ -429,6 +466,11 @@ fn check_fits<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize>(
         if h.name != m.name() || h.dim as usize != m.storage().dim() {
             return Err(Error::Malformed(
                 "saved member has another representation or dimension",
+            ));
+        }
+        if h.quantization != m.storage().quantization() {
+            return Err(Error::Malformed(
+                "saved member is quantised otherwise than the agent's memory",
             ));
         }
         if m.storage()
@@ -653,7 +695,7 @@ mod tests {
         for i in 0..2 {
             let m = agent.members().get(i).unwrap();
             let s = m.storage();
-            put(&enc(&MemberHeader {
+            put(&enc(&MemberHeaderV2 {
                 name: m.name(),
                 dim: s.dim() as u32,
                 knn: *m.knn(),
@@ -663,9 +705,12 @@ mod tests {
             for j in 0..s.len() {
                 let (label, features) = s.instance(j).unwrap();
                 put(&enc(&label.0));
-                for f in features {
-                    put(&f.to_le_bytes());
-                }
+                features
+                    .write_le(|b| {
+                        put(b);
+                        Ok::<(), ()>(())
+                    })
+                    .unwrap();
             }
         }
         let mut v1 = header_bytes(body.len() as u32, crc32(&body)).to_vec();
@@ -727,6 +772,60 @@ mod tests {
         assert!(SavedState::parse(&buf[..n]).is_ok());
     }
 
+    /// A quantised member saves its codes and scales and reloads them exactly; a memory of
+    /// another quantisation refuses the state.
+    #[test]
+    fn quantised_members_round_trip_exactly_and_mismatches_are_refused() {
+        use crate::learning::{
+            agent::tests::Identity, knn::KnnParams, learner::Learner, memory::FixedMemory,
+        };
+        type U8Learner = Learner<Identity, FixedMemory<8, 2, u8>, [f32; 2]>;
+        let u8_learner = || -> U8Learner {
+            Learner::new(Identity, FixedMemory::new(), KnnParams::default(), [0.0; 2]).unwrap()
+        };
+        let (mut a, mut b) = (learner(None), u8_learner());
+        let mut agent: Agent<[f32; 2], [&mut dyn Member<[f32; 2], Error = Error>; 2], 4, 16> =
+            Agent::new([&mut a as _, &mut b as _], AgentConfig::default()).unwrap();
+        agent
+            .teach("cup", &[&[0.0, 0.3], &[0.1, 0.0]])
+            .unwrap();
+        agent.teach("bowl", &[&[5.0, 5.2]]).unwrap();
+        let mut buf = [0u8; 512];
+        let n = agent.save(&mut buf).unwrap();
+        let state = SavedState::parse(&buf[..n]).unwrap();
+        let headers: std::vec::Vec<_> = state.members().map(|m| m.header.quantization).collect();
+        assert_eq!(headers, [Quantization::Off, Quantization::U8]);
+        // u8 records: 8 bytes of scale and 2 codes.
+        let record = state.members().nth(1).unwrap().instances().next().unwrap().1;
+        assert_eq!(record.len(), 10);
+
+        let (mut c, mut d) = (learner(None), u8_learner());
+        let mut fresh: Agent<[f32; 2], [&mut dyn Member<[f32; 2], Error = Error>; 2], 4, 16> =
+            Agent::new([&mut c as _, &mut d as _], AgentConfig::default()).unwrap();
+        fresh.load(&buf[..n]).unwrap();
+        for j in 0..3 {
+            assert_eq!(
+                fresh.members().get(1).unwrap().storage().instance(j),
+                agent.members().get(1).unwrap().storage().instance(j)
+            );
+        }
+        let mut again = [0u8; 512];
+        assert_eq!(fresh.save(&mut again), Ok(n));
+        assert_eq!(again[..n], buf[..n], "a reloaded state saves the same bytes");
+
+        // Loaded into full-precision memories: refused, nothing changed.
+        let (mut e, mut f) = (learner(None), learner(None));
+        let mut other: TestAgent<'_> =
+            Agent::new([&mut e as _, &mut f as _], AgentConfig::default()).unwrap();
+        assert_eq!(
+            other.load(&buf[..n]),
+            Err(Error::Malformed(
+                "saved member is quantised otherwise than the agent's memory"
+            ))
+        );
+        assert_eq!(other.members().get(1).unwrap().storage().len(), 0);
+    }
+
     /// No single corrupted byte goes unnoticed, wherever it is: header or body.
     #[test]
     fn every_single_byte_corruption_is_refused() {
@@ -740,6 +839,8 @@ mod tests {
                 let err = load_error(&bad);
                 let expected = match at {
                     0..4 => matches!(err, Error::BadMagic),
+                    // 3 ^ 1 is version 2, whose member layout the body does not decode as.
+                    4 if x == 0x01 => matches!(err, Error::Malformed(_)),
                     4..6 => matches!(err, Error::UnsupportedVersion { .. }),
                     6..8 => matches!(err, Error::Malformed(_)),
                     // A changed length cuts the body short or runs past the end.

@@ -195,7 +195,7 @@ impl Calibration {
                 let Some((l, features)) = memory.instance(j) else {
                     continue;
                 };
-                let d = distance.eval(query, features);
+                let d = distance.between(query, features);
                 let nearest = if l == label { &mut same } else { &mut other };
                 if d < *nearest {
                     *nearest = d;
