@@ -294,6 +294,8 @@ components:
               distance: { type: string }
               unknown: { type: string, description: "auto, off or a fixed distance" }
               calibrated_threshold: { type: number, nullable: true, description: the threshold auto gives now }
+              quantization: { type: string, enum: [off, u16, u8], description: how the instances are stored }
+              instance_bytes: { type: integer, description: bytes the stored instances take }
               instances: { type: integer }
         categories:
           type: array

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes views.c: the firmware example's views (data/*.bin: x, y, z as f32 LE, then r, g,
 b per 15-byte point) as lense_point arrays (hex float literals, exact), host_answers.txt as a
-string and host_taught.lense as bytes, all const, so they stay in flash and are read in
+string and host_taught_f32.lense as bytes, all const, so they stay in flash and are read in
 place. Usage: gen_views.py DATA_DIR OUT.c"""
 import struct
 import sys
@@ -35,7 +35,7 @@ def main():
     lines.append("};")
     answers = open(f"{data}/host_answers.txt", "rb").read()
     lines.append("const char HOST_ANSWERS[] = {" + ",".join(str(b) for b in answers) + ",0};")
-    image = open(f"{data}/host_taught.lense", "rb").read()
+    image = open(f"{data}/host_taught_f32.lense", "rb").read()
     lines.append(f"const size_t HOST_TAUGHT_LEN = {len(image)};")
     lines.append("const uint8_t HOST_TAUGHT[] = {")
     for k in range(0, len(image), 32):

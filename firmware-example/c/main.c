@@ -6,7 +6,7 @@
  * from flash) teach an agent four views per category; its answers for the nine held-out
  * views must be data/host_answers.txt's (what `lense recognize` answers on the host); the
  * descriptors lense_esf/lense_good/lense_vfh give must be what the agent stored; its saved
- * image must be byte for byte data/host_taught.lense; a fresh agent loads the host-taught
+ * image must be byte for byte data/host_taught_f32.lense; a fresh agent loads the host-taught
  * image from flash and must answer as the host does; a corrupted image must be refused.
  * Every check is printed; the exit code (semihosting SYS_EXIT) is 0 only if all passed. A
  * fault exits non-zero; a hang is killed by run.sh's timeout. With -DLENSE_FAIL_CHECK one

@@ -16,7 +16,7 @@ struct view {
 extern const struct view VIEWS[VIEW_COUNT];
 /* data/host_answers.txt, NUL-terminated: `<view index> <category>` per line. */
 extern const char HOST_ANSWERS[];
-/* data/host_taught.lense: the image `lense memory export` wrote on the host. */
+/* data/host_taught_f32.lense: the image `lense memory export` wrote on the host. */
 extern const uint8_t HOST_TAUGHT[];
 extern const size_t HOST_TAUGHT_LEN;
 #endif

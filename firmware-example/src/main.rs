@@ -9,8 +9,9 @@
 //!
 //! RAM holds only working buffers: the descriptors' scratch (a static, so the linker
 //! enforces it), each member's query vector and one category id per instance. The
-//! instances themselves live in flash ([`FlashMemory`] over the STORE sectors), where the
-//! k-NN reads them in place; so does the saved agent. The peak stack is measured by
+//! instances themselves live in flash ([`FlashMemory`] over the STORE sectors, quantised to
+//! u8 so that 10 categories × 10 instances of the three members fit beside a saved agent),
+//! where the k-NN reads them in place; so does the saved agent. The peak stack is measured by
 //! painting it and printed with the flash and RAM used; a check fails when the stack came
 //! within [`STACK_MARGIN`] bytes of the statics. Every check is printed; the exit code is 0
 //! only if all passed (a panic exits 1, a hang is killed by the runner's timeout).
@@ -52,20 +53,24 @@ const GOOD_DIM: usize = good::len(9);
 /// Held-out views whose cost is profiled: the largest (1 500 points) and the smallest
 /// (1 391).
 const PROFILED: [usize; 2] = [4, 13];
-/// Instances each member's flash memory holds.
-const CAPACITY: usize = 16;
+/// Instances each member's flash memory holds: 10 categories × 10 instances (issue 14).
+const CAPACITY: usize = 100;
+/// Categories the agent can name.
+const CATEGORIES: usize = 10;
 /// The stack must stay this many bytes clear of the statics.
 const STACK_MARGIN: usize = 1024;
 
-/// A member's memory: its features in flash, its category ids in RAM.
-type Memory<'f> = FlashMemory<&'f mut [f32], CAPACITY>;
+/// A member's memory: its features in flash, quantised to one byte a bin with an 8-byte scale
+/// per instance (lense_core::learning::quantize; the accuracy this costs is measured in
+/// REPRODUCTION.md), its category ids in RAM.
+type Memory<'f> = FlashMemory<&'f mut [u8], CAPACITY, u8>;
 type GoodLearner<'f> = Learner<Good, Memory<'f>, [f32; GOOD_DIM]>;
 type EsfLearner<'s, 'f> = Learner<Esf<'s>, Memory<'f>, [f32; esf::LEN]>;
 type VfhLearner<'s, 'f> = Learner<Vfh<'s>, Memory<'f>, [f32; vfh::LEN]>;
 /// The members of this firmware's agent: ESF, GOOD and VFH.
 type Members<'m> = [&'m mut dyn Member<[Point], Error = Error>; 3];
-/// The agent of this firmware: its members, up to 8 categories of 16-byte names.
-type FirmwareAgent<'m> = Agent<[Point], Members<'m>, 8, 16>;
+/// The agent of this firmware: its members, up to [`CATEGORIES`] categories of 16-byte names.
+type FirmwareAgent<'m> = Agent<[Point], Members<'m>, CATEGORIES, 16>;
 
 /// Working memory of the descriptors, allocated once and lent to each agent in turn: the
 /// ESF occupancy grid and VFH's normals and neighbour grid.
@@ -82,11 +87,11 @@ struct Store {
     saved: &'static mut [u8],
 }
 
-/// Each member's instance features in STORE.
+/// Each member's instances in STORE: scale and u8 codes, the records of a saved state.
 struct Regions {
-    esf: &'static mut [f32],
-    good: &'static mut [f32],
-    vfh: &'static mut [f32],
+    esf: &'static mut [u8],
+    good: &'static mut [u8],
+    vfh: &'static mut [u8],
 }
 
 #[entry]
@@ -161,26 +166,21 @@ fn store() -> Result<Store, Error> {
         let len = addr(&_store_end) - addr(&_store_start);
         core::slice::from_raw_parts_mut(start, len)
     };
-    let words_needed = |dim| Memory::words_needed(dim) * 4;
-    let (esf_bytes, rest) = bytes.split_at_mut(words_needed(esf::LEN));
-    let (good_bytes, rest) = rest.split_at_mut(words_needed(GOOD_DIM));
-    let (vfh_bytes, saved) = rest.split_at_mut(words_needed(vfh::LEN));
+    let cut = |bytes: &'static mut [u8], dim| {
+        bytes
+            .split_at_mut_checked(Memory::words_needed(dim))
+            .ok_or(Error::BufferTooSmall {
+                needed: Memory::words_needed(dim),
+                got: 0,
+            })
+    };
+    let (esf, rest) = cut(bytes, esf::LEN)?;
+    let (good, rest) = cut(rest, GOOD_DIM)?;
+    let (vfh, saved) = cut(rest, vfh::LEN)?;
     Ok(Store {
-        memories: Regions {
-            esf: as_words(esf_bytes),
-            good: as_words(good_bytes),
-            vfh: as_words(vfh_bytes),
-        },
+        memories: Regions { esf, good, vfh },
         saved,
     })
-}
-
-/// `bytes` (4-aligned, a multiple of 4 long) as f32 words.
-fn as_words(bytes: &'static mut [u8]) -> &'static mut [f32] {
-    // SAFETY: every caller passes a piece of STORE cut at multiples of 4 bytes from its
-    // 4-aligned start, so the pointer is aligned for f32; any bit pattern is a valid f32;
-    // the length is bytes / 4, so the words cover exactly the bytes, which are given up.
-    unsafe { core::slice::from_raw_parts_mut(bytes.as_mut_ptr().cast::<f32>(), bytes.len() / 4) }
 }
 
 /// Stack painting: every free word below the stack pointer gets [`stack::PAINT`] at start;
@@ -425,7 +425,108 @@ fn run(scratch: &mut Scratch, mut store: Store, all: &mut bool) -> Result<(), Er
     }
     // The first agent is gone: its scratch and flash memories serve the fresh one.
     reload_and_compare(scratch, &mut store, saved, &answers, all)?;
-    host_taught(scratch, &mut store.memories, all)
+    host_taught(scratch, &mut store.memories, all)?;
+    full_memory(scratch, &mut store, all)
+}
+
+/// Fills every member's flash memory to [`CAPACITY`]: [`CATEGORIES`] categories, each taught
+/// with one real view, whose instance is then stored again from its saved record until the
+/// category has 10; saves that agent into STORE beside the memories, loads it into a fresh
+/// agent and checks it answers three held-out views as the full one does.
+fn full_memory(scratch: &mut Scratch, store: &mut Store, all: &mut bool) -> Result<(), Error> {
+    const NAMES: [&str; CATEGORIES] = ["c0", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8", "c9"];
+    const ASKED: [usize; 3] = [4, 11, 18];
+    let per_category = CAPACITY / CATEGORIES;
+    let mut answers = [None; ASKED.len()];
+    let saved = {
+        let (mut g, mut e, mut v) = new_learners(scratch, &mut store.memories)?;
+        let members: Members = [&mut e, &mut g, &mut v];
+        let mut agent: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
+        for (c, name) in NAMES.iter().enumerate() {
+            let (_, points) = VIEWS
+                .get(2 * c)
+                .ok_or(Error::InvalidParameter("view index"))?;
+            agent.teach(name, &[points])?;
+        }
+        let members = agent.members_mut();
+        for m in 0..members.count() {
+            let member = members
+                .get_mut(m)
+                .ok_or(Error::InvalidParameter("member index"))?;
+            for c in 0..CATEGORIES {
+                for _ in 1..per_category {
+                    copy_instance(member.storage_mut(), c)?;
+                }
+            }
+            member.recalibrate(true);
+        }
+        let full = (0..members.count()).all(|m| {
+            members
+                .get(m)
+                .is_some_and(|member| member.storage().len() == CAPACITY)
+        });
+        check(
+            "every member holds 10 categories x 10 instances in flash",
+            full,
+            all,
+        );
+        for (slot, &i) in answers.iter_mut().zip(&ASKED) {
+            let (_, points) = VIEWS.get(i).ok_or(Error::InvalidParameter("view index"))?;
+            *slot = agent.ask(points)?.verdict.label;
+        }
+        agent.save(store.saved)?
+    };
+    let instances = Memory::words_needed(esf::LEN)
+        + Memory::words_needed(GOOD_DIM)
+        + Memory::words_needed(vfh::LEN);
+    hprintln!(
+        "  full memory: {} B of instances (ESF + GOOD + VFH), saved agent {} B, STORE {} of {} B",
+        instances,
+        saved,
+        instances + saved,
+        256 * 1024
+    );
+    let (mut g, mut e, mut v) = new_learners(scratch, &mut store.memories)?;
+    let members: Members = [&mut e, &mut g, &mut v];
+    let mut reloaded: FirmwareAgent = Agent::new(members, AgentConfig::default())?;
+    reloaded.load(store.saved.get(..saved).unwrap_or_default())?;
+    let mut same = reloaded.labels().len() == CATEGORIES;
+    for (answer, &i) in answers.iter().zip(&ASKED) {
+        let (_, points) = VIEWS.get(i).ok_or(Error::InvalidParameter("view index"))?;
+        same &= reloaded.ask(points)?.verdict.label == *answer;
+    }
+    check(
+        "the full memory saves into STORE and reloads with the same answers",
+        same,
+        all,
+    );
+    Ok(())
+}
+
+/// Stores the first instance of category index `c` of `storage` once more, from its record.
+fn copy_instance(storage: &mut dyn lense_core::Storage, c: usize) -> Result<(), Error> {
+    let mut record = [0u8; 8 + esf::LEN];
+    let mut at = 0;
+    let label = {
+        let (label, features) = (0..storage.len())
+            .filter_map(|j| storage.instance(j))
+            .find(|(label, _)| usize::from(label.0) == c)
+            .ok_or(Error::InvalidParameter("category without an instance"))?;
+        features.write_le(|bytes| {
+            let end = at + bytes.len();
+            record
+                .get_mut(at..end)
+                .ok_or(Error::BufferTooSmall {
+                    needed: end,
+                    got: 8 + esf::LEN,
+                })?
+                .copy_from_slice(bytes);
+            at = end;
+            Ok(())
+        })?;
+        label
+    };
+    storage.push_le_bytes(label, record.get(..at).unwrap_or_default())
 }
 
 /// Loads the host-taught image and checks every held-out view gets the host's answer.

@@ -1,5 +1,6 @@
 //! A memory taught on the host answers the same on the device: the firmware example
-//! (firmware-example/) embeds `data/host_taught.lense`, the image `lense memory export`
+//! (firmware-example/) embeds `data/host_taught.lense` (and the C firmware and the C ABI's
+//! host test `data/host_taught_f32.lense`, of full-precision members), the image `lense memory export`
 //! writes of a memory `lense teach` built from the example's own views (restaurant set,
 //! SIMULATED), and checks its answers for the held-out views against
 //! `data/host_answers.txt`, what `lense recognize` answers here. This test rebuilds both
@@ -17,7 +18,8 @@ use std::path::{Path, PathBuf};
 const CATEGORIES: [&str; 3] = ["bowl", "milk", "mug"];
 const PER_CATEGORY: usize = 7;
 const TAUGHT: usize = 4;
-/// The device's members, in the firmware's order, with the core's default parameters.
+/// The device's members, in the firmware's order, with the core's default parameters; they
+/// store u8 codes, as the firmware's flash memories do.
 const MEMBERS: &str = "esf+good+vfh(radius=0.03)";
 
 fn firmware_data() -> PathBuf {
@@ -57,8 +59,10 @@ fn matches_committed(name: &str, got: &[u8]) {
     );
 }
 
-#[test]
-fn the_firmware_embeds_the_image_and_answers_the_host_gives() {
+/// Teaches the firmware's views into a memory whose members store `quantize` codes, exports
+/// its device image and asks the held-out views; returns the image and the answers, one
+/// `<index> <category>` line per held-out view in the firmware's view order.
+fn taught_image_and_answers(quantize: &str) -> (Vec<u8>, String) {
     let dir = tempfile::tempdir().unwrap();
     let memory = dir.path().join("taught.lense").display().to_string();
     let mut held_out = Vec::new();
@@ -74,7 +78,7 @@ fn the_firmware_embeds_the_image_and_answers_the_host_gives() {
         }
         let mut args = vec!["teach", "--memory", &memory, "--label", category];
         if category == CATEGORIES[0] {
-            args.extend(["--representations", MEMBERS]);
+            args.extend(["--representations", MEMBERS, "--quantize", quantize]);
         }
         args.extend(taught.iter().map(String::as_str));
         let (ok, text) = lense(&args);
@@ -83,13 +87,11 @@ fn the_firmware_embeds_the_image_and_answers_the_host_gives() {
     let image = dir.path().join("image.bin").display().to_string();
     let (ok, text) = lense(&["memory", "export", &memory, "--out", &image]);
     assert!(ok && text.contains("members esf, good, vfh"), "{text}");
-    matches_committed("host_taught.lense", &std::fs::read(&image).unwrap());
 
     let mut args = vec!["recognize", "--memory", &memory];
     args.extend(held_out.iter().map(String::as_str));
     let (ok, text) = lense(&args);
     assert!(ok, "{text}");
-    // One line per held-out view, in the firmware's view order: "<index> <category>".
     let mut answers = String::new();
     let indices = (0..CATEGORIES.len() * PER_CATEGORY).filter(|i| i % PER_CATEGORY >= TAUGHT);
     for (line, index) in text.lines().zip(indices) {
@@ -97,6 +99,25 @@ fn the_firmware_embeds_the_image_and_answers_the_host_gives() {
         answers += &format!("{index} {}\n", label.unwrap());
     }
     assert_eq!(answers.lines().count(), held_out.len(), "{text}");
+    (std::fs::read(&image).unwrap(), answers)
+}
+
+/// The Rust firmware's image (u8 members, as its flash memories store them) and the C
+/// firmware's (full precision, as the C ABI stores them) answer the same here, and both are
+/// the committed ones.
+#[test]
+fn the_firmware_embeds_the_image_and_answers_the_host_gives() {
+    let (image, answers) = taught_image_and_answers("u8");
+    let (image_f32, answers_f32) = taught_image_and_answers("off");
+    assert_eq!(answers, answers_f32, "u8 and f32 members answer alike here");
+    assert!(
+        image.len() < image_f32.len() / 3,
+        "{} vs {}",
+        image.len(),
+        image_f32.len()
+    );
+    matches_committed("host_taught.lense", &image);
+    matches_committed("host_taught_f32.lense", &image_f32);
     matches_committed("host_answers.txt", answers.as_bytes());
 }
 

@@ -4,7 +4,7 @@
  * held-out ones and compares the answers with data/host_answers.txt (what `lense recognize`
  * answers), checks the descriptors lense_esf, lense_good and lense_vfh compute are what
  * the agent stored for the first view it was taught, checks its saved image is byte for byte
- * data/host_taught.lense (what `lense memory export` writes), reloads it, and checks a
+ * data/host_taught_f32.lense (what `lense memory export` writes), reloads it, and checks a
  * corrupted image and bad arguments are refused with their codes. Exits 0 only when every check passed; built with
  * -DLENSE_FAIL_CHECK one check expects a wrong answer, so it must exit 1. */
 #include "lense.h"
@@ -133,7 +133,7 @@ int main(int argc, char **argv) {
     check("save refuses a small buffer", lense_save(agent, image, 100, &written) == LENSE_E_BUFFER);
     check("saved", lense_save(agent, image, sizeof image, &written) == LENSE_OK);
     char host_path[512];
-    snprintf(host_path, sizeof host_path, "%s/host_taught.lense", dir);
+    snprintf(host_path, sizeof host_path, "%s/host_taught_f32.lense", dir);
     size_t host_len = read_file(host_path, host_image, sizeof host_image);
     printf("  saved image: %zu bytes\n", written);
     check("the saved image is byte for byte the host's", written == host_len && memcmp(image, host_image, written) == 0);

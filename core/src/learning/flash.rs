@@ -5,7 +5,8 @@
 //! VFH: 1 191 floats, 4 764 bytes, per view), its flash is not. [`FlashMemory`] is a
 //! [`Storage`] whose feature vectors live in a [`FlashRegion`] the firmware provides: the
 //! k-NN reads them in place, teaching appends by programming the region, and RAM holds only
-//! one category id per instance (and, for a quantised memory, its 8-byte scale). The region
+//! one category id per instance (a quantised memory keeps each vector's scale in the region
+//! too, before its codes). The region
 //! is a small trait so that a firmware can back it by its flash controller; `&mut [W]`
 //! implements it for memory-mapped writable storage (RAM, or the SSRAM an emulator maps
 //! where a part has flash). Its word type is the memory's code: `f32`, or `u16`/`u8` for a
@@ -53,42 +54,47 @@ impl<W: Copy> FlashRegion<W> for &mut [W] {
 }
 
 /// A memory of at most `N` instances of dimension `dim` whose features live in the region
-/// `F` (`N · dim` words of type `C` of it) and whose category ids, `2 · N` bytes, and (when
-/// quantised) scales, `8 · N` bytes, live in RAM.
+/// `F`, words of type `C`, and whose category ids, `2 · N` bytes, live in RAM. Each
+/// instance takes [`FlashMemory::stride`] words of the region: a quantised one its scale
+/// ([`Code::SCALE_WORDS`] words, the 8 bytes a saved record starts with) then its codes, a
+/// full-precision one its `dim` values.
 #[derive(Debug)]
 pub struct FlashMemory<F, const N: usize, C: Code = f32> {
     region: F,
     dim: usize,
     labels: heapless::Vec<CategoryId, N>,
-    scales: heapless::Vec<C::Scale, N>,
+    code: core::marker::PhantomData<C>,
 }
 
 impl<F: FlashRegion<C>, const N: usize, C: Code> FlashMemory<F, N, C> {
     /// An empty memory over `region` (whatever it held is ignored). Fails when `dim` is zero
-    /// or the region has fewer than `N · dim` words.
+    /// or the region has fewer than [`FlashMemory::words_needed`] words.
     pub fn new(region: F, dim: usize) -> Result<Self, Error> {
         if dim == 0 {
             return Err(Error::InvalidParameter("dimension must be positive"));
         }
-        let needed = N.checked_mul(dim).ok_or(Error::BufferTooSmall {
-            needed: usize::MAX,
-            got: region.words().len(),
-        })?;
         let got = region.words().len();
-        if got < needed {
+        let needed = Self::words_needed(dim);
+        if needed == usize::MAX || got < needed {
             return Err(Error::BufferTooSmall { needed, got });
         }
         Ok(FlashMemory {
             region,
             dim,
             labels: heapless::Vec::new(),
-            scales: heapless::Vec::new(),
+            code: core::marker::PhantomData,
         })
     }
 
-    /// Words of `region` that `N` instances of dimension `dim` occupy.
+    /// Words of the region one instance of dimension `dim` takes: its scale, then its codes.
+    pub const fn stride(dim: usize) -> usize {
+        dim.saturating_add(C::SCALE_WORDS)
+    }
+
+    /// Words of `region` that `N` instances of dimension `dim` occupy (`usize::MAX` on
+    /// overflow).
     pub const fn words_needed(dim: usize) -> usize {
-        N.saturating_mul(dim)
+        N.saturating_mul(Self::stride(dim))
     }
 
     /// Gives the region back.
@@ -96,20 +102,30 @@ impl<F: FlashRegion<C>, const N: usize, C: Code> FlashMemory<F, N, C> {
         self.region
     }
 
-    /// Checks that one more instance fits.
-    fn check_room(&self) -> Result<(), Error> {
+    /// Checks that one more instance fits and returns the word where it starts.
+    fn next_slot(&self) -> Result<usize, Error> {
         if self.labels.is_full() {
             Err(Error::CapacityExceeded { capacity: N })
         } else {
-            Ok(())
+            Ok(self.labels.len() * Self::stride(self.dim))
         }
     }
 
-    /// Records the label and scale of the instance just programmed (room was checked).
-    fn push_entry(&mut self, label: CategoryId, scale: C::Scale) -> Result<(), Error> {
-        let full = Error::CapacityExceeded { capacity: N };
-        self.scales.push(scale).map_err(|_| full)?;
-        self.labels.push(label).map_err(|_| full)
+    /// Programs the scale of the instance starting at word `base`.
+    fn program_scale(&mut self, base: usize, scale: C::Scale) -> Result<(), Error> {
+        let mut words = [C::default(); 8];
+        let words = words
+            .get_mut(..C::SCALE_WORDS)
+            .ok_or(Error::Malformed("scale words"))?;
+        C::scale_to_words(scale, words);
+        self.region.program(base, words)
+    }
+
+    /// Records the label of the instance just programmed (room was checked).
+    fn push_label(&mut self, label: CategoryId) -> Result<(), Error> {
+        self.labels
+            .push(label)
+            .map_err(|_| Error::CapacityExceeded { capacity: N })
     }
 }
 
@@ -128,13 +144,11 @@ impl<F: FlashRegion<C>, const N: usize, C: Code> Storage for FlashMemory<F, N, C
     }
     fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)> {
         let label = *self.labels.get(index)?;
-        let scale = *self.scales.get(index)?;
-        let start = index.checked_mul(self.dim)?;
-        let codes = self
-            .region
-            .words()
-            .get(start..start.checked_add(self.dim)?)?;
-        Some((label, C::features(codes, scale)))
+        let stride = Self::stride(self.dim);
+        let start = index.checked_mul(stride)?;
+        let record = self.region.words().get(start..start.checked_add(stride)?)?;
+        let (scale, codes) = record.split_at_checked(C::SCALE_WORDS)?;
+        Some((label, C::features(codes, C::scale_from_words(scale)?)))
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         if features.len() != self.dim {
@@ -143,20 +157,21 @@ impl<F: FlashRegion<C>, const N: usize, C: Code> Storage for FlashMemory<F, N, C
                 got: features.len(),
             });
         }
-        self.check_room()?;
+        let base = self.next_slot()?;
         // Encoded a chunk at a time (no whole record in RAM), with the scale of the whole
-        // vector: a quantised encoding of a prefix equals the prefix of the encoding.
+        // vector: the encoding of a piece is that piece of the whole encoding.
         let scale = C::fit(features);
-        let base = self.labels.len() * self.dim;
+        self.program_scale(base, scale)?;
         let mut chunk = [C::default(); CHUNK];
         for (i, block) in features.chunks(CHUNK).enumerate() {
             let codes = chunk
                 .get_mut(..block.len())
                 .ok_or(Error::Malformed("chunk"))?;
             C::encode_with(block, scale, codes);
-            self.region.program(base + i * CHUNK, codes)?;
+            self.region
+                .program(base + C::SCALE_WORDS + i * CHUNK, codes)?;
         }
-        self.push_entry(label, scale)
+        self.push_label(label)
     }
     fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
         let q = C::QUANTIZATION;
@@ -166,10 +181,10 @@ impl<F: FlashRegion<C>, const N: usize, C: Code> Storage for FlashMemory<F, N, C
                 got: bytes.len().saturating_sub(q.scale_bytes()) / q.code_bytes(),
             });
         }
-        self.check_room()?;
-        let (scale_bytes, body) = bytes.split_at(q.scale_bytes());
-        let scale = C::scale_from_le(scale_bytes).ok_or(Error::Malformed("record scale"))?;
-        let base = self.labels.len() * self.dim;
+        let base = self.next_slot()?;
+        let (scale, body) = bytes.split_at(q.scale_bytes());
+        let scale = C::scale_from_le(scale).ok_or(Error::Malformed("record scale"))?;
+        self.program_scale(base, scale)?;
         let mut chunk = [C::default(); CHUNK];
         for (i, block) in body.chunks(q.code_bytes() * CHUNK).enumerate() {
             let mut n = 0;
@@ -178,9 +193,10 @@ impl<F: FlashRegion<C>, const N: usize, C: Code> Storage for FlashMemory<F, N, C
                 n += 1;
             }
             let words = chunk.get(..n).ok_or(Error::Malformed("record"))?;
-            self.region.program(base + i * CHUNK, words)?;
+            self.region
+                .program(base + C::SCALE_WORDS + i * CHUNK, words)?;
         }
-        self.push_entry(label, scale)
+        self.push_label(label)
     }
     fn remove(&mut self, index: usize) -> Result<(), Error> {
         let len = self.labels.len();
@@ -188,7 +204,8 @@ impl<F: FlashRegion<C>, const N: usize, C: Code> Storage for FlashMemory<F, N, C
             return Err(Error::InvalidParameter("instance index out of range"));
         }
         // Moves the later records down one slot, a chunk at a time.
-        let (from, end) = ((index + 1) * self.dim, len * self.dim);
+        let stride = Self::stride(self.dim);
+        let (from, end) = ((index + 1) * stride, len * stride);
         let mut chunk = [C::default(); CHUNK];
         let mut at = from;
         while at < end {
@@ -200,16 +217,14 @@ impl<F: FlashRegion<C>, const N: usize, C: Code> Storage for FlashMemory<F, N, C
                 .ok_or(Error::Malformed("flash region shrank"))?;
             let dst = chunk.get_mut(..n).ok_or(Error::Malformed("chunk"))?;
             dst.copy_from_slice(src);
-            self.region.program(at - self.dim, dst)?;
+            self.region.program(at - stride, dst)?;
             at += n;
         }
         self.labels.remove(index);
-        self.scales.remove(index);
         Ok(())
     }
     fn truncate(&mut self, len: usize) {
         self.labels.truncate(len);
-        self.scales.truncate(len);
     }
 }
 
@@ -259,7 +274,7 @@ mod tests {
     }
 
     #[test]
-    fn a_quantised_flash_memory_keeps_codes_in_the_region_and_scales_in_ram() {
+    fn a_quantised_flash_memory_keeps_scale_and_codes_in_the_region() {
         use crate::learning::quantize::Affine;
         // Longer than a chunk, so encoding and decoding cross chunk boundaries.
         const D: usize = CHUNK + 5;
@@ -267,7 +282,11 @@ mod tests {
         for (i, v) in values.iter_mut().enumerate() {
             *v = i as f32 / (D - 1) as f32;
         }
-        let mut bytes = [0u8; 2 * D];
+        let mut bytes = [0u8; 2 * (8 + D)];
+        assert_eq!(
+            FlashMemory::<&mut [u8], 2, u8>::words_needed(D),
+            bytes.len()
+        );
         let mut m: FlashMemory<&mut [u8], 2, u8> = FlashMemory::new(&mut bytes[..], D).unwrap();
         assert_eq!(m.quantization(), Quantization::U8);
         m.push(A, &values).unwrap();
@@ -294,8 +313,13 @@ mod tests {
         m.remove(0).unwrap();
         assert_eq!(m.instance(0).map(|(l, _)| l), Some(B));
         let region = m.into_region();
-        assert_eq!(&region[..D], &whole[..], "codes live in the region");
-        assert_eq!(Affine::from_le_bytes(&record[..8]), Some(whole_scale));
+        // The region holds the saved record itself: scale, then codes.
+        assert_eq!(
+            &region[..8 + D],
+            &record[..],
+            "scale and codes live in the region"
+        );
+        assert_eq!(Affine::from_le_bytes(&region[..8]), Some(whole_scale));
     }
 
     #[test]

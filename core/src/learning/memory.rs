@@ -125,34 +125,32 @@ fn oldest_of_largest<S: Storage + ?Sized>(storage: &S) -> Option<usize> {
 
 /// A heap-free memory of at most `N` instances of dimension `D`, each bin stored as a `C`
 /// (`f32`, or quantised as `u16`/`u8` with an 8-byte scale per instance):
-/// `N · (size_of::<C>()·D + 2)` bytes, plus `8·N` when quantised, plus three lengths, all
-/// inline.
+/// `N · (size_of::<C>()·D + 2)` bytes, plus `10·N` when quantised (scale and alignment),
+/// plus two lengths, all inline.
 #[derive(Debug, Clone)]
 pub struct FixedMemory<const N: usize, const D: usize, C: Code = f32> {
-    labels: heapless::Vec<CategoryId, N>,
+    /// Category and scale of every instance (the scale is `()` at full precision).
+    entries: heapless::Vec<(CategoryId, C::Scale), N>,
     codes: heapless::Vec<[C; D], N>,
-    scales: heapless::Vec<C::Scale, N>,
 }
 
 impl<const N: usize, const D: usize, C: Code> FixedMemory<N, D, C> {
     /// An empty memory.
     pub const fn new() -> Self {
         FixedMemory {
-            labels: heapless::Vec::new(),
+            entries: heapless::Vec::new(),
             codes: heapless::Vec::new(),
-            scales: heapless::Vec::new(),
         }
     }
 
-    /// Stores one encoded row; the three vectors have equal lengths before and after.
+    /// Stores one encoded row; both vectors have equal lengths before and after.
     fn push_row(&mut self, label: CategoryId, row: [C; D], scale: C::Scale) -> Result<(), Error> {
         let full = Error::CapacityExceeded { capacity: N };
-        if self.labels.is_full() {
+        if self.entries.is_full() {
             return Err(full);
         }
         self.codes.push(row).map_err(|_| full)?;
-        self.scales.push(scale).map_err(|_| full)?;
-        self.labels.push(label).map_err(|_| full)
+        self.entries.push((label, scale)).map_err(|_| full)
     }
 }
 
@@ -170,16 +168,14 @@ impl<const N: usize, const D: usize, C: Code> Storage for FixedMemory<N, D, C> {
         C::QUANTIZATION
     }
     fn len(&self) -> usize {
-        self.labels.len()
+        self.entries.len()
     }
     fn capacity(&self) -> Option<usize> {
         Some(N)
     }
     fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)> {
-        Some((
-            *self.labels.get(index)?,
-            C::features(self.codes.get(index)?, *self.scales.get(index)?),
-        ))
+        let (label, scale) = *self.entries.get(index)?;
+        Some((label, C::features(self.codes.get(index)?, scale)))
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         if features.len() != D {
@@ -198,18 +194,16 @@ impl<const N: usize, const D: usize, C: Code> Storage for FixedMemory<N, D, C> {
         self.push_row(label, row, scale)
     }
     fn remove(&mut self, index: usize) -> Result<(), Error> {
-        if index >= self.labels.len() {
+        if index >= self.entries.len() {
             return Err(Error::InvalidParameter("instance index out of range"));
         }
-        self.labels.remove(index);
+        self.entries.remove(index);
         self.codes.remove(index);
-        self.scales.remove(index);
         Ok(())
     }
     fn truncate(&mut self, len: usize) {
-        self.labels.truncate(len);
+        self.entries.truncate(len);
         self.codes.truncate(len);
-        self.scales.truncate(len);
     }
 }
 

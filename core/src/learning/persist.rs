@@ -786,9 +786,7 @@ mod tests {
         let (mut a, mut b) = (learner(None), u8_learner());
         let mut agent: Agent<[f32; 2], [&mut dyn Member<[f32; 2], Error = Error>; 2], 4, 16> =
             Agent::new([&mut a as _, &mut b as _], AgentConfig::default()).unwrap();
-        agent
-            .teach("cup", &[&[0.0, 0.3], &[0.1, 0.0]])
-            .unwrap();
+        agent.teach("cup", &[&[0.0, 0.3], &[0.1, 0.0]]).unwrap();
         agent.teach("bowl", &[&[5.0, 5.2]]).unwrap();
         let mut buf = [0u8; 512];
         let n = agent.save(&mut buf).unwrap();
@@ -796,7 +794,14 @@ mod tests {
         let headers: std::vec::Vec<_> = state.members().map(|m| m.header.quantization).collect();
         assert_eq!(headers, [Quantization::Off, Quantization::U8]);
         // u8 records: 8 bytes of scale and 2 codes.
-        let record = state.members().nth(1).unwrap().instances().next().unwrap().1;
+        let record = state
+            .members()
+            .nth(1)
+            .unwrap()
+            .instances()
+            .next()
+            .unwrap()
+            .1;
         assert_eq!(record.len(), 10);
 
         let (mut c, mut d) = (learner(None), u8_learner());
@@ -811,7 +816,11 @@ mod tests {
         }
         let mut again = [0u8; 512];
         assert_eq!(fresh.save(&mut again), Ok(n));
-        assert_eq!(again[..n], buf[..n], "a reloaded state saves the same bytes");
+        assert_eq!(
+            again[..n],
+            buf[..n],
+            "a reloaded state saves the same bytes"
+        );
 
         // Loaded into full-precision memories: refused, nothing changed.
         let (mut e, mut f) = (learner(None), learner(None));

@@ -255,6 +255,13 @@ pub trait Code: Copy + Default + core::fmt::Debug + 'static {
     /// Reads the scale from the start of a saved record (its first
     /// [`Quantization::scale_bytes`] bytes).
     fn scale_from_le(bytes: &[u8]) -> Option<Self::Scale>;
+    /// Words of type `Self` a scale takes where a memory keeps it next to the codes
+    /// (a flash region of such words, [`crate::learning::flash`]): its 8 bytes, or none.
+    const SCALE_WORDS: usize;
+    /// Writes `scale` as [`Code::SCALE_WORDS`] words (little endian, as saved) into `out`.
+    fn scale_to_words(scale: Self::Scale, out: &mut [Self]);
+    /// The scale [`Code::scale_to_words`] wrote into `words`.
+    fn scale_from_words(words: &[Self]) -> Option<Self::Scale>;
 }
 
 impl Code for f32 {
@@ -274,6 +281,11 @@ impl Code for f32 {
     }
     fn scale_from_le(bytes: &[u8]) -> Option<()> {
         bytes.is_empty().then_some(())
+    }
+    const SCALE_WORDS: usize = 0;
+    fn scale_to_words(_: (), _: &mut [f32]) {}
+    fn scale_from_words(words: &[f32]) -> Option<()> {
+        words.is_empty().then_some(())
     }
 }
 
@@ -297,6 +309,22 @@ impl Code for u16 {
     }
     fn scale_from_le(bytes: &[u8]) -> Option<Affine> {
         Affine::from_le_bytes(bytes)
+    }
+    const SCALE_WORDS: usize = 4;
+    fn scale_to_words(scale: Affine, out: &mut [u16]) {
+        for (w, b) in out.iter_mut().zip(scale.to_le_bytes().chunks_exact(2)) {
+            *w = u16::from_le_bytes([b[0], b[1]]);
+        }
+    }
+    fn scale_from_words(words: &[u16]) -> Option<Affine> {
+        let mut bytes = [0u8; 8];
+        if words.len() != 4 {
+            return None;
+        }
+        for (b, w) in bytes.chunks_exact_mut(2).zip(words) {
+            b.copy_from_slice(&w.to_le_bytes());
+        }
+        Affine::from_le_bytes(&bytes)
     }
 }
 
@@ -323,6 +351,15 @@ impl Code for u8 {
     }
     fn scale_from_le(bytes: &[u8]) -> Option<Affine> {
         Affine::from_le_bytes(bytes)
+    }
+    const SCALE_WORDS: usize = 8;
+    fn scale_to_words(scale: Affine, out: &mut [u8]) {
+        for (w, b) in out.iter_mut().zip(scale.to_le_bytes()) {
+            *w = b;
+        }
+    }
+    fn scale_from_words(words: &[u8]) -> Option<Affine> {
+        Affine::from_le_bytes(words)
     }
 }
 
@@ -427,6 +464,23 @@ mod tests {
         let mut f = [0.0f32; 2];
         assert_eq!(decode_record(&[0, 0, 128, 63, 0, 0, 0, 64], &mut f), Ok(()));
         assert_eq!(f, [1.0, 2.0]);
+    }
+
+    #[test]
+    fn scales_round_trip_through_region_words() {
+        let scale = Affine {
+            min: -0.25,
+            step: 3.5e-3,
+        };
+        let mut w16 = [0u16; 4];
+        u16::scale_to_words(scale, &mut w16);
+        assert_eq!(u16::scale_from_words(&w16), Some(scale));
+        let mut w8 = [0u8; 8];
+        u8::scale_to_words(scale, &mut w8);
+        assert_eq!(w8, scale.to_le_bytes(), "u8 words are the saved bytes");
+        assert_eq!(u8::scale_from_words(&w8), Some(scale));
+        assert_eq!(u8::scale_from_words(&w8[..7]), None);
+        assert_eq!(f32::scale_from_words(&[]), Some(()));
     }
 
     #[test]

@@ -8,30 +8,125 @@ use lense_core::{
     learning::labels::CategoryId,
     learning::learner::{Learner, Member},
     learning::memory::Storage,
+    learning::quantize::{Code, Features, Quantization, decode_record},
 };
 
-/// A Vec-backed [`Storage`] of runtime dimension and unbounded capacity.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct VecMemory {
-    dim: usize,
-    labels: Vec<CategoryId>,
-    features: Vec<f32>,
+/// A Vec-backed [`Storage`] of runtime dimension and unbounded capacity, keeping its vectors
+/// in full precision or quantised ([`Quantization`]), as the member was configured.
+#[derive(Debug, Clone, PartialEq)]
+pub enum VecMemory {
+    /// Full precision.
+    F32(VecStore<f32>),
+    /// 16-bit codes.
+    U16(VecStore<u16>),
+    /// 8-bit codes.
+    U8(VecStore<u8>),
+}
+
+impl Default for VecMemory {
+    fn default() -> Self {
+        VecMemory::new(0)
+    }
 }
 
 impl VecMemory {
-    /// An empty memory for vectors of length `dim`.
+    /// An empty full-precision memory for vectors of length `dim`.
     pub fn new(dim: usize) -> Self {
-        VecMemory {
-            dim,
-            labels: Vec::new(),
-            features: Vec::new(),
+        VecMemory::quantized(dim, Quantization::Off)
+    }
+
+    /// An empty memory for vectors of length `dim`, stored as `quantization` says.
+    pub fn quantized(dim: usize, quantization: Quantization) -> Self {
+        match quantization {
+            Quantization::Off => VecMemory::F32(VecStore::new(dim)),
+            Quantization::U16 => VecMemory::U16(VecStore::new(dim)),
+            Quantization::U8 => VecMemory::U8(VecStore::new(dim)),
+        }
+    }
+
+    fn store(&self) -> &dyn Storage {
+        match self {
+            VecMemory::F32(s) => s,
+            VecMemory::U16(s) => s,
+            VecMemory::U8(s) => s,
+        }
+    }
+
+    fn store_mut(&mut self) -> &mut dyn Storage {
+        match self {
+            VecMemory::F32(s) => s,
+            VecMemory::U16(s) => s,
+            VecMemory::U8(s) => s,
         }
     }
 }
 
 impl Storage for VecMemory {
     fn dim(&self) -> usize {
+        self.store().dim()
+    }
+    fn quantization(&self) -> Quantization {
+        self.store().quantization()
+    }
+    fn len(&self) -> usize {
+        self.store().len()
+    }
+    fn capacity(&self) -> Option<usize> {
+        None
+    }
+    fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)> {
+        self.store().instance(index)
+    }
+    fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
+        self.store_mut().push(label, features)
+    }
+    fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
+        self.store_mut().push_le_bytes(label, bytes)
+    }
+    fn remove(&mut self, index: usize) -> Result<(), Error> {
+        self.store_mut().remove(index)
+    }
+    fn truncate(&mut self, len: usize) {
+        self.store_mut().truncate(len)
+    }
+    fn forget_category(&mut self, label: CategoryId) -> usize {
+        self.store_mut().forget_category(label)
+    }
+}
+
+/// The vectors of a [`VecMemory`], each bin a `C`, one scale per vector.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VecStore<C: Code> {
+    dim: usize,
+    labels: Vec<CategoryId>,
+    codes: Vec<C>,
+    scales: Vec<C::Scale>,
+}
+
+impl<C: Code> VecStore<C> {
+    fn new(dim: usize) -> Self {
+        VecStore {
+            dim,
+            labels: Vec::new(),
+            codes: Vec::new(),
+            scales: Vec::new(),
+        }
+    }
+
+    /// Appends `dim` default codes for the next vector and returns them.
+    fn next_row(&mut self) -> &mut [C] {
+        let start = self.codes.len();
+        self.codes.resize(start + self.dim, C::default());
+        &mut self.codes[start..]
+    }
+}
+
+impl<C: Code> Storage for VecStore<C> {
+    fn dim(&self) -> usize {
         self.dim
+    }
+    fn quantization(&self) -> Quantization {
+        C::QUANTIZATION
     }
     fn len(&self) -> usize {
         self.labels.len()
@@ -39,10 +134,11 @@ impl Storage for VecMemory {
     fn capacity(&self) -> Option<usize> {
         None
     }
-    fn instance(&self, index: usize) -> Option<(CategoryId, &[f32])> {
+    fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)> {
         let label = *self.labels.get(index)?;
         let start = index.checked_mul(self.dim)?;
-        Some((label, self.features.get(start..start + self.dim)?))
+        let codes = self.codes.get(start..start + self.dim)?;
+        Some((label, C::features(codes, *self.scales.get(index)?)))
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         if features.len() != self.dim {
@@ -51,48 +147,52 @@ impl Storage for VecMemory {
                 got: features.len(),
             });
         }
-        self.features.extend_from_slice(features);
+        let scale = C::encode(features, self.next_row());
+        self.scales.push(scale);
         self.labels.push(label);
         Ok(())
     }
     fn push_le_bytes(&mut self, label: CategoryId, bytes: &[u8]) -> Result<(), Error> {
-        if bytes.len() != 4 * self.dim {
-            return Err(Error::DimensionMismatch {
-                expected: self.dim,
-                got: bytes.len() / 4,
-            });
+        let scale = decode_record(bytes, self.next_row());
+        match scale {
+            Ok(scale) => {
+                self.scales.push(scale);
+                self.labels.push(label);
+                Ok(())
+            }
+            Err(e) => {
+                self.codes.truncate(self.labels.len() * self.dim);
+                Err(e)
+            }
         }
-        let values = bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
-        self.features.extend(values);
-        self.labels.push(label);
-        Ok(())
     }
     fn remove(&mut self, index: usize) -> Result<(), Error> {
         if index >= self.labels.len() {
             return Err(Error::InvalidParameter("instance index out of range"));
         }
         self.labels.remove(index);
-        self.features
-            .drain(index * self.dim..(index + 1) * self.dim);
+        self.scales.remove(index);
+        self.codes.drain(index * self.dim..(index + 1) * self.dim);
         Ok(())
     }
     fn truncate(&mut self, len: usize) {
         self.labels.truncate(len);
-        self.features.truncate(len * self.dim);
+        self.scales.truncate(len);
+        self.codes.truncate(len * self.dim);
     }
     fn forget_category(&mut self, label: CategoryId) -> usize {
         let before = self.labels.len();
-        let dim = self.dim;
-        let mut keep = self.labels.iter().map(|&l| l != label);
-        let features = std::mem::take(&mut self.features);
-        self.features = features
-            .chunks_exact(dim.max(1))
-            .filter(|_| keep.next().unwrap_or(false))
+        let keep: Vec<bool> = self.labels.iter().map(|&l| l != label).collect();
+        let mut row = keep.iter();
+        let codes = std::mem::take(&mut self.codes);
+        self.codes = codes
+            .chunks_exact(self.dim.max(1))
+            .filter(|_| row.next().copied().unwrap_or(false))
             .flatten()
             .copied()
             .collect();
+        let mut row = keep.iter();
+        self.scales.retain(|_| row.next().copied().unwrap_or(false));
         self.labels.retain(|&l| l != label);
         before - self.labels.len()
     }
@@ -182,5 +282,56 @@ mod tests {
         );
         assert!(v.remove(7).is_err());
         assert_eq!(v.capacity(), None);
+    }
+
+    /// A quantised VecMemory stores the same codes as the firmware's quantised FixedMemory,
+    /// through every operation, and refuses a record of the wrong length leaving nothing.
+    #[test]
+    fn quantised_memory_behaves_like_fixed_memory() {
+        let mut v = VecMemory::quantized(3, Quantization::U8);
+        let mut f: FixedMemory<8, 3, u8> = FixedMemory::new();
+        let ops = [
+            (A, [0.1, 0.7, 0.0]),
+            (B, [3.0, 4.0, 1.0]),
+            (A, [0.5, 0.5, 0.5]),
+            (B, [7.0, 0.0, 8.0]),
+        ];
+        for (l, x) in ops {
+            v.push(l, &x).unwrap();
+            f.push(l, &x).unwrap();
+        }
+        let same = |v: &VecMemory, f: &FixedMemory<8, 3, u8>| {
+            assert_eq!(v.len(), f.len());
+            for i in 0..v.len() {
+                assert_eq!(v.instance(i), f.instance(i));
+            }
+        };
+        same(&v, &f);
+        assert_eq!(v.quantization(), Quantization::U8);
+        v.remove(0).unwrap();
+        f.remove(0).unwrap();
+        same(&v, &f);
+        assert_eq!(v.forget_category(B), f.forget_category(B));
+        same(&v, &f);
+        assert_eq!(v.len(), 1);
+        let Some((_, Features::U8(codes, scale))) = v.instance(0) else {
+            panic!("stored as u8");
+        };
+        let mut record = scale.to_le_bytes().to_vec();
+        record.extend_from_slice(codes);
+        assert!(v.push_le_bytes(B, &record[..5]).is_err());
+        assert_eq!(v.len(), 1);
+        v.push_le_bytes(B, &record).unwrap();
+        f.push_le_bytes(B, &record).unwrap();
+        same(&v, &f);
+        v.truncate(1);
+        f.truncate(1);
+        same(&v, &f);
+        let mut w = VecMemory::quantized(2, Quantization::U16);
+        w.push(A, &[0.0, 1.0]).unwrap();
+        assert!(matches!(
+            w.instance(0),
+            Some((A, Features::U16(&[0, 65535], _)))
+        ));
     }
 }

@@ -128,6 +128,11 @@ pub struct MemberSummary {
     pub calibrated_threshold: Option<f32>,
     /// Stored instances.
     pub instances: u32,
+    /// How they are stored: `off` (full precision), `u16` or `u8`
+    /// (`lense_core::learning::quantize`).
+    pub quantization: &'static str,
+    /// Bytes the stored instances take in the memory file (records, without labels).
+    pub instance_bytes: u64,
 }
 
 /// One category of a memory file.
@@ -192,6 +197,11 @@ impl MemorySummary {
                     unknown: crate::representation::unknown_name(h.knn.unknown),
                     calibrated_threshold: m.calibration.and_then(|c| c.threshold(h.knn.distance)),
                     instances: h.instances,
+                    quantization: h.quantization.name(),
+                    instance_bytes: h
+                        .quantization
+                        .record_len(h.dim as usize)
+                        .map_or(0, |r| r as u64 * u64::from(h.instances)),
                 }
             })
             .collect();
@@ -228,14 +238,16 @@ pub fn summary_table(state: &SavedState<'_>) -> String {
         writeln!(
             out,
             "member {} = {}: dim {}, k {}, distance {}, unknown threshold {} \
-             (calibrated: {calibrated}), {} instances",
+             (calibrated: {calibrated}), {} instances, stored {} ({} bytes)",
             member.member,
             member.representation,
             member.dim,
             member.k,
             member.distance,
             member.unknown,
-            member.instances
+            member.instances,
+            member.quantization,
+            member.instance_bytes
         )
         .ok();
     }

@@ -26,8 +26,8 @@ use crate::representation::{
     split_outside_parentheses,
 };
 use lense_core::{
-    Point, UnknownThreshold, learning::agent::AgentConfig, learning::learner::Learner,
-    learning::persist::SavedState,
+    Point, Quantization, UnknownThreshold, learning::agent::AgentConfig,
+    learning::learner::Learner, learning::persist::SavedState,
 };
 use std::path::Path;
 
@@ -63,7 +63,7 @@ pub fn new_agent(
 ) -> Result<ViewAgent, RepresentationError> {
     let list = members
         .iter()
-        .map(|m| learner(&m.spec()?, m.knn(), context))
+        .map(|m| learner(&m.spec()?, m.knn(), m.quantization, context))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(HostAgent::new(HostMembers(list), config)?)
 }
@@ -71,13 +71,14 @@ pub fn new_agent(
 fn learner(
     spec: &Spec,
     knn: lense_core::learning::knn::KnnParams,
+    quantization: Quantization,
     context: &Context,
 ) -> Result<ViewLearner, RepresentationError> {
     let representation = spec.build(context)?;
     let dim = representation.dim();
     Ok(Learner::new(
         representation,
-        VecMemory::new(dim),
+        VecMemory::quantized(dim, quantization),
         knn,
         vec![0.0; dim],
     )?)
@@ -113,7 +114,8 @@ pub fn from_bytes(
             cause: Box::new(cause),
         };
         let spec = Spec::from_saved(name).map_err(member_error)?;
-        let mut learner = learner(&spec, m.header.knn, context).map_err(member_error)?;
+        let mut learner =
+            learner(&spec, m.header.knn, m.header.quantization, context).map_err(member_error)?;
         // The core checks that the saved member is this representation by name.
         learner.representation.set_name(name.to_owned());
         members.push(learner);

@@ -126,6 +126,7 @@ fn corrupt_file_is_refused_and_left_alone() {
             distance: knn.distance,
             k: knn.k,
             unknown: knn.unknown,
+            quantization: lense_core::Quantization::Off,
         }],
         AgentConfig::default(),
         &Context::default(),

@@ -10,7 +10,7 @@ use lense::{
     representation::{Context, MemberDefaults, MemberSpec},
     view_limits,
 };
-use lense_core::{AgentConfig, Distance, Fusion, Member, UnknownThreshold};
+use lense_core::{AgentConfig, Distance, Fusion, Member, Quantization, UnknownThreshold};
 use std::{
     path::{Path, PathBuf},
     time::Duration,
@@ -86,7 +86,7 @@ impl MemoryArg {
 fn representations_help() -> String {
     format!(
         "Members of a new memory, `+`-separated, each \
-         `representation[(key=value,...)][:distance[:k[:unknown]]]`, e.g. `esf+good(bins=15)+deep` \
+         `representation[(key=value,...)][:distance[:k[:unknown[:quantization]]]]`, e.g. `esf+good(bins=15)+deep` \
          [default: {}]. Refused for an existing memory. \
          Representations and their defaults:\n{}",
         agent::DEFAULT_MEMBERS,
@@ -103,7 +103,7 @@ pub struct TeachArgs {
     #[arg(long)]
     label: String,
     /// Members of a new memory, `+`-separated, each
-    /// `representation[(key=value,...)][:distance[:k[:unknown]]]`, e.g. `esf+good(bins=15)+deep`
+    /// `representation[(key=value,...)][:distance[:k[:unknown[:quantization]]]]`, e.g. `esf+good(bins=15)+deep`
     /// [default: good+esf+vfh+grsd]. Refused for an existing memory.
     #[arg(long, long_help = representations_help(), value_parser = super::options::members)]
     representations: Option<String>,
@@ -125,6 +125,11 @@ pub struct TeachArgs {
     /// categories of its memory) [default for a new memory: vote]; saved.
     #[arg(long, value_parser = super::options::fusion())]
     fusion: Option<Fusion>,
+    /// How a new memory's members that do not say (`esf:motyka:3:auto:u8`) store their
+    /// instances: `off` (4 bytes a bin), `u16` or `u8` (2 or 1 byte a bin and 8 bytes of
+    /// scale per instance; lense_core::learning::quantize) [default: off].
+    #[arg(long, value_parser = super::options::quantization)]
+    quantize: Option<Quantization>,
     /// Views (PCD or PLY).
     #[arg(required = true)]
     views: Vec<PathBuf>,
@@ -199,6 +204,7 @@ fn new_members(args: &TeachArgs) -> anyhow::Result<Vec<MemberSpec>> {
             .unwrap_or(lense::representation::DEFAULT_DISTANCE),
         k: args.k.unwrap_or(lense::representation::DEFAULT_K),
         unknown: args.unknown.unwrap_or(UnknownThreshold::Auto),
+        quantization: args.quantize.unwrap_or_default(),
     };
     let text = args
         .representations
@@ -222,6 +228,7 @@ pub fn teach(args: TeachArgs) -> anyhow::Result<()> {
             ("--representations", args.representations.is_some()),
             ("--distance", args.distance.is_some()),
             ("--k", args.k.is_some()),
+            ("--quantize", args.quantize.is_some()),
         ]
         .iter()
         .filter_map(|(flag, given)| given.then_some(*flag))

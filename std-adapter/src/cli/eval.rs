@@ -19,7 +19,9 @@ use lense::{
     },
     representation::Context,
 };
-use lense_core::learning::{distance::Distance, ensemble::Fusion, unknown::UnknownThreshold};
+use lense_core::learning::{
+    distance::Distance, ensemble::Fusion, quantize::Quantization, unknown::UnknownThreshold,
+};
 use std::path::PathBuf;
 
 /// `--method`'s long help: the syntax, then every representation with its defaults.
@@ -27,7 +29,7 @@ fn method_help() -> String {
     format!(
         "A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, `good(bins=15)`, ... \
          (repeat, or separate with commas). Members are \
-         `representation[(key=value,...)][:distance[:k[:unknown]]]`; a value list `a|b` is a grid, one \
+         `representation[(key=value,...)][:distance[:k[:unknown[:quantization]]]]`; a value list `a|b` is a grid, one \
          method per value (`good(bins=5|9|15)`, `ensemble:esf+good(bins=5|9)`). \
          Representations and their defaults:\n{}",
         lense::representation::catalogue()
@@ -68,7 +70,7 @@ pub(super) struct DataArgs {
     dataset: PathBuf,
     /// A method: `good`, `esf:motyka:3`, `ensemble:esf+good+vfh`, `good(bins=15)`, ...
     /// (repeat, or separate with commas). Members are
-    /// `representation[(key=value,...)][:distance[:k[:unknown]]]`; a value list `a|b` is a grid, one
+    /// `representation[(key=value,...)][:distance[:k[:unknown[:quantization]]]]`; a value list `a|b` is a grid, one
     /// method per value (`good(bins=5|9|15)`).
     #[arg(long = "method", required = true, long_help = method_help(), value_parser = super::options::method_list)]
     methods: Vec<String>,
@@ -100,6 +102,11 @@ pub(super) struct DataArgs {
     /// protocols), `auto` (calibrated from the memory) or a distance [default: off].
     #[arg(long, value_parser = super::options::unknown)]
     unknown: Option<UnknownThreshold>,
+    /// How the memories of members that do not say (`esf:motyka:3:off:u8`) store their
+    /// instances: `off` (full precision), `u16` or `u8` (lense_core::learning::quantize);
+    /// several, comma-separated, run each method once per setting [default: off].
+    #[arg(long, value_delimiter = ',', value_parser = super::options::quantization)]
+    quantize: Vec<Quantization>,
     /// Seed of every random order (folds, category and view orders, noise).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -217,8 +224,9 @@ impl DataArgs {
     }
 }
 
-/// The methods of `--method`, each ensemble once per `--fusion` rule, members without a
-/// threshold given `--unknown`'s.
+/// The methods of `--method`, each ensemble once per `--fusion` rule, each method once per
+/// `--quantize` setting for its members that set none, members without a threshold given
+/// `--unknown`'s.
 fn methods(data: &DataArgs) -> anyhow::Result<Vec<Method>> {
     let mut methods = Vec::new();
     for method in data.methods.iter().map(|m| Method::parse_list(m)) {
@@ -227,14 +235,37 @@ fn methods(data: &DataArgs) -> anyhow::Result<Vec<Method>> {
                 Some(unknown) => with_default_unknown(&method, unknown),
                 None => method,
             };
-            if method.is_ensemble() && method.fusion == Fusion::Vote && !data.fusion.is_empty() {
-                methods.extend(data.fusion.iter().map(|&f| method.with_fusion(f)));
-            } else {
-                methods.push(method);
+            let fused =
+                if method.is_ensemble() && method.fusion == Fusion::Vote && !data.fusion.is_empty()
+                {
+                    data.fusion.iter().map(|&f| method.with_fusion(f)).collect()
+                } else {
+                    vec![method]
+                };
+            for method in fused {
+                if data.quantize.is_empty() {
+                    methods.push(method);
+                } else {
+                    methods.extend(
+                        data.quantize
+                            .iter()
+                            .map(|&q| with_default_quantization(&method, q)),
+                    );
+                }
             }
         }
     }
     Ok(methods)
+}
+
+fn with_default_quantization(method: &Method, quantization: Quantization) -> Method {
+    let mut method = method.clone();
+    for m in &mut method.members {
+        if m.quantization == Quantization::Off {
+            m.quantization = quantization;
+        }
+    }
+    method
 }
 
 fn with_default_unknown(method: &Method, unknown: UnknownThreshold) -> Method {

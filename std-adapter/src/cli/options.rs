@@ -11,7 +11,7 @@ use lense::{
     representation::{MemberDefaults, MemberSpec, split_outside_parentheses},
 };
 use lense_core::{
-    Fusion, UnknownThreshold,
+    Fusion, Quantization, UnknownThreshold,
     learning::{distance::Distance, knn::MAX_K},
 };
 
@@ -73,6 +73,11 @@ pub fn fusion() -> impl TypedValueParser<Value = Fusion> {
     PossibleValuesParser::new(names).try_map(|name: String| {
         Fusion::from_name(&name).ok_or_else(|| format!("unknown fusion `{name}`"))
     })
+}
+
+/// A `--quantize` setting: `off`, `u16` or `u8`.
+pub fn quantization(text: &str) -> Result<Quantization, String> {
+    lense::representation::parse_quantization(text)
 }
 
 /// An `--unknown` setting: `auto` (calibrated from the memory), `off` or a distance.

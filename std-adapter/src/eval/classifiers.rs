@@ -185,6 +185,7 @@ pub fn compare(
                     distance,
                     k: 3,
                     unknown: lense_core::learning::unknown::UnknownThreshold::Off,
+                    quantization: lense_core::Quantization::Off,
                 };
                 let result = offline::evaluate(
                     set,

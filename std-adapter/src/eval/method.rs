@@ -221,6 +221,7 @@ mod tests {
                 distance: Distance::Manhattan,
                 k: 5,
                 unknown: UnknownThreshold::Off,
+                quantization: lense_core::Quantization::Off,
             }
         );
         assert!(!m.is_ensemble());

@@ -320,8 +320,8 @@ pub fn build_agent(
             context: format!("method {}", method.name()),
             cause,
         };
-        let learner = HostLearner::new(repr, VecMemory::new(dim), member.knn(), vec![0.0; dim])
-            .map_err(core)?;
+        let memory = VecMemory::quantized(dim, member.quantization);
+        let learner = HostLearner::new(repr, memory, member.knn(), vec![0.0; dim]).map_err(core)?;
         members.push(learner);
     }
     let config = AgentConfig {

@@ -1,5 +1,5 @@
 //! An ensemble member on the command line:
-//! `representation[(key=value,...)][:distance[:k[:unknown]]]`,
+//! `representation[(key=value,...)][:distance[:k[:unknown[:quantization]]]]`,
 //! e.g. `good(bins=15)`, `vfh(radius=0.006):motyka:3`, `deep(pooling=concat):cosine`.
 //! Distance defaults to Motyka and k to 3, the paper's choices (§4.3.2), unless the command
 //! gives other defaults. A value list `a|b|c` is a grid: one member per value.
@@ -10,7 +10,8 @@
 
 use super::{RepresentationError, Spec, expand_grid};
 use lense_core::{
-    learning::distance::Distance, learning::knn::KnnParams, learning::unknown::UnknownThreshold,
+    learning::distance::Distance, learning::knn::KnnParams, learning::quantize::Quantization,
+    learning::unknown::UnknownThreshold,
 };
 use std::{fmt, str::FromStr};
 
@@ -19,7 +20,8 @@ pub const DEFAULT_K: usize = 3;
 /// The paper's best distance function (§4.3.2).
 pub const DEFAULT_DISTANCE: Distance = Distance::Motyka;
 
-/// What a member that does not write its distance, k or unknown threshold gets.
+/// What a member that does not write its distance, k, unknown threshold or quantisation
+/// gets.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MemberDefaults {
     /// Distance function.
@@ -28,18 +30,22 @@ pub struct MemberDefaults {
     pub k: usize,
     /// Unknown threshold.
     pub unknown: UnknownThreshold,
+    /// How the member's memory stores its instances.
+    pub quantization: Quantization,
 }
 
 impl MemberDefaults {
-    /// The paper's: Motyka, k = 3, never unknown (the evaluation protocols).
+    /// The paper's: Motyka, k = 3, never unknown, full precision (the evaluation protocols).
     pub const PAPER: MemberDefaults = MemberDefaults {
         distance: DEFAULT_DISTANCE,
         k: DEFAULT_K,
         unknown: UnknownThreshold::Off,
+        quantization: Quantization::Off,
     };
 }
 
-/// One learner: a representation with its distance function, k and unknown threshold.
+/// One learner: a representation with its distance function, k, unknown threshold and the
+/// quantisation of its memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemberSpec {
     /// The representation, `name[(key=value,...)]`.
@@ -50,6 +56,8 @@ pub struct MemberSpec {
     pub k: usize,
     /// When the learner answers *unknown* (`off`, `auto` or a distance).
     pub unknown: UnknownThreshold,
+    /// How its memory stores instances (`off`, `u16`, `u8`; `lense_core::learning::quantize`).
+    pub quantization: Quantization,
 }
 
 impl MemberSpec {
@@ -63,8 +71,8 @@ impl MemberSpec {
     }
 
     /// Parses one member with a grid (`good(bins=5|9):chi2`: two members); a fourth part sets
-    /// its unknown threshold (`esf:motyka:3:auto`, `:off`, `:0.62`). What is not written comes
-    /// from `defaults`.
+    /// its unknown threshold (`esf:motyka:3:auto`, `:off`, `:0.62`), a fifth the quantisation
+    /// of its memory (`esf:motyka:3:off:u8`). What is not written comes from `defaults`.
     pub fn parse_grid(
         text: &str,
         defaults: &MemberDefaults,
@@ -110,9 +118,13 @@ impl MemberSpec {
             None => defaults.unknown,
             Some(text) => parse_unknown(text).map_err(syntax)?,
         };
+        let quantization = match parts.next() {
+            None => defaults.quantization,
+            Some(text) => parse_quantization(text).map_err(syntax)?,
+        };
         if let Some(extra) = parts.next() {
             return Err(syntax(format!(
-                "unexpected `:{extra}` after the unknown threshold"
+                "unexpected `:{extra}` after the quantisation"
             )));
         }
         Ok(expand_grid(representation)?
@@ -122,6 +134,7 @@ impl MemberSpec {
                 distance,
                 k,
                 unknown,
+                quantization,
             })
             .collect())
     }
@@ -179,7 +192,8 @@ fn representation_end(text: &str) -> usize {
 }
 
 impl fmt::Display for MemberSpec {
-    /// `representation:distance:k`, then `:threshold` unless it is `off`.
+    /// `representation:distance:k`, then `:threshold` unless it is `off` and the memory is
+    /// full precision, then `:quantization` unless it is `off`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
@@ -188,11 +202,22 @@ impl fmt::Display for MemberSpec {
             self.distance.name(),
             self.k
         )?;
-        match self.unknown {
-            UnknownThreshold::Off => Ok(()),
-            unknown => write!(f, ":{}", unknown_name(unknown)),
+        match (self.unknown, self.quantization) {
+            (UnknownThreshold::Off, Quantization::Off) => Ok(()),
+            (unknown, Quantization::Off) => write!(f, ":{}", unknown_name(unknown)),
+            (unknown, q) => write!(f, ":{}:{}", unknown_name(unknown), q.name()),
         }
     }
+}
+
+/// Parses a quantisation: `off` (full precision), `u16` or `u8`.
+pub fn parse_quantization(text: &str) -> Result<Quantization, String> {
+    Quantization::from_name(text.trim()).ok_or_else(|| {
+        format!(
+            "the quantisation is `off`, `u16` or `u8`, got `{}`",
+            text.trim()
+        )
+    })
 }
 
 /// Parses an unknown-threshold setting: `off` (never unknown), `auto` (calibrated from the

@@ -22,7 +22,7 @@ mod toy;
 
 pub use handcrafted::{Normals, describe_raw};
 pub use member::{
-    DEFAULT_DISTANCE, DEFAULT_K, MemberDefaults, MemberSpec, parse_unknown,
+    DEFAULT_DISTANCE, DEFAULT_K, MemberDefaults, MemberSpec, parse_quantization, parse_unknown,
     split_outside_parentheses, unknown_name,
 };
 

@@ -273,10 +273,30 @@ fn a_memory_s_members_take_the_defaults_and_refuse_grids() {
         distance: Distance::Motyka,
         k: 5,
         unknown: UnknownThreshold::Auto,
+        quantization: lense_core::Quantization::U16,
     };
-    let members =
-        MemberSpec::parse_members("good + esf:euclidean:1:off", &defaults).expect("parses");
-    assert_eq!(members.len(), 2);
+    let members = MemberSpec::parse_members(
+        "good + esf:euclidean:1:off + vfh:motyka:3:auto:u8",
+        &defaults,
+    )
+    .expect("parses");
+    assert_eq!(members.len(), 3);
+    assert_eq!(
+        members.iter().map(|m| m.quantization).collect::<Vec<_>>(),
+        [
+            lense_core::Quantization::U16,
+            lense_core::Quantization::U16,
+            lense_core::Quantization::U8
+        ]
+    );
+    assert_eq!(members[2].to_string(), "vfh:motyka:3:auto:u8");
+    let err = MemberSpec::parse_members("esf:motyka:3:off:u4", &defaults).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("the quantisation is `off`, `u16` or `u8`, got `u4`"),
+        "{err}"
+    );
+    assert!(MemberSpec::parse_members("esf:motyka:3:off:u8:x", &defaults).is_err());
     assert_eq!(members[0].representation, "good");
     assert_eq!((members[0].distance, members[0].k), (Distance::Motyka, 5));
     assert_eq!(members[0].unknown, UnknownThreshold::Auto);
