@@ -370,6 +370,85 @@ fn members_with_parameters_and_ignored_options_are_refused() {
     assert!(!d.join("q.lense").exists());
 }
 
+/// A memory whose members store u8 codes: `--quantize` for the members that do not say,
+/// a member's own fifth part, shown with sizes by `memory show`, recognised from, and refused
+/// for an existing memory.
+#[test]
+fn quantised_members_are_taught_shown_and_recognised() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let m = d.join("q.lense").to_string_lossy().into_owned();
+    let can = half_cylinder(d, "can.pcd", 0.03, 0.12);
+    let plate = half_cylinder(d, "plate.pcd", 0.12, 0.015);
+    let (ok, text) = lense(&[
+        "teach",
+        "--memory",
+        &m,
+        "--label",
+        "can",
+        "--representations",
+        "esf+good:motyka:3:auto:u16",
+        "--quantize",
+        "u8",
+        &can,
+    ]);
+    assert!(ok, "{text}");
+    let (ok, text) = lense(&["teach", "--memory", &m, "--label", "plate", &plate]);
+    assert!(ok, "{text}");
+    let (ok, text) = lense(&["memory", "show", &m]);
+    assert!(ok, "{text}");
+    // ESF: 640 bins, 1 byte each + 8 bytes of scale, 2 instances; GOOD (bins 9): 243 bins,
+    // 2 bytes each + 8.
+    assert!(
+        text.contains("2 instances, stored u8 (1296 bytes)")
+            && text.contains("2 instances, stored u16 (988 bytes)"),
+        "{text}"
+    );
+    let (ok, text) = lense(&["memory", "show", "--json", &m]);
+    assert!(
+        ok && text.contains("\"quantization\":\"u8\"") && text.contains("\"instance_bytes\":1296"),
+        "{text}"
+    );
+    let (ok, text) = lense(&[
+        "recognize",
+        "--memory",
+        &m,
+        "--unknown",
+        "off",
+        &can,
+        &plate,
+    ]);
+    assert!(
+        ok && text.contains("can.pcd: can") && text.contains("plate.pcd: plate"),
+        "{text}"
+    );
+    let (ok, text) = lense(&[
+        "teach",
+        "--memory",
+        &m,
+        "--label",
+        "can",
+        "--quantize",
+        "u16",
+        &can,
+    ]);
+    assert!(
+        !ok && text.contains("--quantize") && text.contains("q.lense"),
+        "{text}"
+    );
+    let (ok, text) = lense(&[
+        "teach",
+        "--memory",
+        &d.join("r.lense").to_string_lossy(),
+        "--label",
+        "can",
+        "--quantize",
+        "u4",
+        &can,
+    ]);
+    assert!(!ok && text.contains("got `u4`"), "{text}");
+}
+
 /// The paper's mixed ensemble in everyday use, on restaurant views (SIMULATED data) with the
 /// real EfficientNet-Lite0: teach, recognise, correct and show a memory of esf + good + deep,
 /// and a memory made with this model refuses another.

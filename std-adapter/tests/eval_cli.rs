@@ -325,6 +325,56 @@ fn a_parameter_grid_is_one_method_per_value() {
     );
 }
 
+/// `--quantize off,u8` runs every method once per setting, members that set their own
+/// keep it, and the results name the setting; a bad value is refused.
+#[test]
+fn quantize_runs_each_method_once_per_setting() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    dataset(&data);
+    let out = dir.path().join("out");
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "esf,ensemble:good+esf:motyka:3:off:u16",
+        "--quantize",
+        "off,u8",
+        "--folds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    for method in [
+        "esf:motyka:3 ",
+        "esf:motyka:3:off:u8",
+        "ensemble:good:motyka:3+esf:motyka:3:off:u16 ",
+        "ensemble:good:motyka:3:off:u8+esf:motyka:3:off:u16",
+    ] {
+        assert!(
+            text.lines().any(|l| l.contains(method)),
+            "{method} missing: {text}"
+        );
+    }
+    let results = std::fs::read_to_string(out.join("results.json")).unwrap();
+    assert!(results.contains("esf:motyka:3:off:u8"), "{results}");
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        data.to_str().unwrap(),
+        "--method",
+        "esf",
+        "--quantize",
+        "u4",
+    ]);
+    assert!(
+        !ok && text.contains("the quantisation is `off`, `u16` or `u8`, got `u4`"),
+        "{text}"
+    );
+}
+
 /// Plots are drawn with the font embedded in the binary: with every system font hidden
 /// (no fontconfig, no font folders, `LENSE_FONT` pointing nowhere) `eval` still exits 0 and
 /// writes its PNG and SVG plots, the τ line labelled on the protocol plot only.
