@@ -119,8 +119,18 @@ impl Distance {
     /// ([`crate::learning::quantize`]): quantised bins are read as their values, with no
     /// buffer. Two full-precision vectors give exactly [`Distance::eval`].
     pub fn between(self, p: Features<'_>, q: Features<'_>) -> f32 {
+        // The k-NN's case, a full-precision query against a stored vector, has a loop of its
+        // own per storage (the bins decoded inline); other pairs decode through `Bins`.
         match (p, q) {
             (Features::F32(p), Features::F32(q)) => self.eval(p, q),
+            (Features::F32(p), Features::U8(c, a)) => self.of_bins(
+                p.iter().copied(),
+                c.iter().map(move |&c| a.value(f32::from(c))),
+            ),
+            (Features::F32(p), Features::U16(c, a)) => self.of_bins(
+                p.iter().copied(),
+                c.iter().map(move |&c| a.value(f32::from(c))),
+            ),
             (p, q) => self.of_bins(p.bins(), q.bins()),
         }
     }
