@@ -474,6 +474,8 @@ fn full_memory(scratch: &mut Scratch, store: &mut Store, all: &mut bool) -> Resu
             let (_, points) = VIEWS.get(i).ok_or(Error::InvalidParameter("view index"))?;
             *slot = agent.ask(points)?.verdict.label;
         }
+        // The cost of recognising against the full memory.
+        profile(&mut agent, ASKED[0])?;
         agent.save(store.saved)?
     };
     let instances = Memory::words_needed(esf::LEN)
