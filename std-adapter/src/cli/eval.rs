@@ -10,7 +10,7 @@ use lense::{
         classifiers::{self, Classifier},
         data::{DataSpec, EvalData},
         features::{self, OnFailure},
-        method::Method,
+        method::{MemberSpec, Method},
         offline::{self, OfflineConfig},
         open_ended::{self, OpenEndedConfig},
         open_set::{self, OpenSetConfig},
@@ -232,7 +232,11 @@ fn methods(data: &DataArgs) -> anyhow::Result<Vec<Method>> {
     for method in data.methods.iter().map(|m| Method::parse_list(m)) {
         for method in method? {
             let method = match data.unknown {
-                Some(unknown) => with_default_unknown(&method, unknown),
+                Some(unknown) => with_member_defaults(&method, |m| {
+                    if m.unknown == UnknownThreshold::Off {
+                        m.unknown = unknown;
+                    }
+                }),
                 None => method,
             };
             let fused =
@@ -246,11 +250,13 @@ fn methods(data: &DataArgs) -> anyhow::Result<Vec<Method>> {
                 if data.quantize.is_empty() {
                     methods.push(method);
                 } else {
-                    methods.extend(
-                        data.quantize
-                            .iter()
-                            .map(|&q| with_default_quantization(&method, q)),
-                    );
+                    methods.extend(data.quantize.iter().map(|&q| {
+                        with_member_defaults(&method, |m| {
+                            if m.quantization == Quantization::Off {
+                                m.quantization = q;
+                            }
+                        })
+                    }));
                 }
             }
         }
@@ -258,23 +264,10 @@ fn methods(data: &DataArgs) -> anyhow::Result<Vec<Method>> {
     Ok(methods)
 }
 
-fn with_default_quantization(method: &Method, quantization: Quantization) -> Method {
+/// `method` with `set` applied to each of its members (filling what a member left at `off`).
+fn with_member_defaults(method: &Method, set: impl Fn(&mut MemberSpec)) -> Method {
     let mut method = method.clone();
-    for m in &mut method.members {
-        if m.quantization == Quantization::Off {
-            m.quantization = quantization;
-        }
-    }
-    method
-}
-
-fn with_default_unknown(method: &Method, unknown: UnknownThreshold) -> Method {
-    let mut method = method.clone();
-    for m in &mut method.members {
-        if m.unknown == UnknownThreshold::Off {
-            m.unknown = unknown;
-        }
-    }
+    method.members.iter_mut().for_each(set);
     method
 }
 
