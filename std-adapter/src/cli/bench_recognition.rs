@@ -9,7 +9,10 @@
 //! just seen, then the agent answers it. A representation shared by several members is
 //! computed once. Reported per method and memory size: median descriptor time, median
 //! k-NN + vote time, their sum, and the sum's ratio to the first method's (the peer of the
-//! same run).
+//! same run); then the scan itself: nanoseconds per stored instance per member, the bytes
+//! of stored instances the k-NN reads per query over its time, and beside it, measured in
+//! the same run on a buffer of the same size, the machine's streaming read bandwidth (a sum
+//! of f32 with eight accumulators, [`stream_time`]), the peer the scan is held to.
 
 use super::eval::{DataArgs, clean_features, load};
 use anyhow::Context;
@@ -18,6 +21,7 @@ use lense::{
     io::PointCloud,
     representation::ViewRepresentation,
 };
+use lense_core::Storage as _;
 use std::io::Write;
 use std::time::{Duration, Instant};
 
@@ -38,8 +42,14 @@ pub struct Args {
 struct Row {
     method: String,
     memory: usize,
+    /// Members of the method.
+    members: usize,
+    /// Bytes of stored instances one query's k-NN reads (every member's records).
+    bytes: usize,
     describe: Duration,
     knn: Duration,
+    /// Median time to stream `bytes` from memory once (the bandwidth peer).
+    stream: Duration,
 }
 
 /// Runs `lense bench-recognition`.
@@ -103,11 +113,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 std::hint::black_box(agent.ask(view)?);
                 knn.push(start.elapsed());
             }
+            let learners = &agent.members().0;
+            let bytes = learners
+                .iter()
+                .map(|l| {
+                    let record = l.memory.quantization().record_len(l.memory.dim());
+                    record.unwrap_or(0) * l.memory.len()
+                })
+                .sum();
             rows.push(Row {
                 method: method.name(),
                 memory: size,
+                members: learners.len(),
+                bytes,
                 describe: median(per_query.clone()),
                 knn: median(knn),
+                stream: stream_time(bytes, queries.len()),
             });
         }
     }
@@ -135,18 +156,43 @@ fn time_describe(
     Ok(start.elapsed())
 }
 
+/// Median over `reps` of the time to read `bytes` of f32 once, summed with eight
+/// independent accumulators (so the loop is bound by memory, not by the latency of one sum).
+fn stream_time(bytes: usize, reps: usize) -> Duration {
+    let buffer = vec![1.0f32; bytes / 4];
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps.max(1) {
+        let start = Instant::now();
+        let mut lanes = [0.0f32; 8];
+        let chunks = buffer.chunks_exact(8);
+        let rest: f32 = chunks.remainder().iter().sum();
+        for chunk in chunks {
+            for (lane, x) in lanes.iter_mut().zip(chunk) {
+                *lane += x;
+            }
+        }
+        std::hint::black_box(lanes.iter().sum::<f32>() + rest);
+        times.push(start.elapsed());
+    }
+    median(times)
+}
+
 fn median(mut times: Vec<Duration>) -> Duration {
     times.sort();
     times.get(times.len() / 2).copied().unwrap_or_default()
 }
 
 /// The Markdown table of `rows`; the ratio is against the first method at the same size.
+/// The scan columns: ns per stored instance per member, GB/s of stored instances read, the
+/// streaming bandwidth of the same bytes, and the scan's share of it.
 fn render(rows: &[Row], queries: usize) -> String {
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let gb_per_s = |bytes: usize, d: Duration| bytes as f64 / d.as_secs_f64().max(1e-12) / 1e9;
     let mut out = format!(
         "medians over {queries} queries, one thread\n\n\
-         | method | memory | descriptors (ms) | k-NN + vote (ms) | total (ms) | total vs first |\n\
-         |---|---:|---:|---:|---:|---:|\n"
+         | method | memory | descriptors (ms) | k-NN + vote (ms) | total (ms) | total vs first \
+         | ns per instance per member | scan GB/s | stream GB/s | scan / stream |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     for row in rows {
         let total = ms(row.describe + row.knn);
@@ -154,14 +200,24 @@ fn render(rows: &[Row], queries: usize) -> String {
             .iter()
             .find(|p| p.memory == row.memory)
             .map_or(total, |p| ms(p.describe + p.knn));
+        let per_instance =
+            row.knn.as_secs_f64() * 1e9 / (row.memory * row.members.max(1)).max(1) as f64;
+        let (scan, stream) = (
+            gb_per_s(row.bytes, row.knn),
+            gb_per_s(row.bytes, row.stream),
+        );
         out.push_str(&format!(
-            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} |\n",
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.1} | {:.2} | {:.2} | {:.2} |\n",
             row.method,
             row.memory,
             ms(row.describe),
             ms(row.knn),
             total,
-            total / peer
+            total / peer,
+            per_instance,
+            scan,
+            stream,
+            scan / stream
         ));
     }
     out
@@ -174,23 +230,44 @@ mod tests {
     #[test]
     fn table_ratios_are_against_the_first_method_at_each_size() {
         let ms = Duration::from_millis;
-        let row = |method: &str, memory, d, k| Row {
+        let row = |method: &str, memory, members, d, k| Row {
             method: method.into(),
             memory,
+            members,
+            // 1 000 bytes per instance per member.
+            bytes: memory * members * 1000,
             describe: ms(d),
             knn: ms(k),
+            stream: ms(1),
         };
         let rows = [
-            row("good", 100, 1, 1),
-            row("good", 1000, 1, 3),
-            row("ens", 100, 4, 4),
-            row("ens", 1000, 4, 12),
+            row("good", 100, 1, 1, 1),
+            row("good", 1000, 1, 1, 3),
+            row("ens", 100, 2, 4, 4),
+            row("ens", 1000, 2, 4, 12),
         ];
         let table = render(&rows, 5);
         assert!(table.starts_with("medians over 5 queries"));
-        assert!(table.contains("| ens | 100 | 4.000 | 4.000 | 8.000 | 4.00 |"));
-        assert!(table.contains("| ens | 1000 | 4.000 | 12.000 | 16.000 | 4.00 |"));
-        assert!(table.contains("| good | 1000 | 1.000 | 3.000 | 4.000 | 1.00 |"));
+        // 4 ms over 100 × 2 instances: 20 000 ns each; 200 000 bytes in 4 ms: 0.05 GB/s,
+        // streamed in 1 ms: 0.20 GB/s.
+        assert!(
+            table.contains(
+                "| ens | 100 | 4.000 | 4.000 | 8.000 | 4.00 | 20000.0 | 0.05 | 0.20 | 0.25 |"
+            ),
+            "{table}"
+        );
+        assert!(
+            table.contains(
+                "| ens | 1000 | 4.000 | 12.000 | 16.000 | 4.00 | 6000.0 | 0.17 | 2.00 | 0.08 |"
+            ),
+            "{table}"
+        );
+        assert!(
+            table.contains(
+                "| good | 1000 | 1.000 | 3.000 | 4.000 | 1.00 | 3000.0 | 0.33 | 1.00 | 0.33 |"
+            ),
+            "{table}"
+        );
     }
 
     #[test]
