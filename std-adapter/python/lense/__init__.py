@@ -70,10 +70,12 @@ class Agent:
     """The lense agent: an ensemble of k-NN learners over clouds.
 
     ``representations`` lists the members, ``+``-separated, each
-    ``representation[:distance[:k[:unknown]]]``; what a member does not write comes from
-    ``k``, ``distance`` and ``unknown`` (``"auto"``: calibrated from what was taught, so a
-    view far from everything is unknown; ``"off"``; or a distance). ``fusion`` combines the
-    members' answers: ``"vote"``, ``"accuracy"`` or ``"distance"``.
+    ``representation[:distance[:k[:unknown[:quantization]]]]``; what a member does not
+    write comes from ``k``, ``distance``, ``unknown`` (``"auto"``: calibrated from what was
+    taught, so a view far from everything is unknown; ``"off"``; or a distance) and
+    ``quantize`` (how its memory stores instances: ``"off"``, ``"u16"`` or ``"u8"``, a
+    quarter of the size). ``fusion`` combines the members' answers: ``"vote"``,
+    ``"accuracy"`` or ``"distance"``.
     """
 
     def __init__(
@@ -83,9 +85,15 @@ class Agent:
         distance="motyka",
         unknown="auto",
         fusion="vote",
+        quantize="off",
     ):
         self._agent = _lense.Agent(
-            representations, int(k), str(distance), str(unknown), str(fusion)
+            representations,
+            int(k),
+            str(distance),
+            str(unknown),
+            str(fusion),
+            str(quantize),
         )
 
     @classmethod

@@ -12,7 +12,9 @@
 
 use lense::agent::{self, MemoryFileError, RecognitionReport, ViewAgent};
 use lense::io::{self, IoError, PointCloud};
-use lense::representation::{Context, MemberDefaults, MemberSpec, Spec, parse_unknown};
+use lense::representation::{
+    Context, MemberDefaults, MemberSpec, Spec, parse_quantization, parse_unknown,
+};
 use lense::{label_check, view_limits};
 use lense_core::{AgentConfig, Distance, Fusion, Point};
 use pyo3::exceptions::{PyOSError, PyValueError};
@@ -142,16 +144,18 @@ struct Agent {
 #[pymethods]
 impl Agent {
     /// A new agent that knows nothing: members `representations` (`+`-separated, each
-    /// `representation[:distance[:k[:unknown]]]`), whose unwritten distance, k and unknown
-    /// threshold are `distance`, `k` and `unknown`; answers fused by `fusion`.
+    /// `representation[:distance[:k[:unknown[:quantization]]]]`), whose unwritten distance,
+    /// k, unknown threshold and quantisation are `distance`, `k`, `unknown` and `quantize`
+    /// (`off`, `u16` or `u8`); answers fused by `fusion`.
     #[new]
-    #[pyo3(signature = (representations = agent::DEFAULT_MEMBERS, k = 3, distance = "motyka", unknown = "auto", fusion = "vote"))]
+    #[pyo3(signature = (representations = agent::DEFAULT_MEMBERS, k = 3, distance = "motyka", unknown = "auto", fusion = "vote", quantize = "off"))]
     fn new(
         representations: &str,
         k: usize,
         distance: &str,
         unknown: &str,
         fusion: &str,
+        quantize: &str,
     ) -> PyResult<Self> {
         let distance = Distance::from_name(distance).ok_or_else(|| {
             let known: Vec<&str> = Distance::ALL.iter().map(|d| d.name()).collect();
@@ -172,6 +176,7 @@ impl Agent {
             // The member syntax checks k's range (`good:motyka:0` is refused the same way).
             k,
             unknown: parse_unknown(unknown).map_err(value_error)?,
+            quantization: parse_quantization(quantize).map_err(value_error)?,
         };
         let members = MemberSpec::parse_members(representations, &defaults).map_err(value_error)?;
         let range = 1..=lense_core::learning::knn::MAX_K;

@@ -81,6 +81,22 @@ def test_the_agent_recognises_held_out_views(views):
     assert right / total >= 0.75, f"{right}/{total} held-out views recognised"
 
 
+def test_a_u8_agent_is_smaller_and_answers_alike(views):
+    agents = {q: lense.Agent("esf+good", unknown="off", quantize=q) for q in ("off", "u8")}
+    for category in CATEGORIES:
+        for agent in agents.values():
+            agent.teach(category, views(category, 12)[0::2])
+    full, small = (len(agents[q].to_bytes()) for q in ("off", "u8"))
+    assert small < full / 3, f"u8 memory {small} bytes, f32 {full}"
+    same = total = 0
+    for category in CATEGORIES:
+        for view in views(category, 12)[1::2]:
+            labels = [agents[q].recognize(view)["label"] for q in ("off", "u8")]
+            same += labels[0] == labels[1]
+            total += 1
+    assert same >= total - 1, f"{same}/{total} answers agree"
+
+
 def test_an_unseen_category_is_novel_and_named_nearest(views):
     agent = taught_agent(views, unknown="auto")
     taught = CATEGORIES[:3]
@@ -164,6 +180,8 @@ def test_bad_input_is_a_value_error_with_a_reason(views):
         lense.Agent("good(bins=5|9)")
     with pytest.raises(ValueError, match="unknown threshold"):
         lense.Agent(unknown="sometimes")
+    with pytest.raises(ValueError, match="got `u4`"):
+        lense.Agent(quantize="u4")
 
 
 def sample(views, categories, per_category):
