@@ -378,7 +378,7 @@ fn deep_members_of_two_models_share_one_memory_file() {
     assert_eq!(
         names[0],
         format!(
-            "deep(model={tiny},resolution=16,pooling=avg,order=occupancy,sha256={sha},input=8,\
+            "deep(model={tiny},resolution=16,input=100,pooling=avg,order=occupancy,sha256={sha},\
              layout=nhwc,channels=bgr,mean=10/20/30,std=2/4/8,output=emb)"
         )
     );

@@ -4,7 +4,7 @@
 //!
 //! A memory file is the core's saved state ([`lense_core::learning::persist`]) written atomically
 //! ([`memory_file`]). Each member is saved under its representation's full specification
-//! (`good(bins=9)`, `deep(model=…,sha256=…,input=224,…)`), so loading rebuilds exactly that
+//! (`good(bins=9)`, `deep(model=…,input=100,…,sha256=…,…)`), so loading rebuilds exactly that
 //! member, and refuses, naming both, a model that is not the one the memory was made with.
 //! A memory file written before parameters were recorded (members named `good`, `esf`,
 //! `vfh`, `grsd`) loads with that release's defaults and is upgraded when saved again.

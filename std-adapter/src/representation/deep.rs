@@ -1,10 +1,16 @@
 //! The CNN representation (paper §3.1, OrthographicNet; [`crate::deep`]) as a registry kind:
-//! `deep(model=CONFIG,resolution=N,pooling=avg|max|concat,order=axes|occupancy|entropy)`.
+//! `deep(model=CONFIG,resolution=N,input=N,pooling=avg|max|concat,order=axes|occupancy|entropy)`.
+//!
+//! `input` is the side the views are resized to before inference, 100 by default: the
+//! views' own size, no resize, the cheapest and on the restaurant set the most accurate of
+//! 100/128/160/224 (REPRODUCTION.md, "The CNN's input size"); a model config's `input_size`
+//! is its network's native size, not what `deep` feeds it. Memory files made before this
+//! parameter recorded `input=224` (then derived from the config) and keep it.
 //!
 //! Built, it also records what identifies the model — the ONNX file's sha256 and every
-//! config value that changes the embeddings (input size, layout, channel order, mean, std,
-//! output) — so a memory file says exactly which network filled it, and loading it with
-//! another one is refused, naming both.
+//! config value that changes the embeddings (layout, channel order, mean, std, output) — so
+//! a memory file says exactly which network filled it, and loading it with another one is
+//! refused, naming both.
 
 use super::{Context, DefaultValue, Describe, Kind, Param, ParamType, RepresentationError, Spec};
 #[cfg(feature = "cnn")]
@@ -34,9 +40,7 @@ const POOLINGS: &[&str] = &["concat", "max", "avg"];
 const ORDERS: &[&str] = &["axes", "occupancy", "entropy"];
 /// The keys that identify a model, derived from its config and ONNX file.
 #[cfg(feature = "cnn")]
-const IDENTITY: [&str; 7] = [
-    "sha256", "input", "layout", "channels", "mean", "std", "output",
-];
+const IDENTITY: [&str; 6] = ["sha256", "layout", "channels", "mean", "std", "output"];
 
 const fn derived(key: &'static str, about: &'static str) -> Param {
     Param {
@@ -68,6 +72,13 @@ pub static DEEP: Kind = Kind {
             about: "pixels per side of each orthographic view",
         },
         Param {
+            key: "input",
+            ty: ParamType::Count { min: 8, max: 1024 },
+            default: DefaultValue::Value("100"),
+            legacy: None,
+            about: "pixels per side the views are resized to for the network (100: no resize)",
+        },
+        Param {
             key: "pooling",
             ty: ParamType::Choice(POOLINGS),
             default: DefaultValue::Value("avg"),
@@ -82,7 +93,6 @@ pub static DEEP: Kind = Kind {
             about: "concatenation order of the views (matters for pooling=concat)",
         },
         derived("sha256", "sha256 of the ONNX file (derived)"),
-        derived("input", "model input size, pixels (derived)"),
         derived("layout", "model input layout (derived)"),
         derived("channels", "model channel order (derived)"),
         derived("mean", "input mean per channel (derived)"),
@@ -105,7 +115,8 @@ fn build(spec: &Spec, _context: &Context) -> Result<Box<dyn Describe>, Represent
 #[cfg(feature = "cnn")]
 fn build(spec: &Spec, context: &Context) -> Result<Box<dyn Describe>, RepresentationError> {
     let config = choose_model(spec, context)?;
-    let model = context.model(&config).map_err(|cause| {
+    let input = spec.count("input")? as usize;
+    let model = context.model(&config, input).map_err(|cause| {
         if spec.is_given("model") || !context.models.is_empty() {
             RepresentationError::Deep(cause)
         } else {
@@ -204,7 +215,6 @@ fn identity(config: &ModelConfig, sha256: &str) -> Vec<(&'static str, String)> {
     let lower = |s: String| s.to_lowercase();
     let values = [
         sha256.to_string(),
-        config.input_size.to_string(),
         lower(format!("{:?}", config.layout)),
         lower(format!("{:?}", config.channels)),
         triple(config.mean),
@@ -216,14 +226,19 @@ fn identity(config: &ModelConfig, sha256: &str) -> Vec<(&'static str, String)> {
 
 #[cfg(feature = "cnn")]
 impl Context {
-    /// The model of config `path`, loaded once per context.
-    fn model(&self, path: &Path) -> Result<Arc<Model>, DeepError> {
+    /// The model of config `path` fed `input`-pixel images, loaded once per context.
+    fn model(&self, path: &Path, input: usize) -> Result<Arc<Model>, DeepError> {
         let mut loaded = self.loaded.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(m) = loaded.get(path) {
+        let key = (path.to_path_buf(), input);
+        if let Some(m) = loaded.get(&key) {
             return Ok(Arc::clone(m));
         }
-        let model = Arc::new(Model::load(ModelConfig::load(path)?)?);
-        loaded.insert(path.to_path_buf(), Arc::clone(&model));
+        let config = ModelConfig {
+            input_size: input,
+            ..ModelConfig::load(path)?
+        };
+        let model = Arc::new(Model::load(config)?);
+        loaded.insert(key, Arc::clone(&model));
         Ok(model)
     }
 }

@@ -605,7 +605,7 @@ pub struct Context {
     /// Where CNN embeddings are cached, if anywhere.
     pub embedding_cache: Option<PathBuf>,
     #[cfg(feature = "cnn")]
-    loaded: Mutex<HashMap<PathBuf, Arc<crate::deep::Model>>>,
+    loaded: Mutex<HashMap<(PathBuf, usize), Arc<crate::deep::Model>>>,
 }
 
 impl Context {

@@ -46,7 +46,7 @@ fn specs_print_canonically_and_parse_back() {
         (
             "deep(resolution=64,pooling=concat)",
             "deep(resolution=64,pooling=concat)",
-            "deep(resolution=64,pooling=concat,order=occupancy)",
+            "deep(resolution=64,input=100,pooling=concat,order=occupancy)",
         ),
     ];
     for (text, short, full) in cases {
@@ -312,4 +312,24 @@ fn a_memory_s_members_take_the_defaults_and_refuse_grids() {
         "{grid}"
     );
     assert!(MemberSpec::parse_members("esf:nodistance", &defaults).is_err());
+}
+
+/// `deep` feeds the network 100-pixel views unless told otherwise; a memory file saved when
+/// the input size was derived from the model config (`input=224` after the sha256) keeps it.
+#[test]
+fn deep_input_defaults_to_100_and_old_memories_keep_theirs() {
+    let plain: Spec = "deep".parse().expect("parses");
+    assert_eq!(plain.count("input").expect("a count"), 100);
+    let old = Spec::from_saved(
+        "deep(model=models/efficientnet_lite0.toml,resolution=100,pooling=avg,order=occupancy,\
+         sha256=dd4c,input=224,layout=nchw,channels=rgb,mean=127/127/127,std=128/128/128,\
+         output=features)",
+    )
+    .expect("an old memory's member parses");
+    assert_eq!(old.count("input").expect("a count"), 224);
+    assert!(old.is_given("input"));
+    assert!(
+        "deep(input=4)".parse::<Spec>().is_err(),
+        "below 8 pixels is refused"
+    );
 }
