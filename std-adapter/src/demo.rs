@@ -169,7 +169,7 @@ pub fn run(config: &DemoConfig, progress: &dyn Progress) -> Result<DemoReport, D
     let open_ended = open_ended::run(&set, &methods, &oe_config, progress)?;
     report::write_open_ended(
         &config.out.join("open-ended"),
-        &set,
+        set.categories(),
         &open_ended,
         &oe_config,
         config.plots,

@@ -6,21 +6,22 @@ use indicatif::{ProgressBar, ProgressStyle};
 use lense::{
     deep::Pooling,
     eval::{
-        FeatureSet,
-        classifiers::{self, Classifier},
         data::{DataSpec, EvalData},
         features::{self, OnFailure},
+        merge::{self, Merged, Report},
         method::Method,
-        offline::{self, OfflineConfig},
-        open_ended::{self, OpenEndedConfig},
-        open_set::{self, OpenSetConfig},
-        report::{self, DatasetIdentity, OfflineReport, Provenance},
+        offline::OfflineConfig,
+        offline_plan::OfflinePlan,
+        open_ended::{OpenEndedConfig, OpenEndedPlan},
+        open_set::{OpenSetConfig, OpenSetPlan},
+        report::{DatasetIdentity, Provenance},
         robustness::{self, Perturbation},
+        shard::{self, Header, Partial, Shard},
     },
     representation::Context,
 };
 use lense_core::learning::{distance::Distance, ensemble::Fusion, unknown::UnknownThreshold};
-use std::path::PathBuf;
+use std::{path::PathBuf, time::Instant};
 
 /// `--method`'s long help: the syntax, then every representation with its defaults.
 fn method_help() -> String {
@@ -59,6 +60,20 @@ enum EvalCommand {
     /// scene, recognise every segment; accuracy per ground-truth object and whether
     /// segmentation or recognition caused each miss.
     Scenes(super::scene::EvalArgs),
+    /// Combines the partial results of the shards of one evaluation (`--shard I/N --out
+    /// DIR`) into the results.json, CSV files and plots a single run writes; refuses shards
+    /// of different commands, datasets or seeds, and missing or duplicated shards.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct MergeArgs {
+    /// The shards' output folders (or their results.json files).
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// Write the merged results.json, CSV files and plots into this folder.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 /// What both evaluations need: data, methods, seed, output.
@@ -106,6 +121,11 @@ pub(super) struct DataArgs {
     /// Write results.json, CSV files and plots into this folder.
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
+    /// Compute only part I of N (0 ≤ I < N; a Slurm array task passes
+    /// $SLURM_ARRAY_TASK_ID) and write its partial results.json into `--out`, for
+    /// `lense eval merge`.
+    #[arg(long, requires = "out")]
+    shard: Option<Shard>,
     /// The files each plot is written as.
     #[arg(long, value_enum, default_value_t)]
     plot_format: super::options::PlotFormatArg,
@@ -181,6 +201,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         EvalCommand::OpenSet(a) => open_set_cmd(a),
         EvalCommand::Segmentation(a) => super::segment::eval(a),
         EvalCommand::Scenes(a) => super::scene::eval(a),
+        EvalCommand::Merge(a) => merge_cmd(a),
     }
 }
 
@@ -303,7 +324,57 @@ pub(super) fn clean_features(l: &EvalData) -> anyhow::Result<features::Computed>
     Ok(computed)
 }
 
+/// What a command computed, as the shard it is (the whole evaluation without `--shard`).
+struct Computed<'a> {
+    data: &'a DataArgs,
+    evaluation: &'static str,
+    settings: serde_json::Value,
+    provenance: Provenance,
+    units: usize,
+    outcomes: Vec<(usize, serde_json::Value)>,
+    started: Instant,
+}
+
+impl Computed<'_> {
+    /// A shard writes its partial result and gives no report; a whole run is the merge of
+    /// its one shard: its tables are printed and its results written to `--out`.
+    fn finish(self) -> anyhow::Result<Option<Report>> {
+        let shard = self.data.shard.unwrap_or(Shard::WHOLE);
+        let partial = Partial {
+            partial: Header {
+                evaluation: self.evaluation.into(),
+                settings: self.settings,
+                provenance: self.provenance,
+                plots: self.data.plot_format.into(),
+                units: self.units,
+                shard,
+                seconds: self.started.elapsed().as_secs_f64(),
+            },
+            outcomes: self.outcomes,
+        };
+        if let (false, Some(dir)) = (shard.is_whole(), &self.data.out) {
+            partial.write(dir)?;
+            println!(
+                "shard {shard}: {} of {} units written to {} (combine the shards with `lense \
+                 eval merge`)",
+                partial.outcomes.len(),
+                self.units,
+                dir.join("results.json").display()
+            );
+            return Ok(None);
+        }
+        let merged = merge::merge(vec![(PathBuf::from("this run"), partial)])?;
+        print!("{}", merged.report.tables());
+        if let Some(dir) = &self.data.out {
+            merged.report.write(dir)?;
+            written(dir);
+        }
+        Ok(Some(merged.report))
+    }
+}
+
 fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
     let loaded = load(&args.data)?;
     let set = clean_features(&loaded)?.set;
     let config = OpenEndedConfig {
@@ -314,20 +385,29 @@ fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
         seed: args.data.seed,
         ..OpenEndedConfig::default()
     };
-    let progress = bar((loaded.methods.len() * args.runs) as u64, "open-ended runs");
-    let results = open_ended::run(&set, &loaded.methods, &config, &progress)?;
+    let plan = OpenEndedPlan::new(config, set.categories().to_vec(), &loaded.methods);
+    let progress = bar(0, "open-ended runs");
+    let outcomes = plan.compute(&set, &loaded.methods, shard(&args.data), &progress)?;
     progress.finish_and_clear();
-    print!("{}", report::open_ended_table(&results));
-    if let Some(dir) = &args.data.out {
-        let plots = args.data.plot_format.into();
-        let made = provenance(&args.data, &loaded);
-        report::write_open_ended(dir, &set, &results, &config, plots, &made)?;
-        written(dir);
+    Computed {
+        data: &args.data,
+        evaluation: "open-ended",
+        settings: shard::settings(&plan)?,
+        provenance: provenance(&args.data, &loaded),
+        units: plan.units(),
+        outcomes,
+        started,
     }
+    .finish()?;
     Ok(())
 }
 
+fn shard(data: &DataArgs) -> Shard {
+    data.shard.unwrap_or(Shard::WHOLE)
+}
+
 fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
     args.data.unknown.get_or_insert(UnknownThreshold::Auto);
     let loaded = load(&args.data)?;
     let set = clean_features(&loaded)?.set;
@@ -337,28 +417,30 @@ fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
         runs: args.runs,
         seed: args.data.seed,
     };
-    let progress = bar((loaded.methods.len() * args.runs) as u64, "open-set runs");
-    let results = open_set::run(&set, &loaded.methods, &config, &progress)?;
+    let plan = OpenSetPlan::new(config, set.categories().to_vec(), &loaded.methods);
+    let progress = bar(0, "open-set runs");
+    let outcomes = plan.compute(&set, &loaded.methods, shard(&args.data), &progress)?;
     progress.finish_and_clear();
-    print!("{}", open_set::table(&results));
-    if let Some(dir) = &args.data.out {
-        let made = provenance(&args.data, &loaded);
-        open_set::write(
-            dir,
-            &set,
-            &results,
-            &config,
-            args.data.plot_format.into(),
-            &made,
-        )?;
-        written(dir);
+    Computed {
+        data: &args.data,
+        evaluation: "open-set",
+        settings: shard::settings(&plan)?,
+        provenance: provenance(&args.data, &loaded),
+        units: plan.units(),
+        outcomes,
+        started,
     }
+    .finish()?;
     Ok(())
 }
 
+/// Levels in metres as the reports and the noise seeds count them: millimetres, to the µm.
+fn millimetres(levels: &[f64]) -> Vec<f64> {
+    levels.iter().map(|m| (m * 1e6).round() / 1e3).collect()
+}
+
 fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
-    let classifier_list: Vec<Classifier> =
-        args.classifiers.clone().map(|c| c.0).unwrap_or_default();
+    let started = Instant::now();
     let loaded = load(&args.data)?;
     let computed = clean_features(&loaded)?;
     let set = &computed.set;
@@ -366,110 +448,82 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
         folds: args.folds,
         seed: args.data.seed,
     };
-    let representations: Vec<String> = set.representations().to_vec();
-    let folds = args.folds as u64;
-    let methods = loaded.methods.len() as u64;
-    let curve = |levels: &[f64]| {
-        if levels.is_empty() {
-            0
-        } else {
-            1 + levels.len() as u64
-        }
-    };
-    let total = folds
-        * (methods
-            + u64::from(args.distance_sweep) * methods * Distance::PAPER.len() as u64
-            + args.category_subsets.len() as u64 * methods
-            + (representations.len() * classifier_list.len()) as u64
-            + methods * (curve(&args.noise) + curve(&args.downsample)));
-    let progress = bar(total, "cross-validation folds");
-    let mut report = OfflineReport {
-        config,
-        plots: args.data.plot_format.into(),
-        provenance: provenance(&args.data, &loaded),
-        categories: set.categories().to_vec(),
-        ..OfflineReport::default()
-    };
-    report.methods = offline::run(set, &loaded.methods, &config, &progress)?;
+    let methods = &loaded.methods;
+    let mut plan = OfflinePlan::new(config, set.categories().to_vec(), methods);
     if args.distance_sweep {
-        report.distance_sweep =
-            offline::distance_sweep(set, &loaded.methods, Distance::PAPER, &config, &progress)?;
+        plan = plan.with_sweep(methods, Distance::PAPER);
     }
-    if !args.category_subsets.is_empty() {
-        report.scalability = offline::scalability(
-            set,
-            &loaded.methods,
-            &args.category_subsets,
-            &config,
-            &progress,
-        )?;
+    plan.subsets = args.category_subsets.clone();
+    if let Some(list) = &args.classifiers {
+        plan.classifiers = list.0.clone();
+        plan.representations = set.representations().to_vec();
+        let first = methods.first().and_then(|m| m.members.first());
+        plan.knn_distance = first.map_or(Distance::Motyka, |m| m.distance).name().into();
     }
-    if !classifier_list.is_empty() {
-        let distance = loaded
-            .methods
-            .first()
-            .and_then(|m| m.members.first())
-            .map_or(Distance::Motyka, |m| m.distance);
-        report.classifiers = classifiers::compare(
-            set,
-            &representations,
-            &classifier_list,
-            distance,
-            &config,
-            &progress,
-        )?;
-    }
-    let perturbed =
-        |kind: Perturbation, levels: &[f64]| -> anyhow::Result<Vec<(f64, FeatureSet)>> {
-            levels
-                .iter()
-                .map(|&metres| {
-                    // The reports and the noise seeds count in millimetres (to the µm).
-                    let mm = (metres * 1e6).round() / 1e3;
-                    let (set, failures) =
-                        robustness::perturbed_set(&loaded, &computed, kind, mm, args.data.seed)?;
-                    if failures > 0 {
-                        eprintln!(
-                            "lense: {kind:?} {mm} mm: {failures} test views have no features \
-                         (counted as they fall)"
-                        );
-                    }
-                    Ok((mm, set))
-                })
-                .collect()
-        };
-    if !args.noise.is_empty() || !args.downsample.is_empty() {
-        progress.suspend(|| eprintln!("computing the features of perturbed test views"));
-    }
-    if !args.noise.is_empty() {
-        report.noise = robustness::run(
-            set,
-            &perturbed(Perturbation::Noise, &args.noise)?,
-            &loaded.methods,
-            &config,
-            &progress,
-        )?;
-    }
-    if !args.downsample.is_empty() {
-        let levels = perturbed(Perturbation::Downsampling, &args.downsample)?;
-        report.downsampling = robustness::run(set, &levels, &loaded.methods, &config, &progress)?;
-    }
+    plan.noise = millimetres(&args.noise);
+    plan.downsampling = millimetres(&args.downsample);
+    let progress = bar(0, "cross-validation folds");
+    let perturbed = |kind: Perturbation, mm: f64| {
+        progress.suspend(|| eprintln!("computing the features of {kind:?} {mm} mm test views"));
+        let (set, failures) =
+            robustness::perturbed_set(&loaded, &computed, kind, mm, args.data.seed)?;
+        if failures > 0 {
+            progress.suspend(|| {
+                eprintln!(
+                    "lense: {kind:?} {mm} mm: {failures} test views have no features (counted \
+                     as they fall)"
+                )
+            });
+        }
+        Ok(set)
+    };
+    let outcomes = plan.compute(set, methods, &perturbed, shard(&args.data), &progress)?;
     progress.finish_and_clear();
-    print!("{}", report.tables());
-    for (method, result) in loaded.methods.iter().zip(&report.methods) {
-        if method.is_ensemble() {
-            let names: Vec<String> = method.members.iter().map(ToString::to_string).collect();
-            print!(
-                "\nmembers of {}:\n{}",
-                result.method,
-                result.votes.table(&names)
-            );
+    let report = Computed {
+        data: &args.data,
+        evaluation: "offline",
+        settings: shard::settings(&plan)?,
+        provenance: provenance(&args.data, &loaded),
+        units: plan.units(),
+        outcomes,
+        started,
+    }
+    .finish()?;
+    if let Some(Report::Offline(report)) = report {
+        for (method, result) in methods.iter().zip(&report.methods) {
+            if method.is_ensemble() {
+                let names: Vec<String> = method.members.iter().map(ToString::to_string).collect();
+                print!(
+                    "\nmembers of {}:\n{}",
+                    result.method,
+                    result.votes.table(&names)
+                );
+            }
         }
     }
-    if let Some(dir) = &args.data.out {
-        report.write(dir)?;
-        written(dir);
+    Ok(())
+}
+
+fn merge_cmd(args: MergeArgs) -> anyhow::Result<()> {
+    let partials = args
+        .shards
+        .iter()
+        .map(|p| merge::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let merged: Merged = merge::merge(partials)?;
+    print!("{}", merged.report.tables());
+    println!("\nshard  wall seconds  partial result");
+    for s in &merged.shards {
+        println!(
+            "{:<5}  {:>12.3}  {}",
+            s.shard.to_string(),
+            s.seconds,
+            s.file.display()
+        );
     }
+    println!("total  {:>12.3}", merged.total_seconds());
+    merged.report.write(&args.out)?;
+    written(&args.out);
     Ok(())
 }
 

@@ -38,11 +38,11 @@ use super::{
     EvalError, FeatureSet, Progress,
     method::{MemberSpec, Method},
     metrics::Confusion,
-    offline::{self, OfflineConfig, stratified_folds},
+    offline::{self, FoldOutcome, OfflineConfig, stratified_folds},
 };
 use lense_core::learning::distance::Distance;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 #[cfg(feature = "baselines")]
 use smartcore::{
     linalg::basic::matrix::DenseMatrix,
@@ -53,8 +53,8 @@ use std::{str::FromStr, time::Instant};
 
 /// A classifier of the comparison. It serialises as its command-line name
 /// ([`Classifier::label`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(into = "String")]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
 pub enum Classifier {
     /// The core's k-NN (k = 3, the given distance).
     Knn,
@@ -117,6 +117,13 @@ impl Classifier {
 impl From<Classifier> for String {
     fn from(c: Classifier) -> String {
         c.label()
+    }
+}
+
+impl TryFrom<String> for Classifier {
+    type Error = String;
+    fn try_from(label: String) -> Result<Classifier, String> {
+        label.parse().map_err(|e: EvalError| e.to_string())
     }
 }
 
@@ -220,54 +227,63 @@ fn cross_validate(
     progress: &dyn Progress,
 ) -> Result<(Confusion, f64), EvalError> {
     let folds = stratified_folds(set, config.folds, config.seed)?;
+    let per_fold: Vec<FoldOutcome> = (0..config.folds)
+        .into_par_iter()
+        .map(|fold| {
+            let outcome = fold_outcome(set, r, classifier, &folds, fold);
+            progress.advance(1);
+            outcome
+        })
+        .collect::<Result<_, EvalError>>()?;
+    let pooled = offline::pool(set.categories().len(), &per_fold);
+    Ok((pooled.confusion, pooled.seconds))
+}
+
+/// Fold `fold` of `classifier`'s cross-validation on representation `r` of `set` with the
+/// fold assignment `folds` ([`stratified_folds`]); no member votes.
+pub fn fold_outcome(
+    set: &FeatureSet,
+    r: usize,
+    classifier: Classifier,
+    folds: &[usize],
+    fold: usize,
+) -> Result<FoldOutcome, EvalError> {
+    let start = Instant::now();
     let items = set.items();
-    let rows: Vec<Vec<f64>> = items
-        .iter()
-        .filter_map(|&item| set.view(item))
-        .map(|v| {
+    let row = |item| {
+        set.view(item).map(|v| {
             v.features
                 .get(r)
                 .map_or_else(Vec::new, |f| f.iter().map(|&x| f64::from(x)).collect())
         })
-        .collect();
-    let labels: Vec<u32> = items.iter().map(|&(c, _)| c as u32).collect();
+    };
     let fail = |message: String| EvalError::Classifier {
         classifier: classifier.label(),
         representation: set.representations().get(r).cloned().unwrap_or_default(),
         message,
     };
-    let per_fold: Vec<(Confusion, f64)> = (0..config.folds)
-        .into_par_iter()
-        .map(|fold| {
-            let start = Instant::now();
-            let pick = |test: bool| -> (Vec<Vec<f64>>, Vec<u32>) {
-                let keep = folds
-                    .iter()
-                    .zip(rows.iter().zip(&labels))
-                    .filter(|(f, _)| (**f == fold) == test);
-                keep.map(|(_, (x, &y))| (x.clone(), y)).unzip()
-            };
-            let (train_x, train_y) = pick(false);
-            let (test_x, test_y) = pick(true);
-            let mut confusion = Confusion::new(set.categories().len());
-            if !test_x.is_empty() {
-                let predicted =
-                    fit_predict(classifier, &train_x, &train_y, &test_x).map_err(fail)?;
-                for (&truth, &p) in test_y.iter().zip(&predicted) {
-                    confusion.add(truth as usize, Some(p as usize));
-                }
-            }
-            progress.advance(1);
-            Ok((confusion, start.elapsed().as_secs_f64()))
-        })
-        .collect::<Result<_, EvalError>>()?;
+    let pick = |test: bool| -> (Vec<Vec<f64>>, Vec<u32>) {
+        let keep = folds
+            .iter()
+            .zip(&items)
+            .filter(|&(&f, _)| (f == fold) == test);
+        keep.filter_map(|(_, &item)| Some((row(item)?, item.0 as u32)))
+            .unzip()
+    };
+    let (train_x, train_y) = pick(false);
+    let (test_x, test_y) = pick(true);
     let mut confusion = Confusion::new(set.categories().len());
-    let mut seconds = 0.0;
-    for (c, s) in &per_fold {
-        confusion.merge(c);
-        seconds += s;
+    if !test_x.is_empty() {
+        let predicted = fit_predict(classifier, &train_x, &train_y, &test_x).map_err(fail)?;
+        for (&truth, &p) in test_y.iter().zip(&predicted) {
+            confusion.add(truth as usize, Some(p as usize));
+        }
     }
-    Ok((confusion, seconds))
+    Ok(FoldOutcome {
+        confusion,
+        votes: Default::default(),
+        seconds: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// QDA's shrinkage: the ridge added to every class covariance, as a fraction of the mean

@@ -2,11 +2,11 @@
 //! (paper §4.3.2, `../shared/spec/protocol.md` §5), and the open-ended metrics QCI, ALC, AIC, GCA and
 //! APA (paper §4.6.1, spec §1.6).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A confusion matrix over `n` categories: rows are true labels, columns predictions, plus a
 /// per-row count of *unknown* answers.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Confusion {
     n: usize,
     counts: Vec<u64>,
@@ -144,7 +144,7 @@ pub fn ratio(num: f64, den: f64) -> f64 {
 }
 
 /// The five open-ended metrics of one run, or their means over runs (spec §1.6).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct OpenEndedMetrics {
     /// Question/correction iterations: classified test views.
     pub qci: f64,

@@ -11,15 +11,18 @@
 pub mod classifiers;
 pub mod data;
 pub mod features;
+pub mod merge;
 pub mod method;
 pub mod metrics;
 pub mod offline;
+pub mod offline_plan;
 pub mod open_ended;
 pub mod open_set;
 pub mod plot;
 pub mod report;
 pub mod robustness;
 pub mod scenes;
+pub mod shard;
 pub mod vote_analysis;
 
 pub use indicatif::ProgressBar;

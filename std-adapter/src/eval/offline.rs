@@ -10,11 +10,11 @@ use super::{
 use lense_core::learning::distance::Distance;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Cross-validation settings.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct OfflineConfig {
     /// Number of folds (paper: 10).
     pub folds: usize,
@@ -69,6 +69,49 @@ pub fn stratified_folds(set: &FeatureSet, k: usize, seed: u64) -> Result<Vec<usi
     Ok(folds)
 }
 
+/// What one fold of one cross-validation gave: the unit of a sharded offline evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FoldOutcome {
+    /// The fold's test predictions.
+    pub confusion: Confusion,
+    /// What the members said (empty for the library classifiers).
+    pub votes: VoteAnalysis,
+    /// Seconds to teach and test the fold (one core).
+    pub seconds: f64,
+}
+
+/// The folds' outcomes pooled: the confusion matrices and vote counts added, the seconds
+/// summed. `categories` sizes the matrix when there is no fold.
+pub fn pool(categories: usize, folds: &[FoldOutcome]) -> FoldOutcome {
+    let mut pooled = FoldOutcome {
+        confusion: Confusion::new(categories),
+        votes: folds.first().map_or_else(VoteAnalysis::default, |f| {
+            VoteAnalysis::new(f.votes.member_right.len())
+        }),
+        seconds: 0.0,
+    };
+    for f in folds {
+        pooled.confusion.merge(&f.confusion);
+        pooled.votes.merge(&f.votes);
+        pooled.seconds += f.seconds;
+    }
+    pooled
+}
+
+impl FoldOutcome {
+    /// The cross-validation result of `method` (its canonical name) from its pooled folds.
+    pub fn result(self, method: String) -> OfflineResult {
+        OfflineResult {
+            method,
+            aca: self.confusion.average_class_accuracy(),
+            instance_accuracy: self.confusion.instance_accuracy(),
+            seconds: self.seconds,
+            confusion: self.confusion,
+            votes: self.votes,
+        }
+    }
+}
+
 /// Cross-validates `method`: trained on `train`'s views outside each fold, tested on the
 /// fold's views taken from `test` (the same views perturbed, for robustness) or from `train`.
 pub fn evaluate(
@@ -78,48 +121,35 @@ pub fn evaluate(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<OfflineResult, EvalError> {
+    let folds = stratified_folds(train, config.folds, config.seed)?;
+    let per_fold: Vec<FoldOutcome> = (0..config.folds)
+        .into_par_iter()
+        .map(|fold| {
+            let result = fold_outcome(train, test, method, &folds, fold);
+            progress.advance(1);
+            result
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(pool(train.categories().len(), &per_fold).result(method.name()))
+}
+
+/// Fold `fold` of the cross-validation of `method` with the fold assignment `folds`
+/// ([`stratified_folds`] of `train`): taught `train`'s views outside the fold, asked the
+/// fold's views of `test` (default `train`).
+pub fn fold_outcome(
+    train: &FeatureSet,
+    test: Option<&FeatureSet>,
+    method: &Method,
+    folds: &[usize],
+    fold: usize,
+) -> Result<FoldOutcome, EvalError> {
     let test = test.unwrap_or(train);
     if !train.same_shape(test) {
         return Err(EvalError::Data(
             "test features do not match the training views".into(),
         ));
     }
-    let folds = stratified_folds(train, config.folds, config.seed)?;
     let items = train.items();
-    let per_fold: Vec<(Confusion, VoteAnalysis, f64)> = (0..config.folds)
-        .into_par_iter()
-        .map(|fold| {
-            let result = fold_confusion(train, test, method, &items, &folds, fold);
-            progress.advance(1);
-            result
-        })
-        .collect::<Result<_, _>>()?;
-    let mut confusion = Confusion::new(train.categories().len());
-    let mut votes = VoteAnalysis::new(method.members.len());
-    let mut seconds = 0.0;
-    for (c, v, s) in &per_fold {
-        confusion.merge(c);
-        votes.merge(v);
-        seconds += s;
-    }
-    Ok(OfflineResult {
-        method: method.name(),
-        aca: confusion.average_class_accuracy(),
-        instance_accuracy: confusion.instance_accuracy(),
-        seconds,
-        confusion,
-        votes,
-    })
-}
-
-fn fold_confusion(
-    train: &FeatureSet,
-    test: &FeatureSet,
-    method: &Method,
-    items: &[(usize, usize)],
-    folds: &[usize],
-    fold: usize,
-) -> Result<(Confusion, VoteAnalysis, f64), EvalError> {
     let start = Instant::now();
     let core = |cause| EvalError::Core {
         context: format!("{method}, fold {fold}"),
@@ -158,7 +188,11 @@ fn fold_confusion(
             .collect();
         votes.add(predicted == Some(item.0), &members_right);
     }
-    Ok((confusion, votes, start.elapsed().as_secs_f64()))
+    Ok(FoldOutcome {
+        confusion,
+        votes,
+        seconds: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// Cross-validates every method on `set`.
@@ -219,6 +253,14 @@ pub struct SubsetResults {
     pub results: Vec<OfflineResult>,
 }
 
+/// The order in which [`scalability`] takes the `categories` categories: shuffled once with
+/// `seed`, each subset of size s is the first s.
+pub fn subset_order(categories: usize, seed: u64) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..categories).collect();
+    order.shuffle(&mut super::rng(seed));
+    order
+}
+
 /// Scalability (paper §4.3.3): cross-validation on random subsets of `sizes` categories.
 /// The categories are shuffled once with the seed and each subset takes the first `size`, so
 /// smaller subsets are nested in larger ones.
@@ -229,8 +271,7 @@ pub fn scalability(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<SubsetResults>, EvalError> {
-    let mut order: Vec<usize> = (0..set.categories().len()).collect();
-    order.shuffle(&mut super::rng(config.seed));
+    let order = subset_order(set.categories().len(), config.seed);
     sizes
         .iter()
         .map(|&size| {

@@ -11,13 +11,14 @@ use super::{
     EvalError, FeatureSet, FeatureView, Progress, build_agent,
     method::Method,
     metrics::{OpenEndedMetrics, ratio},
+    shard::{self, Outcomes, Shard},
 };
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Settings of the simulated user (defaults: spec §1.7).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OpenEndedConfig {
     /// Protocol threshold τ: a category is learned when the protocol accuracy is > τ.
     pub tau: f64,
@@ -86,7 +87,7 @@ impl Order {
 }
 
 /// Why a run ended (spec §1.5).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// The last category passed τ.
@@ -98,7 +99,7 @@ pub enum StopReason {
 }
 
 /// One question/correction iteration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Iteration {
     /// True category (index in the feature set).
     pub category: usize,
@@ -113,7 +114,7 @@ pub struct Iteration {
 }
 
 /// A category introduction: after `after` iterations, category `category` was taught.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Introduction {
     /// Iterations done before the introduction.
     pub after: usize,
@@ -122,7 +123,7 @@ pub struct Introduction {
 }
 
 /// Everything one run logged.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunLog {
     /// The run's metrics.
     pub metrics: OpenEndedMetrics,
@@ -335,16 +336,79 @@ pub fn run_with_orders(
     let mut logs = logs.into_iter();
     Ok(methods
         .iter()
-        .map(|method| {
-            let runs: Vec<RunLog> = logs.by_ref().take(orders.len()).collect();
-            let metrics: Vec<OpenEndedMetrics> = runs.iter().map(|r| r.metrics).collect();
-            MethodRuns {
-                method: method.name(),
-                mean: OpenEndedMetrics::mean(&metrics),
-                runs,
-            }
-        })
+        .map(|method| MethodRuns::of(method.name(), logs.by_ref().take(orders.len()).collect()))
         .collect())
+}
+
+impl MethodRuns {
+    /// The runs `runs` of the method named `method`, with their means.
+    pub fn of(method: String, runs: Vec<RunLog>) -> MethodRuns {
+        let metrics: Vec<OpenEndedMetrics> = runs.iter().map(|r| r.metrics).collect();
+        MethodRuns {
+            method,
+            mean: OpenEndedMetrics::mean(&metrics),
+            runs,
+        }
+    }
+}
+
+/// `eval open-ended` as units ([`super::shard`]): unit `m · runs + r` is run `r` of method
+/// `m`, whose log is the outcome; every run uses the seeded order [`Order::random`] gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OpenEndedPlan {
+    /// The simulated user's settings, runs and seed.
+    pub config: OpenEndedConfig,
+    /// The category names of the evaluated set.
+    pub categories: Vec<String>,
+    /// The methods' canonical names, in the order given.
+    pub methods: Vec<String>,
+}
+
+impl OpenEndedPlan {
+    /// The plan of `methods` with `config` on the categories `categories`.
+    pub fn new(config: OpenEndedConfig, categories: Vec<String>, methods: &[Method]) -> Self {
+        let methods = methods.iter().map(Method::name).collect();
+        OpenEndedPlan {
+            config,
+            categories,
+            methods,
+        }
+    }
+
+    /// Units of the whole evaluation: methods × runs.
+    pub fn units(&self) -> usize {
+        self.methods.len() * self.config.runs
+    }
+
+    /// Runs the units of `shard` on `set` with `methods` (the plan's, as parsed).
+    pub fn compute(
+        &self,
+        set: &FeatureSet,
+        methods: &[Method],
+        shard: Shard,
+        progress: &dyn Progress,
+    ) -> Result<Vec<(usize, serde_json::Value)>, EvalError> {
+        let runs = self.config.runs;
+        let orders = Order::random(set, runs, self.config.seed);
+        shard::compute(self.units(), shard, progress, |u| {
+            simulate(set, &methods[u / runs], &orders[u % runs], &self.config)
+        })
+    }
+
+    /// Every method's runs from all units' `outcomes`.
+    pub fn aggregate(&self, outcomes: &Outcomes) -> Result<Vec<MethodRuns>, EvalError> {
+        let runs = self.config.runs;
+        self.methods
+            .iter()
+            .enumerate()
+            .map(|(m, name)| {
+                let logs = (0..runs)
+                    .map(|r| outcomes.get(m * runs + r))
+                    .collect::<Result<_, _>>()?;
+                Ok(MethodRuns::of(name.clone(), logs))
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]

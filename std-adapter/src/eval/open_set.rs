@@ -22,13 +22,14 @@ use super::{
     open_ended::Order,
     plot::{self, LineChart, PlotFormat, Series},
     report::{self, Provenance},
+    shard::{self, Outcomes, Shard},
 };
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Settings of the open-set evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct OpenSetConfig {
     /// Categories taught; the others are held back.
     pub known: usize,
@@ -52,7 +53,7 @@ impl Default for OpenSetConfig {
 }
 
 /// What one question gave.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Question {
     /// True for a view of a taught category.
     pub known: bool,
@@ -266,6 +267,66 @@ pub fn run(
         .collect())
 }
 
+/// `eval open-set` as units ([`super::shard`]): unit `m · runs + r` is run `r` of method
+/// `m`, whose questions are the outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OpenSetPlan {
+    /// Known categories, views taught, runs and seed.
+    pub config: OpenSetConfig,
+    /// The category names of the evaluated set.
+    pub categories: Vec<String>,
+    /// The methods' canonical names, in the order given.
+    pub methods: Vec<String>,
+}
+
+impl OpenSetPlan {
+    /// The plan of `methods` with `config` on the categories `categories`.
+    pub fn new(config: OpenSetConfig, categories: Vec<String>, methods: &[Method]) -> Self {
+        let methods = methods.iter().map(Method::name).collect();
+        OpenSetPlan {
+            config,
+            categories,
+            methods,
+        }
+    }
+
+    /// Units of the whole evaluation: methods × runs.
+    pub fn units(&self) -> usize {
+        self.methods.len() * self.config.runs
+    }
+
+    /// Runs the units of `shard` on `set` with `methods` (the plan's, as parsed).
+    pub fn compute(
+        &self,
+        set: &FeatureSet,
+        methods: &[Method],
+        shard: Shard,
+        progress: &dyn Progress,
+    ) -> Result<Vec<(usize, serde_json::Value)>, EvalError> {
+        let runs = self.config.runs;
+        let orders = Order::random(set, runs, self.config.seed);
+        shard::compute(self.units(), shard, progress, |u| {
+            questions(set, &methods[u / runs], &orders[u % runs], &self.config)
+        })
+    }
+
+    /// Every method's figures from all units' `outcomes`, each pooled over its runs.
+    pub fn aggregate(&self, outcomes: &Outcomes) -> Result<Vec<OpenSetResult>, EvalError> {
+        let runs = self.config.runs;
+        self.methods
+            .iter()
+            .enumerate()
+            .map(|(m, name)| {
+                let mut pooled: Vec<Question> = Vec::new();
+                for r in 0..runs {
+                    pooled.extend(outcomes.get::<Vec<Question>>(m * runs + r)?);
+                }
+                Ok(summarise(name, &pooled))
+            })
+            .collect()
+    }
+}
+
 /// The results as a table: one row per method.
 pub fn table(results: &[OpenSetResult]) -> String {
     let f = |x: f64| format!("{x:.4}");
@@ -302,7 +363,7 @@ pub fn table(results: &[OpenSetResult]) -> String {
 /// `dir`.
 pub fn write(
     dir: &Path,
-    set: &FeatureSet,
+    categories: &[String],
     results: &[OpenSetResult],
     config: &OpenSetConfig,
     plots: PlotFormat,
@@ -312,7 +373,7 @@ pub fn write(
         path: dir.to_path_buf(),
         message: e.to_string(),
     })?;
-    let mut json = report::head("open-set", provenance, set.categories());
+    let mut json = report::head("open-set", provenance, categories);
     json.insert("config".into(), serde_json::json!(config));
     json.insert("methods".into(), serde_json::json!(results));
     report::write_json(&dir.join("results.json"), &serde_json::Value::Object(json))?;

@@ -12,7 +12,7 @@
 use super::EvalError;
 #[cfg(feature = "plots")]
 use plotters::{coord::Shift, prelude::*};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::{ops::Range, path::Path};
 
 /// Whether this build draws plots (the `plots` feature); without it the plot functions
@@ -20,7 +20,7 @@ use std::{ops::Range, path::Path};
 pub const ENABLED: bool = cfg!(feature = "plots");
 
 /// The files a plot is written as.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PlotFormat {
     /// A PNG image.

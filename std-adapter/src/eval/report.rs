@@ -7,7 +7,7 @@
 //! category's precision, recall and F1 (scikit-learn's `classification_report`).
 
 use super::{
-    EvalError, FeatureSet,
+    EvalError,
     classifiers::ClassifierResult,
     metrics::{Confusion, OpenEndedMetrics, mean_std},
     offline::{OfflineConfig, OfflineResult, SubsetResults, SweepResult},
@@ -16,13 +16,13 @@ use super::{
     robustness::Curve,
 };
 use crate::io::PointCloud;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 use sha2::{Digest, Sha256};
 use std::{collections::BTreeMap, path::Path};
 
 /// How a result was made, written at the top of its `results.json`.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
     /// The lense version that computed it.
     pub lense_version: String,
@@ -47,7 +47,7 @@ impl Provenance {
 }
 
 /// Which data a result is about: where it came from, its size and a hash of its contents.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct DatasetIdentity {
     /// The dataset's path (or how it was generated).
     pub path: String,
@@ -306,16 +306,16 @@ pub fn slug(name: &str) -> String {
 /// `global_accuracy` and `instances_per_category`.
 pub fn write_open_ended(
     dir: &Path,
-    set: &FeatureSet,
+    categories: &[String],
     results: &[MethodRuns],
     config: &OpenEndedConfig,
     plots: PlotFormat,
     provenance: &Provenance,
 ) -> Result<(), EvalError> {
     std::fs::create_dir_all(dir).map_err(|e| output(dir, e))?;
-    let json = open_ended_json(results, config, provenance, set.categories());
+    let json = open_ended_json(results, config, provenance, categories);
     write_json(&dir.join("results.json"), &json)?;
-    let name = |c: usize| set.categories().get(c).cloned().unwrap_or_default();
+    let name = |c: usize| categories.get(c).cloned().unwrap_or_default();
     let mut runs = Vec::new();
     let mut iterations = Vec::new();
     for r in results {
@@ -429,7 +429,7 @@ pub fn write_open_ended(
                     .iter()
                     .flat_map(|run| run.instances.iter().map(|&(c, n)| (c, n as f64))),
             );
-            let values = (0..set.categories().len())
+            let values = (0..categories.len())
                 .map(|c| per.iter().find(|p| p.0 as usize == c).map_or(0.0, |p| p.1))
                 .collect();
             (r.method.clone(), values)
@@ -439,7 +439,7 @@ pub fn write_open_ended(
         title: "Stored instances per category (mean over the runs that introduced it)",
         x_label: "category",
         y_label: "stored instances",
-        groups: set.categories(),
+        groups: categories,
         series: &bars,
         y_range: None,
     };

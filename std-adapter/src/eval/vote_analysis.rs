@@ -4,10 +4,10 @@
 //! accuracy (some member right), so that a fusion rule's loss can be told apart from the
 //! members' shared mistakes.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Counts over the test questions of one method.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct VoteAnalysis {
     /// Questions asked.
     pub questions: u64,
