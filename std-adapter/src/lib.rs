@@ -60,6 +60,7 @@ pub mod representation;
 pub mod scene;
 #[cfg(feature = "serve")]
 pub mod serve;
+pub mod slurm;
 pub mod surface;
 pub mod synth;
 pub mod view_limits;

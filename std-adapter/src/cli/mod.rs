@@ -26,6 +26,7 @@ mod scene;
 mod segment;
 #[cfg(feature = "serve")]
 mod serve;
+mod slurm;
 mod synth;
 #[cfg(not(feature = "cnn"))]
 mod unbuilt;
@@ -97,6 +98,9 @@ enum Command {
     /// The recognition service and teaching page: HTTP + JSON API, memory kept loaded.
     #[cfg(feature = "serve")]
     Serve(serve::Args),
+    /// Write (and with `--submit` submit) an evaluation as a Slurm job array of shards and a
+    /// dependent merge job: `lense slurm --shards N --out DIR -- eval offline DATASET ...`.
+    Slurm(slurm::Args),
 }
 
 /// `n` and the noun for it: "1 view", "2 views".
@@ -136,6 +140,7 @@ impl Cli {
             Command::Eval(args) => eval::run(args),
             #[cfg(feature = "serve")]
             Command::Serve(args) => serve::run(args),
+            Command::Slurm(args) => slurm::run(args),
         }
     }
 }
