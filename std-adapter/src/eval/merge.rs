@@ -30,11 +30,11 @@ pub enum MergeError {
         message: String,
     },
     /// Two partial results are of different evaluations.
-    #[error("{path}: {what} differs from {first}'s, so they are not shards of one evaluation")]
+    #[error("{path}: {what} from {first}'s, so they are not shards of one evaluation")]
     Mismatch {
         /// The file that differs.
         path: PathBuf,
-        /// What differs (command, settings, dataset, seed, ...).
+        /// What differs (`the seed differs`, ...).
         what: &'static str,
         /// The file it was compared with.
         first: PathBuf,
@@ -214,22 +214,25 @@ pub fn merge(partials: Vec<(PathBuf, Partial)>) -> Result<Merged, MergeError> {
             first: first_file.clone(),
         };
         let checks: [(&'static str, bool); 7] = [
-            ("the command", h.evaluation == head.evaluation),
+            ("the command differs", h.evaluation == head.evaluation),
             (
-                "the dataset",
+                "the dataset differs",
                 h.provenance.dataset == head.provenance.dataset,
             ),
-            ("the seed", h.provenance.seed == head.provenance.seed),
-            ("the settings", h.settings == head.settings),
             (
-                "the shard count",
+                "the seed differs",
+                h.provenance.seed == head.provenance.seed,
+            ),
+            ("the settings differ", h.settings == head.settings),
+            (
+                "the shard count differs",
                 h.shard.count == count && h.units == head.units,
             ),
             (
-                "the lense version",
+                "the lense version differs",
                 h.provenance.lense_version == head.provenance.lense_version,
             ),
-            ("the plot format", h.plots == head.plots),
+            ("the plot format differs", h.plots == head.plots),
         ];
         if let Some((what, _)) = checks.iter().find(|(_, same)| !same) {
             return Err(mismatch(what));
