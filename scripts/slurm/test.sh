@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The real Slurm test: submits a 3-shard offline evaluation of a small synthetic dataset
-# (`lense slurm --submit`) to the running cluster (scripts/slurm/start-local-cluster.sh),
-# waits for the merge job, and compares the merged results.json with an unsharded run of the
+# (`lense slurm --submit`, with the feature-cache pre-pass) to the running cluster
+# (scripts/slurm/start-local-cluster.sh), waits for the merge job, and compares the merged results.json with an unsharded run of the
 # same command: identical apart from measured times (`seconds`) and the command line.
 #
 # Fails loudly when no cluster answers, a job fails or times out, or the results differ.
@@ -38,7 +38,7 @@ eval_args=(eval offline data --method good,esf,ensemble:good+esf --folds 3 --dis
     --category-subsets 2,3 --noise 2mm --seed 7)
 
 "$LENSE_BIN" "${eval_args[@]}" --out whole >whole.log 2>&1 || fail "the unsharded run failed: $(tail -n 5 whole.log)"
-"$LENSE_BIN" slurm --shards 3 --out job --submit -- "${eval_args[@]}" | tee submit.log
+"$LENSE_BIN" slurm --shards 3 --out job --feature-cache cache --submit -- "${eval_args[@]}" | tee submit.log
 merge_job=$(sed -n 's/.*merge job \([0-9][0-9]*\).*/\1/p' submit.log)
 [[ -n $merge_job ]] || fail "no merge job id in lense slurm's answer"
 
@@ -66,6 +66,10 @@ done
     fail "merge job $merge_job not done after ${timeout}s (state '${state:-unknown}')"
 }
 echo "slurm test: merge job $merge_job completed after ~${waited}s"
+# 48 views × 2 representations, described once by the pre-pass (the noisy views by the shards).
+cached=$(find cache -name '*.f32' | wc -l)
+((cached >= 96)) || fail "the feature cache holds $cached entries, expected at least 96"
+grep -q "feature vectors computed" job/logs/cache-0.out || fail "the cache pre-pass did not run"
 cat job/logs/merge.out
 
 normalise='walk(if type == "object" then del(.seconds, .command) else . end)'

@@ -150,6 +150,7 @@ pub fn synthetic_features(
         &clouds,
         &representations,
         OnFailure::Skip,
+        None,
         progress,
     )?;
     Ok((computed.set, identity))

@@ -2,7 +2,10 @@
 //! task `i` runs `lense eval … --shard i/N --out DIR/shard-i`, a merge script that runs
 //! `lense eval merge DIR/shard-0 … --out DIR/merged` once every task has succeeded
 //! (`--dependency=afterok`), and `submit.sh`, which submits both; [`submit`] does the same
-//! from lense. The nodes must see the lense binary, the dataset and `DIR` at the same paths
+//! from lense. With a feature cache, a first array (`cache.sbatch`) computes each task's
+//! share of the views' features into it (`--cache-only`), and the evaluation's tasks, which
+//! wait for it, read every view's features from there: each view is described (the CNN
+//! embeds it) once across the whole job. The nodes must see the lense binary, the dataset and `DIR` at the same paths
 //! (a shared file system), as on any cluster.
 
 use std::{
@@ -45,13 +48,17 @@ pub struct ArrayJob {
     pub dir: PathBuf,
     /// The folder the tasks run in (relative paths in `eval` are relative to it).
     pub workdir: PathBuf,
-    /// Extra `#SBATCH` options of both jobs (`--partition=short`, `--time=1:00:00`, ...).
+    /// Extra `#SBATCH` options of every job (`--partition=short`, `--time=1:00:00`, ...).
     pub sbatch_options: Vec<String>,
+    /// The feature cache the tasks share (absolute), filled by a pre-pass array.
+    pub feature_cache: Option<PathBuf>,
 }
 
 /// The files [`ArrayJob::write`] wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scripts {
+    /// The pre-pass array filling the feature cache, if there is one.
+    pub cache: Option<PathBuf>,
     /// The array job (`#SBATCH --array=0-(N-1)`).
     pub array: PathBuf,
     /// The merge job.
@@ -92,17 +99,36 @@ impl ArrayJob {
         text
     }
 
+    /// `lense eval …` with the shared feature cache, if any.
+    fn eval_command(&self) -> String {
+        let mut args: Vec<String> = self.eval.iter().map(|a| quote(a)).collect();
+        if let Some(cache) = &self.feature_cache {
+            args.push(format!("--feature-cache {}", path(cache)));
+        }
+        format!("{} eval {}", path(&self.lense), args.join(" "))
+    }
+
     /// The array job's script: task `$SLURM_ARRAY_TASK_ID` computes that shard.
     pub fn array_script(&self) -> String {
         let n = self.shards;
-        let args: Vec<String> = self.eval.iter().map(|a| quote(a)).collect();
         format!(
-            "{}#SBATCH --array=0-{}\nset -euo pipefail\nexec {} eval {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --out {}/\"shard-$SLURM_ARRAY_TASK_ID\"\n",
+            "{}#SBATCH --array=0-{}\nset -euo pipefail\nexec {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --out {}/\"shard-$SLURM_ARRAY_TASK_ID\"\n",
             self.header("lense-eval", "shard-%a.out"),
             n.saturating_sub(1),
-            path(&self.lense),
-            args.join(" "),
+            self.eval_command(),
             path(&self.dir)
+        )
+    }
+
+    /// The pre-pass array's script (with a feature cache): task `$SLURM_ARRAY_TASK_ID`
+    /// computes that share of the views' features into the cache.
+    pub fn cache_script(&self) -> String {
+        let n = self.shards;
+        format!(
+            "{}#SBATCH --array=0-{}\nset -euo pipefail\nexec {} --cache-only --shard \"$SLURM_ARRAY_TASK_ID/{n}\"\n",
+            self.header("lense-cache", "cache-%a.out"),
+            n.saturating_sub(1),
+            self.eval_command(),
         )
     }
 
@@ -118,16 +144,29 @@ impl ArrayJob {
         )
     }
 
-    /// `submit.sh`: the array, then the merge once every task succeeded.
+    /// `submit.sh`: the pre-pass, the array once it succeeded, then the merge once every
+    /// task succeeded.
     pub fn submit_script(&self, scripts: &Scripts) -> String {
-        format!(
-            "#!/bin/bash\nset -euo pipefail\narray=$(sbatch --parsable {})\narray=${{array%%;*}}\n\
+        let mut text = String::from("#!/bin/bash\nset -euo pipefail\n");
+        let after = match &scripts.cache {
+            Some(cache) => {
+                text += &format!(
+                    "cache=$(sbatch --parsable {})\ncache=${{cache%%;*}}\necho \"feature cache job $cache\"\n",
+                    path(cache)
+                );
+                "--dependency=afterok:\"$cache\" "
+            }
+            None => "",
+        };
+        text += &format!(
+            "array=$(sbatch --parsable {after}{})\narray=${{array%%;*}}\n\
              merge=$(sbatch --parsable --dependency=afterok:\"$array\" {})\nmerge=${{merge%%;*}}\n\
              echo \"array job $array, merge job $merge (results: {})\"\n",
             path(&scripts.array),
             path(&scripts.merge),
             self.merged_dir().display()
-        )
+        );
+        text
     }
 
     /// Writes `array.sbatch`, `merge.sbatch` and `submit.sh` into the job's folder (and
@@ -140,6 +179,10 @@ impl ArrayJob {
         let logs = self.dir.join("logs");
         std::fs::create_dir_all(&logs).map_err(|e| fail(&logs, e))?;
         let scripts = Scripts {
+            cache: self
+                .feature_cache
+                .as_ref()
+                .map(|_| self.dir.join("cache.sbatch")),
             array: self.dir.join("array.sbatch"),
             merge: self.dir.join("merge.sbatch"),
             submit: self.dir.join("submit.sh"),
@@ -149,7 +192,8 @@ impl ArrayJob {
             (&scripts.merge, self.merge_script()),
             (&scripts.submit, self.submit_script(&scripts)),
         ];
-        for (file, text) in texts {
+        let cache = scripts.cache.as_ref().map(|c| (c, self.cache_script()));
+        for (file, text) in texts.into_iter().chain(cache) {
             std::fs::write(file, text).map_err(|e| fail(file, e))?;
         }
         Ok(scripts)
@@ -159,6 +203,8 @@ impl ArrayJob {
 /// The job ids of a submitted evaluation.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Submitted {
+    /// The feature-cache pre-pass, if there is one.
+    pub cache: Option<String>,
     /// The array job.
     pub array: String,
     /// The merge job, which waits for the array.
@@ -188,11 +234,24 @@ fn sbatch(script: &Path, extra: &[String]) -> Result<String, SlurmError> {
     Ok(id.to_string())
 }
 
-/// Submits `scripts`: the array, then the merge with `--dependency=afterok:<array>`.
+/// Submits `scripts`: the feature-cache pre-pass if any, the array (after it), then the
+/// merge with `--dependency=afterok:<array>`.
 pub fn submit(scripts: &Scripts) -> Result<Submitted, SlurmError> {
-    let array = sbatch(&scripts.array, &[])?;
+    let cache = match &scripts.cache {
+        Some(script) => Some(sbatch(script, &[])?),
+        None => None,
+    };
+    let after: Vec<String> = cache
+        .iter()
+        .map(|id| format!("--dependency=afterok:{id}"))
+        .collect();
+    let array = sbatch(&scripts.array, &after)?;
     let merge = sbatch(&scripts.merge, &[format!("--dependency=afterok:{array}")])?;
-    Ok(Submitted { array, merge })
+    Ok(Submitted {
+        cache,
+        array,
+        merge,
+    })
 }
 
 #[cfg(test)]
@@ -212,6 +271,7 @@ mod tests {
             dir: "/shared/job".into(),
             workdir: "/home/me".into(),
             sbatch_options: vec!["--time=1:00:00".into()],
+            feature_cache: None,
         }
     }
 
@@ -257,5 +317,33 @@ mod tests {
             "{submit}"
         );
         assert!(dir.path().join("logs").is_dir());
+        assert_eq!(scripts.cache, None);
+    }
+
+    #[test]
+    fn a_feature_cache_adds_a_pre_pass_the_shards_wait_for() {
+        let dir = tempfile::tempdir().unwrap();
+        let j = ArrayJob {
+            dir: dir.path().to_path_buf(),
+            feature_cache: Some("/shared/cache".into()),
+            ..job()
+        };
+        let scripts = j.write().unwrap();
+        let cache = std::fs::read_to_string(scripts.cache.as_ref().unwrap()).unwrap();
+        assert!(
+            cache.contains(
+                "--feature-cache '/shared/cache' --cache-only --shard \"$SLURM_ARRAY_TASK_ID/3\""
+            ),
+            "{cache}"
+        );
+        assert!(
+            j.array_script()
+                .contains("--feature-cache '/shared/cache' --shard")
+        );
+        let submit = std::fs::read_to_string(&scripts.submit).unwrap();
+        assert!(
+            submit.contains("array=$(sbatch --parsable --dependency=afterok:\"$cache\" "),
+            "{submit}"
+        );
     }
 }

@@ -254,3 +254,47 @@ fn bad_shards_are_refused_before_anything_runs() {
     ]);
     assert!(!ok && text.contains("--out"), "a shard needs --out: {text}");
 }
+
+#[test]
+fn a_feature_cache_filled_by_shards_gives_the_same_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = synth(dir.path(), "data", "0");
+    let cache = dir.path().join("cache");
+    let cache = cache.to_str().unwrap();
+    let a = args(&[
+        "eval", "offline", &data, "--method", "good,esf", "--folds", "3",
+    ]);
+    for shard in ["0/2", "1/2"] {
+        let text = run(
+            &a,
+            &["--feature-cache", cache, "--cache-only", "--shard", shard],
+        );
+        // 40 views, 20 per shard, two representations each.
+        assert!(text.contains("40 feature vectors computed"), "{text}");
+    }
+    let entries = std::fs::read_dir(cache).unwrap().count();
+    assert_eq!(entries, 80, "one entry per view and representation");
+    let text = run(&a, &["--feature-cache", cache, "--cache-only"]);
+    assert!(
+        text.contains("0 feature vectors computed"),
+        "all were cached: {text}"
+    );
+    let (plain, cached) = (dir.path().join("plain"), dir.path().join("cached"));
+    run(&a, &["--out", plain.to_str().unwrap()]);
+    run(
+        &a,
+        &["--feature-cache", cache, "--out", cached.to_str().unwrap()],
+    );
+    assert_eq!(normalised(&plain), normalised(&cached));
+    let (ok, text) = lense(&[
+        "eval",
+        "offline",
+        &data,
+        "--method",
+        "good",
+        "--cache-only",
+        "--shard",
+        "0/2",
+    ]);
+    assert!(!ok && text.contains("--feature-cache"), "{text}");
+}

@@ -50,7 +50,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "memory sizes must be at least 1"
     );
     let loaded = load(&args.data)?;
-    let computed = clean_features(&loaded)?;
+    let computed = clean_features(&args.data, &loaded)?;
     let set = &computed.set;
     // The same representations again, without the embedding cache.
     let (_, fresh) = features::prepare(

@@ -4,7 +4,7 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use lense::{
-    deep::Pooling,
+    deep::{EmbeddingCache, Pooling},
     eval::{
         data::{DataSpec, EvalData},
         features::{self, OnFailure},
@@ -96,6 +96,12 @@ pub(super) struct DataArgs {
     /// Cache the CNN embeddings in this folder.
     #[arg(long)]
     embedding_cache: Option<PathBuf>,
+    /// Read every view's features from this folder where they are, and store the ones
+    /// computed (atomic writes: the shards of an evaluation may share it, also across
+    /// nodes).
+    #[arg(long)]
+    feature_cache: Option<PathBuf>,
+
     /// How `deep` members that do not say (`deep(pooling=...)`) combine their six view
     /// embeddings [default: avg].
     #[arg(long, value_enum)]
@@ -121,20 +127,33 @@ pub(super) struct DataArgs {
     /// Write results.json, CSV files and plots into this folder.
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
-    /// Compute only part I of N (0 ≤ I < N; a Slurm array task passes
-    /// $SLURM_ARRAY_TASK_ID) and write its partial results.json into `--out`, for
-    /// `lense eval merge`.
-    #[arg(long, requires = "out")]
-    shard: Option<Shard>,
+
     /// The files each plot is written as.
     #[arg(long, value_enum, default_value_t)]
     plot_format: super::options::PlotFormatArg,
+}
+
+/// How an evaluation is split over the shards of a job ([`lense::eval::shard`]).
+#[derive(Debug, clap::Args)]
+struct ShardArgs {
+    /// Compute only part I of N (0 ≤ I < N; a Slurm array task passes
+    /// $SLURM_ARRAY_TASK_ID) and write its partial results.json into `--out`, for
+    /// `lense eval merge` (with `--cache-only`: the features of part I of the views).
+    #[arg(long)]
+    shard: Option<Shard>,
+    /// Only compute the features of the views of `--shard` (all views without it) into
+    /// `--feature-cache`, and evaluate nothing: the pre-pass after which every shard reads
+    /// every view's features from the cache.
+    #[arg(long, requires = "feature_cache", conflicts_with = "out")]
+    cache_only: bool,
 }
 
 #[derive(Debug, clap::Args)]
 struct OpenSetArgs {
     #[command(flatten)]
     data: DataArgs,
+    #[command(flatten)]
+    sharding: ShardArgs,
     /// Categories taught; the others are held back as unknown.
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     known: usize,
@@ -150,6 +169,8 @@ struct OpenSetArgs {
 struct OpenEndedArgs {
     #[command(flatten)]
     data: DataArgs,
+    #[command(flatten)]
+    sharding: ShardArgs,
     /// Independent runs (experiments), at least 1.
     #[arg(long, default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     runs: usize,
@@ -168,6 +189,8 @@ struct OpenEndedArgs {
 struct OfflineArgs {
     #[command(flatten)]
     data: DataArgs,
+    #[command(flatten)]
+    sharding: ShardArgs,
     /// Number of folds.
     #[arg(long, default_value_t = 10)]
     folds: usize,
@@ -298,7 +321,36 @@ pub(super) fn load(data: &DataArgs) -> anyhow::Result<EvalData> {
     Ok(loaded)
 }
 
-pub(super) fn clean_features(l: &EvalData) -> anyhow::Result<features::Computed> {
+/// The feature cache of `--feature-cache`.
+fn feature_cache(data: &DataArgs) -> anyhow::Result<Option<EmbeddingCache>> {
+    Ok(match &data.feature_cache {
+        Some(dir) => Some(EmbeddingCache::open(dir)?),
+        None => None,
+    })
+}
+
+/// With `--cache-only`, fills the feature cache with the features of the shard's views and
+/// says so (true: nothing more to do).
+fn cache_only(data: &DataArgs, sharding: &ShardArgs, l: &EvalData) -> anyhow::Result<bool> {
+    let (true, Some(cache)) = (sharding.cache_only, feature_cache(data)?) else {
+        return Ok(false);
+    };
+    let shard = sharding.shard();
+    let progress = bar(0, "features");
+    let computed = features::fill_cache(&l.clouds, &l.representations, &cache, shard, &progress)?;
+    progress.finish_and_clear();
+    println!(
+        "shard {shard}: {} computed into {} (the others were there)",
+        super::count(computed, "feature vector", "feature vectors"),
+        data.feature_cache
+            .as_deref()
+            .unwrap_or(std::path::Path::new(""))
+            .display()
+    );
+    Ok(true)
+}
+
+pub(super) fn clean_features(data: &DataArgs, l: &EvalData) -> anyhow::Result<features::Computed> {
     let n: usize = l.clouds.iter().map(Vec::len).sum();
     let progress = bar((n * l.representations.len()) as u64, "features");
     let computed = features::compute(
@@ -306,6 +358,7 @@ pub(super) fn clean_features(l: &EvalData) -> anyhow::Result<features::Computed>
         &l.clouds,
         &l.representations,
         OnFailure::Skip,
+        feature_cache(data)?.as_ref(),
         &progress,
     )?;
     progress.finish_and_clear();
@@ -327,6 +380,7 @@ pub(super) fn clean_features(l: &EvalData) -> anyhow::Result<features::Computed>
 /// What a command computed, as the shard it is (the whole evaluation without `--shard`).
 struct Computed<'a> {
     data: &'a DataArgs,
+    shard: Shard,
     evaluation: &'static str,
     settings: serde_json::Value,
     provenance: Provenance,
@@ -339,7 +393,7 @@ impl Computed<'_> {
     /// A shard writes its partial result and gives no report; a whole run is the merge of
     /// its one shard: its tables are printed and its results written to `--out`.
     fn finish(self) -> anyhow::Result<Option<Report>> {
-        let shard = self.data.shard.unwrap_or(Shard::WHOLE);
+        let shard = self.shard;
         let partial = Partial {
             partial: Header {
                 evaluation: self.evaluation.into(),
@@ -352,7 +406,10 @@ impl Computed<'_> {
             },
             outcomes: self.outcomes,
         };
-        if let (false, Some(dir)) = (shard.is_whole(), &self.data.out) {
+        if !shard.is_whole() {
+            let Some(dir) = &self.data.out else {
+                anyhow::bail!("--shard {shard} needs --out DIR for its partial results.json");
+            };
             partial.write(dir)?;
             println!(
                 "shard {shard}: {} of {} units written to {} (combine the shards with `lense \
@@ -375,8 +432,12 @@ impl Computed<'_> {
 
 fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
     let started = Instant::now();
+    args.sharding.check(&args.data)?;
     let loaded = load(&args.data)?;
-    let set = clean_features(&loaded)?.set;
+    if cache_only(&args.data, &args.sharding, &loaded)? {
+        return Ok(());
+    }
+    let set = clean_features(&args.data, &loaded)?.set;
     let config = OpenEndedConfig {
         tau: args.tau,
         patience: args.patience,
@@ -387,10 +448,11 @@ fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
     };
     let plan = OpenEndedPlan::new(config, set.categories().to_vec(), &loaded.methods);
     let progress = bar(0, "open-ended runs");
-    let outcomes = plan.compute(&set, &loaded.methods, shard(&args.data), &progress)?;
+    let outcomes = plan.compute(&set, &loaded.methods, args.sharding.shard(), &progress)?;
     progress.finish_and_clear();
     Computed {
         data: &args.data,
+        shard: args.sharding.shard(),
         evaluation: "open-ended",
         settings: shard::settings(&plan)?,
         provenance: provenance(&args.data, &loaded),
@@ -402,15 +464,32 @@ fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn shard(data: &DataArgs) -> Shard {
-    data.shard.unwrap_or(Shard::WHOLE)
+impl ShardArgs {
+    /// The shard of `--shard`, the whole evaluation without it.
+    fn shard(&self) -> Shard {
+        self.shard.unwrap_or(Shard::WHOLE)
+    }
+
+    /// Refuses a shard that would have nowhere to write, before anything is read.
+    fn check(&self, data: &DataArgs) -> anyhow::Result<()> {
+        match (self.shard, &data.out, self.cache_only) {
+            (Some(shard), None, false) if !shard.is_whole() => {
+                anyhow::bail!("--shard {shard} needs --out DIR for its partial results.json")
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     args.data.unknown.get_or_insert(UnknownThreshold::Auto);
+    args.sharding.check(&args.data)?;
     let loaded = load(&args.data)?;
-    let set = clean_features(&loaded)?.set;
+    if cache_only(&args.data, &args.sharding, &loaded)? {
+        return Ok(());
+    }
+    let set = clean_features(&args.data, &loaded)?.set;
     let config = OpenSetConfig {
         known: args.known,
         teach_views: args.teach_views,
@@ -419,10 +498,11 @@ fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
     };
     let plan = OpenSetPlan::new(config, set.categories().to_vec(), &loaded.methods);
     let progress = bar(0, "open-set runs");
-    let outcomes = plan.compute(&set, &loaded.methods, shard(&args.data), &progress)?;
+    let outcomes = plan.compute(&set, &loaded.methods, args.sharding.shard(), &progress)?;
     progress.finish_and_clear();
     Computed {
         data: &args.data,
+        shard: args.sharding.shard(),
         evaluation: "open-set",
         settings: shard::settings(&plan)?,
         provenance: provenance(&args.data, &loaded),
@@ -441,8 +521,13 @@ fn millimetres(levels: &[f64]) -> Vec<f64> {
 
 fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
     let started = Instant::now();
+    args.sharding.check(&args.data)?;
     let loaded = load(&args.data)?;
-    let computed = clean_features(&loaded)?;
+    if cache_only(&args.data, &args.sharding, &loaded)? {
+        return Ok(());
+    }
+    let computed = clean_features(&args.data, &loaded)?;
+    let cache = feature_cache(&args.data)?;
     let set = &computed.set;
     let config = OfflineConfig {
         folds: args.folds,
@@ -465,8 +550,14 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
     let progress = bar(0, "cross-validation folds");
     let perturbed = |kind: Perturbation, mm: f64| {
         progress.suspend(|| eprintln!("computing the features of {kind:?} {mm} mm test views"));
-        let (set, failures) =
-            robustness::perturbed_set(&loaded, &computed, kind, mm, args.data.seed)?;
+        let (set, failures) = robustness::perturbed_set(
+            &loaded,
+            &computed,
+            kind,
+            mm,
+            args.data.seed,
+            cache.as_ref(),
+        )?;
         if failures > 0 {
             progress.suspend(|| {
                 eprintln!(
@@ -477,10 +568,11 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
         }
         Ok(set)
     };
-    let outcomes = plan.compute(set, methods, &perturbed, shard(&args.data), &progress)?;
+    let outcomes = plan.compute(set, methods, &perturbed, args.sharding.shard(), &progress)?;
     progress.finish_and_clear();
     let report = Computed {
         data: &args.data,
+        shard: args.sharding.shard(),
         evaluation: "offline",
         settings: shard::settings(&plan)?,
         provenance: provenance(&args.data, &loaded),

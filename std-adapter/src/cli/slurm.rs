@@ -22,6 +22,11 @@ pub struct Args {
     /// An `#SBATCH` option of both jobs, e.g. `--partition=short` (repeat for more).
     #[arg(long = "sbatch", allow_hyphen_values = true)]
     sbatch_options: Vec<String>,
+    /// A feature cache the tasks share (on a file system every node sees): a first array
+    /// computes each task's share of the views' features into it, and the evaluation waits
+    /// for it, so every view is described once across the job.
+    #[arg(long)]
+    feature_cache: Option<PathBuf>,
     /// The lense binary the tasks run [default: this one].
     #[arg(long)]
     lense: Option<PathBuf>,
@@ -48,11 +53,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             other.unwrap_or("")
         ),
     }
-    if let Some(flag) = eval
-        .iter()
-        .find(|a| ["--shard", "--out"].contains(&a.split('=').next().unwrap_or_default()))
-    {
-        anyhow::bail!("leave `{flag}` out: every task gets its own --shard and --out");
+    if let Some(flag) = eval.iter().find(|a| {
+        ["--shard", "--out", "--cache-only"].contains(&a.split('=').next().unwrap_or_default())
+    }) {
+        anyhow::bail!("leave `{flag}` out: lense slurm gives every task its own");
     }
     // Check the evaluation's arguments here, not in every task.
     let probe = ["lense", "eval"]
@@ -72,8 +76,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         dir: absolute(&args.out)?,
         workdir: std::env::current_dir()?,
         sbatch_options: args.sbatch_options,
+        feature_cache: args.feature_cache.as_deref().map(absolute).transpose()?,
     };
     let scripts = job.write()?;
+    if let Some(cache) = &scripts.cache {
+        println!("wrote {}", cache.display());
+    }
     println!(
         "wrote {}, {} and {}",
         scripts.array.display(),
@@ -82,6 +90,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     if args.submit {
         let ids = slurm::submit(&scripts)?;
+        if let Some(cache) = &ids.cache {
+            println!(
+                "submitted feature cache job {cache} ({} tasks)",
+                args.shards
+            );
+        }
         println!(
             "submitted array job {} ({} tasks) and merge job {} (results: {})",
             ids.array,

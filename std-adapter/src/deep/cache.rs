@@ -3,8 +3,10 @@
 //! the cloud's content, so an evaluation never embeds the same view twice.
 //!
 //! One file per key, `<dir>/<sha256 hex>.f32`, little-endian f32 values. Files are written
-//! to a temporary name and renamed, so concurrent writers never leave a partial entry; an
-//! entry of the wrong length counts as a miss and is overwritten.
+//! to a temporary name unique to the writer (host name, process id and a count, so also
+//! across the nodes of a cluster sharing the folder) and renamed, so concurrent writers never leave a
+//! partial entry; an entry of the wrong length counts as a miss and is overwritten. The
+//! evaluations' feature cache ([`crate::eval::features`]) uses the same store.
 
 use super::DeepError;
 
@@ -83,9 +85,7 @@ impl EmbeddingCache {
     /// Stores `values` under `key`.
     pub fn put(&self, key: &CacheKey, values: &[f32]) -> Result<(), DeepError> {
         let path = self.file(key);
-        let tmp = self
-            .dir
-            .join(format!(".{}.{}.tmp", key.0, std::process::id()));
+        let tmp = self.dir.join(format!(".{}.{}.tmp", key.0, writer_id()));
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
         std::fs::write(&tmp, bytes)
             .and_then(|()| std::fs::rename(&tmp, &path))
@@ -94,6 +94,22 @@ impl EmbeddingCache {
                 error: source,
             })
     }
+}
+
+/// A name no other writer uses at the same time, also on the other nodes of a cluster
+/// sharing the folder: host name, process id, and a count within the process.
+fn writer_id() -> String {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::env::var("HOSTNAME"))
+        .unwrap_or_default();
+    let host: String = host
+        .trim()
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || *c == '-')
+        .collect();
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    format!("{host}.{}.{n}", std::process::id())
 }
 
 /// Lowercase hex of `bytes`.

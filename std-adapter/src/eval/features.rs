@@ -4,8 +4,9 @@
 //! ([`crate::representation`]), one per distinct specification; the CNN's embedding cache
 //! also persists across commands.
 
-use super::{EvalError, FeatureSet, FeatureView, Progress, method::Method};
+use super::{EvalError, FeatureSet, FeatureView, Progress, method::Method, shard::Shard};
 use crate::{
+    deep::{CacheKey, EmbeddingCache},
     io::PointCloud,
     representation::{Context, MemberSpec, RepresentationError, ViewRepresentation},
 };
@@ -97,20 +98,22 @@ pub struct Computed {
 }
 
 /// Computes every representation on every cloud of every category; the set names each
-/// representation by the specification it was built from. `progress` advances once per
-/// view and representation.
+/// representation by the specification it was built from. With a `cache` (a folder the
+/// shards of an evaluation may share, [`EmbeddingCache`]), features found there are read,
+/// the others computed and stored. `progress` advances once per view and representation.
 pub fn compute(
     categories: &[String],
     clouds: &[Vec<PointCloud>],
     representations: &[ViewRepresentation],
     on_failure: OnFailure,
+    cache: Option<&EmbeddingCache>,
     progress: &dyn Progress,
 ) -> Result<Computed, EvalError> {
     let flat: Vec<&PointCloud> = clouds.iter().flatten().collect();
     let per_representation: Vec<Vec<Result<Vec<f32>, RepresentationError>>> = representations
         .iter()
-        .map(|r| r.describe_all(&flat, &|| progress.advance(1)))
-        .collect();
+        .map(|r| describe_cached(r, &flat, cache, progress))
+        .collect::<Result<_, _>>()?;
     let mut views: Vec<Vec<FeatureView>> = vec![Vec::new(); clouds.len()];
     let mut kept: Vec<Vec<usize>> = vec![Vec::new(); clouds.len()];
     let (mut failures, mut first_failure) = (0, None);
@@ -151,6 +154,94 @@ pub fn compute(
     })
 }
 
+/// The cache key of `view`'s features under `representation`: the lense version, the
+/// representation's full specification (a model's identity included) and the points.
+fn key(representation: &ViewRepresentation, view: &PointCloud) -> Option<CacheKey> {
+    let settings = format!(
+        "lense {} features {}",
+        env!("CARGO_PKG_VERSION"),
+        representation.resolved().full()
+    );
+    let cloud = view.cloud().ok()?;
+    Some(CacheKey::new("features", &settings, &cloud))
+}
+
+/// `representation` of every view of `views`, read from `cache` where it is there; the
+/// others are computed (in one batch) and those that succeed stored.
+fn describe_cached(
+    representation: &ViewRepresentation,
+    views: &[&PointCloud],
+    cache: Option<&EmbeddingCache>,
+    progress: &dyn Progress,
+) -> Result<Vec<Result<Vec<f32>, RepresentationError>>, EvalError> {
+    let Some(cache) = cache else {
+        return Ok(representation.describe_all(views, &|| progress.advance(1)));
+    };
+    let failed = |e: crate::deep::DeepError| EvalError::Data(format!("feature cache: {e}"));
+    let keys: Vec<Option<CacheKey>> = views.iter().map(|v| key(representation, v)).collect();
+    let mut found: Vec<Option<Vec<f32>>> = Vec::with_capacity(views.len());
+    for k in &keys {
+        let hit = match k {
+            Some(k) => cache.get(k, representation.dim()).map_err(failed)?,
+            None => None,
+        };
+        if hit.is_some() {
+            progress.advance(1);
+        }
+        found.push(hit);
+    }
+    let missing: Vec<usize> = (0..views.len()).filter(|&i| found[i].is_none()).collect();
+    let todo: Vec<&PointCloud> = missing.iter().map(|&i| views[i]).collect();
+    let computed = representation.describe_all(&todo, &|| progress.advance(1));
+    for (result, &i) in computed.iter().zip(&missing) {
+        if let (Ok(values), Some(k)) = (result, &keys[i]) {
+            cache.put(k, values).map_err(failed)?;
+        }
+    }
+    // `computed` holds one result per miss, in view order: fill the gaps with them.
+    let mut computed = computed.into_iter();
+    Ok(found
+        .into_iter()
+        .filter_map(|hit| match hit {
+            Some(values) => Some(Ok(values)),
+            None => computed.next(),
+        })
+        .collect())
+}
+
+/// Computes and stores in `cache` every representation of the views of `shard` (the views
+/// `i` with `i mod N = I`, all categories' views in order): the pre-pass that lets the
+/// shards of an evaluation share every view's features, each computed once. The number of
+/// views whose features were not there yet.
+pub fn fill_cache(
+    clouds: &[Vec<PointCloud>],
+    representations: &[ViewRepresentation],
+    cache: &EmbeddingCache,
+    shard: Shard,
+    progress: &dyn Progress,
+) -> Result<usize, EvalError> {
+    let mine: Vec<&PointCloud> = clouds
+        .iter()
+        .flatten()
+        .enumerate()
+        .filter(|&(i, _)| shard.owns(i))
+        .map(|(_, v)| v)
+        .collect();
+    progress.start((mine.len() * representations.len()) as u64);
+    let mut missing = 0;
+    for r in representations {
+        let before = mine
+            .iter()
+            .filter_map(|v| key(r, v))
+            .map(|k| cache.get(&k, r.dim()).map(|hit| usize::from(hit.is_none())))
+            .sum::<Result<usize, _>>()
+            .map_err(|e| EvalError::Data(format!("feature cache: {e}")))?;
+        missing += before;
+        describe_cached(r, &mine, Some(cache), progress)?;
+    }
+    Ok(missing)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,13 +279,21 @@ mod tests {
         ];
         let names = vec!["a".to_string(), "b".to_string()];
         let bar = crate::eval::ProgressBar::hidden();
-        let skip = compute(&names, &clouds, &[good()], OnFailure::Skip, &bar).unwrap();
+        let skip = compute(&names, &clouds, &[good()], OnFailure::Skip, None, &bar).unwrap();
         assert_eq!((skip.set.len(), skip.failures), (2, 1));
         assert_eq!(skip.kept, vec![vec![0], vec![0]]);
         assert!(skip.first_failure.unwrap().contains("view 1 of `a`"));
         assert_eq!(bar.position(), 3);
         assert_eq!(skip.set.representations(), ["good"]);
-        let zero = compute(&names, &clouds, &[good()], OnFailure::Zero, &NoProgress).unwrap();
+        let zero = compute(
+            &names,
+            &clouds,
+            &[good()],
+            OnFailure::Zero,
+            None,
+            &NoProgress,
+        )
+        .unwrap();
         assert_eq!(zero.set.len(), 3);
         assert!(zero.set.views(0)[1].features[0].iter().all(|&x| x == 0.0));
         assert!(

@@ -10,7 +10,7 @@ use super::{
     method::Method,
     offline::{self, OfflineConfig},
 };
-use crate::{io::PointCloud, perturb};
+use crate::{deep::EmbeddingCache, io::PointCloud, perturb};
 use serde::Serialize;
 
 /// How the test views are perturbed (paper §4.4).
@@ -42,13 +42,15 @@ impl Perturbation {
 /// features, and how many of them have no features: those are zero-filled, so that the set
 /// stays aligned with the clean one (such a view is then almost surely misrecognised, as the
 /// robot would misrecognise it). View `v` of category `c` is perturbed with a seed derived
-/// from `seed`, `c`, `v` and `mm`, so every level and method sees the same noise.
+/// from `seed`, `c`, `v` and `mm`, so every level and method sees the same noise. With a
+/// `cache`, features computed before (by any shard) are read from it.
 pub fn perturbed_set(
     data: &EvalData,
     clean: &features::Computed,
     kind: Perturbation,
     mm: f64,
     seed: u64,
+    cache: Option<&EmbeddingCache>,
 ) -> Result<(FeatureSet, usize), EvalError> {
     let metres = (mm / 1000.0) as f32;
     let mut clouds: Vec<Vec<PointCloud>> = Vec::new();
@@ -70,6 +72,7 @@ pub fn perturbed_set(
         &clouds,
         &data.representations,
         OnFailure::Zero,
+        cache,
         &NoProgress,
     )?;
     Ok((computed.set, computed.failures))
