@@ -41,14 +41,15 @@ fn run(args: &[String], extra: &[&str]) -> String {
     text
 }
 
-/// `results.json` of `dir` without what legitimately differs: measured seconds and the
-/// command line.
+/// `results.json` of `dir` without what legitimately differs: measured times (`seconds`,
+/// `ms`, `median_scene_ms`) and the command line.
 fn normalised(dir: &Path) -> Value {
     fn strip(v: &mut Value) {
         match v {
             Value::Object(map) => {
-                map.remove("seconds");
-                map.remove("command");
+                for key in ["seconds", "ms", "median_scene_ms", "command"] {
+                    map.remove(key);
+                }
                 map.values_mut().for_each(strip);
             }
             Value::Array(items) => items.iter_mut().for_each(strip),
@@ -158,6 +159,40 @@ fn open_set_merges_to_the_single_run() {
         "eval", "open-set", &data, "--method", "good,esf", "--known", "2", "--runs", "3",
     ]);
     shards_merge_to_the_single_run(dir.path(), &a, 3);
+}
+
+/// A small scene dataset (`lense synth --scenes 5`) in `dir/scenes`.
+fn scenes(dir: &Path) -> String {
+    let out = dir.join("scenes");
+    let (ok, text) = lense(&[
+        "synth",
+        "--out",
+        out.to_str().unwrap(),
+        "--scenes",
+        "5",
+        "--categories",
+        "3",
+        "--teach-views",
+        "2",
+    ]);
+    assert!(ok, "{text}");
+    out.to_str().unwrap().to_string()
+}
+
+#[test]
+fn segmentation_merges_to_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = scenes(dir.path()) + "/scenes";
+    let a = args(&["eval", "segmentation", &data]);
+    shards_merge_to_the_single_run(dir.path(), &a, 3);
+}
+
+#[test]
+fn scenes_merge_to_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = scenes(dir.path());
+    let a = args(&["eval", "scenes", &data, "--representations", "good+esf"]);
+    shards_merge_to_the_single_run(dir.path(), &a, 2);
 }
 
 /// Shard `shard` of `eval offline DATA --method good` (plus `extra`) into `dir/name`.

@@ -378,28 +378,29 @@ pub(super) fn clean_features(data: &DataArgs, l: &EvalData) -> anyhow::Result<fe
 }
 
 /// What a command computed, as the shard it is (the whole evaluation without `--shard`).
-struct Computed<'a> {
-    data: &'a DataArgs,
-    shard: Shard,
-    evaluation: &'static str,
-    settings: serde_json::Value,
-    provenance: Provenance,
-    units: usize,
-    outcomes: Vec<(usize, serde_json::Value)>,
-    started: Instant,
+pub(super) struct Computed<'a> {
+    pub(super) out: Option<&'a std::path::Path>,
+    pub(super) plots: lense::eval::plot::PlotFormat,
+    pub(super) shard: Shard,
+    pub(super) evaluation: &'static str,
+    pub(super) settings: serde_json::Value,
+    pub(super) provenance: Provenance,
+    pub(super) units: usize,
+    pub(super) outcomes: Vec<(usize, serde_json::Value)>,
+    pub(super) started: Instant,
 }
 
 impl Computed<'_> {
     /// A shard writes its partial result and gives no report; a whole run is the merge of
     /// its one shard: its tables are printed and its results written to `--out`.
-    fn finish(self) -> anyhow::Result<Option<Report>> {
+    pub(super) fn finish(self) -> anyhow::Result<Option<Report>> {
         let shard = self.shard;
         let partial = Partial {
             partial: Header {
                 evaluation: self.evaluation.into(),
                 settings: self.settings,
                 provenance: self.provenance,
-                plots: self.data.plot_format.into(),
+                plots: self.plots,
                 units: self.units,
                 shard,
                 seconds: self.started.elapsed().as_secs_f64(),
@@ -407,7 +408,7 @@ impl Computed<'_> {
             outcomes: self.outcomes,
         };
         if !shard.is_whole() {
-            let Some(dir) = &self.data.out else {
+            let Some(dir) = self.out else {
                 anyhow::bail!("--shard {shard} needs --out DIR for its partial results.json");
             };
             partial.write(dir)?;
@@ -422,7 +423,7 @@ impl Computed<'_> {
         }
         let merged = merge::merge(vec![(PathBuf::from("this run"), partial)])?;
         print!("{}", merged.report.tables());
-        if let Some(dir) = &self.data.out {
+        if let Some(dir) = self.out {
             merged.report.write(dir)?;
             written(dir);
         }
@@ -451,7 +452,8 @@ fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
     let outcomes = plan.compute(&set, &loaded.methods, args.sharding.shard(), &progress)?;
     progress.finish_and_clear();
     Computed {
-        data: &args.data,
+        out: args.data.out.as_deref(),
+        plots: args.data.plot_format.into(),
         shard: args.sharding.shard(),
         evaluation: "open-ended",
         settings: shard::settings(&plan)?,
@@ -501,7 +503,8 @@ fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
     let outcomes = plan.compute(&set, &loaded.methods, args.sharding.shard(), &progress)?;
     progress.finish_and_clear();
     Computed {
-        data: &args.data,
+        out: args.data.out.as_deref(),
+        plots: args.data.plot_format.into(),
         shard: args.sharding.shard(),
         evaluation: "open-set",
         settings: shard::settings(&plan)?,
@@ -571,7 +574,8 @@ fn offline_cmd(args: OfflineArgs) -> anyhow::Result<()> {
     let outcomes = plan.compute(set, methods, &perturbed, args.sharding.shard(), &progress)?;
     progress.finish_and_clear();
     let report = Computed {
-        data: &args.data,
+        out: args.data.out.as_deref(),
+        plots: args.data.plot_format.into(),
         shard: args.sharding.shard(),
         evaluation: "offline",
         settings: shard::settings(&plan)?,

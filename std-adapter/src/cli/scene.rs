@@ -226,11 +226,22 @@ pub struct EvalArgs {
     /// Write results.json (every object's outcome and the summaries) into this folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Compute only part I of N of the scenes (0 ≤ I < N; every part teaches the same
+    /// agent) and write its partial results.json into `--out`, for `lense eval merge`.
+    #[arg(long, requires = "out")]
+    shard: Option<lense::eval::shard::Shard>,
 }
 
 /// Runs `lense eval scenes`.
 pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
-    use lense::eval::scenes::{self, ScenesConfig};
+    use lense::eval::{
+        merge::Report,
+        report::{DatasetIdentity, Provenance},
+        scenes::{self, ScenesConfig},
+        shard::{self, Shard},
+    };
+    let started = std::time::Instant::now();
+    let shard = args.shard.unwrap_or(Shard::WHOLE);
     use lense::representation::{MemberDefaults, MemberSpec, split_outside_parentheses};
     let params = args.params.params()?;
     scene::view::check_voxel(args.voxel).map_err(|e| anyhow::anyhow!("--voxel: {e}"))?;
@@ -263,41 +274,62 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let bar = indicatif::ProgressBar::new(0)
         .with_style(style)
         .with_message("teach, scenes");
-    let report = scenes::evaluate(&args.dataset, &config, &ModelContext::default(), &bar)?;
+    let scene_files = scenes::scene_files(&args.dataset)?;
+    let teach_dir = args.dataset.join(lense::synth::scene::TEACH_DIR);
+    let (mut agent, taught) =
+        scenes::taught_agent(&teach_dir, &config, &ModelContext::default(), &bar)?;
+    let stem = |p: &PathBuf| {
+        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned());
+        stem.unwrap_or_default()
+    };
+    let plan = scenes::ScenesPlan {
+        dataset: args.dataset.display().to_string(),
+        representations: args.representations.clone(),
+        voxel_m: args.voxel,
+        params: config.params.clone(),
+        taught,
+        scenes: scene_files.iter().map(stem).collect(),
+    };
+    let mut segmenter = scene::Segmenter::new(config.params.clone())?;
+    let outcomes = shard::compute_in_order(plan.units(), shard, &bar, |u| {
+        scenes::evaluate_scene(&scene_files[u], &mut agent, &mut segmenter, config.voxel_m)
+            .map_err(|e| lense::eval::EvalError::Data(format!("{e:#}")))
+    })?;
     bar.finish_and_clear();
-    let views: usize = report.taught.iter().map(|t| t.1).sum();
+    let views: usize = plan.taught.iter().map(|t| t.1).sum();
     println!(
-        "taught {} categories from {views} isolated views; {} scenes, median {:.0} ms per scene \
-         (segmentation + recognition)",
-        report.taught.len(),
-        report
-            .objects
-            .iter()
-            .map(|o| &o.scene)
-            .collect::<std::collections::BTreeSet<_>>()
-            .len(),
-        report.median_scene_ms
+        "taught {} categories from {views} isolated views; {} scenes",
+        plan.taught.len(),
+        plan.units(),
     );
-    if report.undescribed > 0 {
-        eprintln!(
-            "lense: {} segments could not be described and were answered unknown",
-            report.undescribed
-        );
+    let mut files = scene_files.clone();
+    for (category, _) in &plan.taught {
+        files.extend(scenes::teaching_files(&teach_dir.join(category))?);
     }
-    print!("{}", scenes::table(&report));
-    if let Some(out) = &args.out {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        let path = out.join("results.json");
-        let json = serde_json::json!({
-            "dataset": args.dataset,
-            "representations": args.representations,
-            "voxel_m": args.voxel,
-            "params": config.params,
-            "report": report,
-        });
-        std::fs::write(&path, serde_json::to_string_pretty(&json)?)
-            .with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+    let identity = DatasetIdentity::of_files(plan.dataset.clone(), plan.taught.len(), &files)?;
+    let report = super::eval::Computed {
+        out: args.out.as_deref(),
+        plots: Default::default(),
+        shard,
+        evaluation: "scenes",
+        settings: shard::settings(&plan)?,
+        provenance: Provenance::new(std::env::args().collect(), Some(identity), 0),
+        units: plan.units(),
+        outcomes,
+        started,
+    }
+    .finish()?;
+    if let Some(Report::Scenes { report, .. }) = report {
+        println!(
+            "median {:.0} ms per scene (segmentation + recognition)",
+            report.median_scene_ms
+        );
+        if report.undescribed > 0 {
+            eprintln!(
+                "lense: {} segments could not be described and were answered unknown",
+                report.undescribed
+            );
+        }
     }
     Ok(())
 }

@@ -212,11 +212,24 @@ pub struct EvalArgs {
     /// Also write each scene's labels as `<out>/labels/<scene>.txt` (the peer's format).
     #[arg(long, requires = "out")]
     write_labels: bool,
+    /// Compute only part I of N of the scenes (0 ≤ I < N) and write its partial
+    /// results.json into `--out`, for `lense eval merge`.
+    #[arg(long, requires = "out")]
+    shard: Option<lense::eval::shard::Shard>,
 }
 
 /// Runs `lense eval segmentation`.
 pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
+    use lense::eval::{
+        report::{DatasetIdentity, Provenance},
+        shard::{self, Shard},
+    };
+    let started = std::time::Instant::now();
     let params = args.params.params()?;
+    let shard = args.shard.unwrap_or(Shard::WHOLE);
+    if !shard.is_whole() && args.write_labels {
+        anyhow::bail!("--write-labels writes the labels of a whole run: leave it out with --shard");
+    }
     let style = ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise}")
         .map(|s| s.progress_chars("=> "))
         .unwrap_or_else(|_| ProgressStyle::default_bar());
@@ -230,26 +243,40 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
     if let Some(dir) = &labels_dir {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let report = evaluate::evaluate(&args.dataset, &params, |done, total, scene, labels| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
+    let files = evaluate::frames(&args.dataset)?;
+    let stem = |p: &PathBuf| {
+        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned());
+        stem.unwrap_or_default()
+    };
+    let plan = evaluate::SegmentationPlan {
+        params,
+        scenes: files.iter().map(stem).collect(),
+    };
+    let outcomes = shard::compute_in_order(plan.units(), shard, &bar, |u| {
+        let (outcome, labels) = evaluate::evaluate_scene(&files[u], &plan.params)
+            .map_err(|e| lense::eval::EvalError::Data(format!("{e:#}")))?;
         if let Some(dir) = &labels_dir {
-            let path = dir.join(format!("{scene}.txt"));
-            if let Err(e) = write_labels(&path, labels) {
+            let path = dir.join(format!("{}.txt", outcome.scene));
+            if let Err(e) = write_labels(&path, &labels) {
                 bar.println(format!("{e:#}"));
             }
         }
+        Ok(outcome)
     })?;
     bar.finish_and_clear();
-    println!("{}", evaluate::table(&report));
-    if let Some(out) = &args.out {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        let path = out.join("results.json");
-        let json = serde_json::json!({ "params": params, "report": report });
-        std::fs::write(&path, serde_json::to_string_pretty(&json)?)
-            .with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+    let identity = DatasetIdentity::of_files(args.dataset.display().to_string(), 0, &files)?;
+    super::eval::Computed {
+        out: args.out.as_deref(),
+        plots: Default::default(),
+        shard,
+        evaluation: "segmentation",
+        settings: shard::settings(&plan)?,
+        provenance: Provenance::new(std::env::args().collect(), Some(identity), 0),
+        units: plan.units(),
+        outcomes,
+        started,
     }
+    .finish()?;
     Ok(())
 }
 

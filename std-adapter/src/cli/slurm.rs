@@ -30,8 +30,8 @@ pub struct Args {
     /// The lense binary the tasks run [default: this one].
     #[arg(long)]
     lense: Option<PathBuf>,
-    /// The evaluation, as after `lense`: `eval offline|open-ended|open-set DATASET ...`,
-    /// without `--shard` and `--out`.
+    /// The evaluation, as after `lense`: `eval offline|open-ended|open-set|segmentation|scenes
+    /// DATASET ...`, without `--shard` and `--out`.
     #[arg(last = true, required = true)]
     command: Vec<String>,
 }
@@ -44,12 +44,17 @@ fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let eval = match args.command.split_first() {
         Some((first, rest)) if first == "eval" => rest.to_vec(),
-        _ => anyhow::bail!("the command after `--` must be `eval offline|open-ended|open-set ...`"),
+        _ => anyhow::bail!("the command after `--` must be `eval EVALUATION DATASET ...`"),
     };
     match eval.first().map(String::as_str) {
         Some("offline" | "open-ended" | "open-set") => {}
+        Some(scenes @ ("segmentation" | "scenes")) if args.feature_cache.is_some() => {
+            anyhow::bail!("`eval {scenes}` has no feature cache: leave --feature-cache out")
+        }
+        Some("segmentation" | "scenes") => {}
         other => anyhow::bail!(
-            "`eval {}` cannot be sharded (lense shards offline, open-ended and open-set)",
+            "`eval {}` cannot be sharded (lense shards offline, open-ended, open-set, \
+             segmentation and scenes)",
             other.unwrap_or("")
         ),
     }

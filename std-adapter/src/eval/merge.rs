@@ -10,8 +10,10 @@ use super::{
     open_set::{self, OpenSetPlan, OpenSetResult},
     plot::PlotFormat,
     report::{self, OfflineReport, Provenance},
+    scenes::{self, ScenesPlan, ScenesReport},
     shard::{Header, Outcomes, Partial, Shard},
 };
+use crate::scene::evaluate::{self as segmentation, SegmentationPlan};
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
@@ -85,6 +87,20 @@ pub enum Report {
         /// The plots' files.
         plots: PlotFormat,
     },
+    /// `eval segmentation`.
+    Segmentation {
+        /// What was run.
+        plan: SegmentationPlan,
+        /// Per scene and group.
+        report: segmentation::Report,
+    },
+    /// `eval scenes`.
+    Scenes {
+        /// What was run.
+        plan: ScenesPlan,
+        /// Every object's outcome and the summaries.
+        report: ScenesReport,
+    },
     /// `eval open-set`.
     OpenSet {
         /// What was run.
@@ -105,6 +121,8 @@ impl Report {
             Report::Offline(r) => r.tables(),
             Report::OpenEnded { results, .. } => report::open_ended_table(results),
             Report::OpenSet { results, .. } => open_set::table(results),
+            Report::Segmentation { report, .. } => format!("{}\n", segmentation::table(report)),
+            Report::Scenes { report, .. } => scenes::table(report),
         }
     }
 
@@ -125,6 +143,8 @@ impl Report {
                 *plots,
                 provenance,
             ),
+            Report::Segmentation { plan, report } => plan.write(dir, report),
+            Report::Scenes { plan, report } => plan.write(dir, report),
             Report::OpenSet {
                 plan,
                 results,
@@ -352,8 +372,19 @@ pub fn aggregate(header: &Header, outcomes: &Outcomes) -> Result<Report, EvalErr
                 plots,
             })
         }
+        "segmentation" => {
+            let plan: SegmentationPlan = plan(header)?;
+            let report = plan.aggregate(outcomes)?;
+            Ok(Report::Segmentation { plan, report })
+        }
+        "scenes" => {
+            let plan: ScenesPlan = plan(header)?;
+            let report = plan.aggregate(outcomes)?;
+            Ok(Report::Scenes { plan, report })
+        }
         other => Err(EvalError::Data(format!(
-            "unknown evaluation `{other}` (lense merges offline, open-ended and open-set)"
+            "unknown evaluation `{other}` (lense merges offline, open-ended, open-set, \
+             segmentation and scenes)"
         ))),
     }
 }

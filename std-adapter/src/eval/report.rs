@@ -87,6 +87,33 @@ impl DatasetIdentity {
     }
 }
 
+impl DatasetIdentity {
+    /// The identity of the data files `files` of the dataset at `path` with `categories`
+    /// categories: the hash covers every file's name and bytes, in order.
+    pub fn of_files(
+        path: impl Into<String>,
+        categories: usize,
+        files: &[std::path::PathBuf],
+    ) -> Result<Self, EvalError> {
+        let mut hash = Sha256::new();
+        for file in files {
+            let name = file.file_name().map(|n| n.to_string_lossy().into_owned());
+            let name = name.unwrap_or_default();
+            let bytes = std::fs::read(file).map_err(|e| output(file, e))?;
+            hash.update((name.len() as u64).to_le_bytes());
+            hash.update(name.as_bytes());
+            hash.update((bytes.len() as u64).to_le_bytes());
+            hash.update(&bytes);
+        }
+        Ok(DatasetIdentity {
+            path: path.into(),
+            categories,
+            views: files.len(),
+            sha256: crate::deep::cache::hex(&hash.finalize()),
+        })
+    }
+}
+
 /// The head of every `results.json`: the provenance, then the category names.
 pub(crate) fn head(
     evaluation: &str,

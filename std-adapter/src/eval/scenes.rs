@@ -18,10 +18,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use lense_core::{AgentConfig, Point};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use super::Progress;
 use super::report::table as text_table;
+use super::{EvalError, Progress};
 use crate::agent::{self, ViewAgent};
 use crate::io;
 use crate::representation::{Context, MemberSpec};
@@ -29,10 +29,10 @@ use crate::scene::evaluate::frames_in;
 use crate::scene::score::{Overlaps, mosd_truth};
 use crate::scene::view::{at_density, object_view};
 use crate::scene::{Frame, Params, Segmentation, Segmenter};
-use crate::synth::scene::{SCENES_DIR, TEACH_DIR, read_truth};
+use crate::synth::scene::{SCENES_DIR, read_truth};
 
 /// What became of one ground-truth object.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// Matched, and named with its category.
@@ -57,7 +57,7 @@ impl Outcome {
 }
 
 /// One ground-truth object's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectResult {
     /// Its scene.
     pub scene: String,
@@ -212,16 +212,21 @@ fn read_dir_sorted(dir: &Path, want: impl Fn(&Path) -> bool) -> anyhow::Result<V
     Ok(paths)
 }
 
+/// The `.pcd`/`.ply` views of one category's teaching folder, in name order.
+pub fn teaching_files(folder: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    read_dir_sorted(folder, |p| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("pcd") || e.eq_ignore_ascii_case("ply"))
+    })
+}
+
 /// The teaching views: one folder per category under `dir`, its `.pcd`/`.ply` views.
 fn teaching_views(dir: &Path) -> anyhow::Result<Vec<(String, Vec<PathBuf>)>> {
     let folders = read_dir_sorted(dir, Path::is_dir)?;
     let mut out = Vec::new();
     for folder in folders {
-        let views = read_dir_sorted(&folder, |p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| e.eq_ignore_ascii_case("pcd") || e.eq_ignore_ascii_case("ply"))
-        })?;
+        let views = teaching_files(&folder)?;
         let name = folder
             .file_name()
             .and_then(|n| n.to_str())
@@ -305,68 +310,83 @@ pub fn name_objects(
     Ok((names, undescribed))
 }
 
-/// Teaches from `dataset/teach`, then segments and recognises every scene of
-/// `dataset/scenes`; `progress` advances once per category taught and once per scene.
-pub fn evaluate(
-    dataset: &Path,
-    config: &ScenesConfig,
-    context: &Context,
-    progress: &impl Progress,
-) -> anyhow::Result<ScenesReport> {
-    let teach_dir = dataset.join(TEACH_DIR);
+/// What one scene gave: the unit of a sharded scene evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneOutcome {
+    /// Its ground-truth objects' results.
+    pub objects: Vec<ObjectResult>,
+    /// Segmentation plus recognition of every segment, milliseconds.
+    pub ms: f64,
+    /// Segments no member could describe.
+    pub undescribed: usize,
+}
+
+/// The scenes of `dataset/scenes` (none is an error).
+pub fn scene_files(dataset: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let scenes_dir = dataset.join(SCENES_DIR);
     let scenes =
         frames_in(&scenes_dir).map_err(|e| anyhow::anyhow!("{}: {e}", scenes_dir.display()))?;
     if scenes.is_empty() {
         anyhow::bail!("{}: no .pcd scenes", scenes_dir.display());
     }
-    let categories_count = read_dir_sorted(&teach_dir, Path::is_dir)?.len();
-    progress.start((categories_count + scenes.len()) as u64);
-    let (mut agent, taught) = taught_agent(&teach_dir, config, context, progress)?;
-    let mut segmenter = Segmenter::new(config.params.clone())?;
-    let mut objects = Vec::new();
-    let mut times = Vec::with_capacity(scenes.len());
-    let mut undescribed = 0;
-    for path in &scenes {
-        let frame = Frame::read(path)?;
-        let truth = read_truth(path)?;
-        let labels = frame
-            .labels
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("{}: no `label` field", path.display()))?;
-        let start = Instant::now();
-        let seg = segmenter.run(&frame);
-        let (names, failed) = name_objects(&mut agent, &frame, &seg, config.voxel_m)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        times.push(start.elapsed().as_secs_f64() * 1e3);
-        undescribed += failed;
-        let gt: Vec<Option<u32>> = labels
-            .iter()
-            .zip(&frame.source)
-            .map(|(&l, &px)| mosd_truth(l, px != u32::MAX))
-            .collect();
-        let categories: BTreeMap<u32, String> = truth
-            .objects
-            .iter()
-            .filter(|o| o.points > 0)
-            .map(|o| (o.id, o.category.clone()))
-            .collect();
-        for (id, segment, iou, predicted, outcome) in
-            outcomes(&gt, &seg.point_labels(&frame), &categories, &names)
-        {
-            objects.push(ObjectResult {
-                scene: truth.scene.clone(),
-                layout: truth.layout.name().to_string(),
-                id,
-                category: categories.get(&id).cloned().unwrap_or_default(),
-                segment,
-                iou,
-                predicted,
-                outcome,
-            });
-        }
-        progress.advance(1);
-    }
+    Ok(scenes)
+}
+
+/// Segments the scene `path` with `segmenter` and asks `agent` to name every segment
+/// (object views at `voxel_m`).
+pub fn evaluate_scene(
+    path: &Path,
+    agent: &mut ViewAgent,
+    segmenter: &mut Segmenter,
+    voxel_m: f32,
+) -> anyhow::Result<SceneOutcome> {
+    let frame = Frame::read(path)?;
+    let truth = read_truth(path)?;
+    let labels = frame
+        .labels
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("{}: no `label` field", path.display()))?;
+    let start = Instant::now();
+    let seg = segmenter.run(&frame);
+    let (names, undescribed) = name_objects(agent, &frame, &seg, voxel_m)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    let gt: Vec<Option<u32>> = labels
+        .iter()
+        .zip(&frame.source)
+        .map(|(&l, &px)| mosd_truth(l, px != u32::MAX))
+        .collect();
+    let categories: BTreeMap<u32, String> = truth
+        .objects
+        .iter()
+        .filter(|o| o.points > 0)
+        .map(|o| (o.id, o.category.clone()))
+        .collect();
+    let objects = outcomes(&gt, &seg.point_labels(&frame), &categories, &names)
+        .into_iter()
+        .map(|(id, segment, iou, predicted, outcome)| ObjectResult {
+            scene: truth.scene.clone(),
+            layout: truth.layout.name().to_string(),
+            id,
+            category: categories.get(&id).cloned().unwrap_or_default(),
+            segment,
+            iou,
+            predicted,
+            outcome,
+        })
+        .collect();
+    Ok(SceneOutcome {
+        objects,
+        ms,
+        undescribed,
+    })
+}
+
+/// The report of the scenes' `outcomes` (in scene order) after teaching `taught`.
+pub fn report(taught: Vec<(String, usize)>, outcomes: Vec<SceneOutcome>) -> ScenesReport {
+    let times: Vec<f64> = outcomes.iter().map(|o| o.ms).collect();
+    let undescribed = outcomes.iter().map(|o| o.undescribed).sum();
+    let objects: Vec<ObjectResult> = outcomes.into_iter().flat_map(|o| o.objects).collect();
     let mut layouts: Vec<String> = Vec::new();
     for o in &objects {
         if !layouts.contains(&o.layout) {
@@ -381,13 +401,62 @@ pub fn evaluate(
         })
         .collect();
     groups.push(("ALL".into(), Summary::of(&objects)));
-    Ok(ScenesReport {
+    ScenesReport {
         taught,
         objects,
         groups,
         median_scene_ms: median(times),
         undescribed,
-    })
+    }
+}
+
+/// `eval scenes` as units ([`super::shard`]): unit k is scene k, its [`SceneOutcome`] the
+/// outcome; every shard teaches the same agent first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenesPlan {
+    /// The dataset as given.
+    pub dataset: String,
+    /// The ensemble's members as given.
+    pub representations: String,
+    /// The object views' voxel leaf, metres.
+    pub voxel_m: f32,
+    /// The segmentation parameters.
+    pub params: Params,
+    /// The categories taught, with their number of views.
+    pub taught: Vec<(String, usize)>,
+    /// The scenes' file stems, in order.
+    pub scenes: Vec<String>,
+}
+
+impl ScenesPlan {
+    /// Units of the whole evaluation: the scenes.
+    pub fn units(&self) -> usize {
+        self.scenes.len()
+    }
+
+    /// The report of all units' `outcomes`.
+    pub fn aggregate(&self, outcomes: &super::shard::Outcomes) -> Result<ScenesReport, EvalError> {
+        let all = (0..self.units())
+            .map(|u| outcomes.get(u))
+            .collect::<Result<_, _>>()?;
+        Ok(report(self.taught.clone(), all))
+    }
+
+    /// Writes `results.json` (the settings and the report) into `dir`.
+    pub fn write(&self, dir: &Path, report: &ScenesReport) -> Result<(), EvalError> {
+        std::fs::create_dir_all(dir).map_err(|e| EvalError::Output {
+            path: dir.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let json = serde_json::json!({
+            "dataset": self.dataset,
+            "representations": self.representations,
+            "voxel_m": self.voxel_m,
+            "params": self.params,
+            "report": report,
+        });
+        super::report::write_json(&dir.join("results.json"), &json)
+    }
 }
 
 /// The report as a text table: one row per layout and `ALL`.

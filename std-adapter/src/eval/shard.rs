@@ -134,14 +134,39 @@ where
     progress.start(mine.len() as u64);
     mine.into_par_iter()
         .map(|unit| {
-            let outcome = f(unit)?;
+            let value = serialise(unit, f(unit)?)?;
             progress.advance(1);
-            let value = serde_json::to_value(outcome).map_err(|e| {
-                EvalError::Data(format!("outcome of unit {unit} is not serialisable: {e}"))
-            })?;
             Ok((unit, value))
         })
         .collect()
+}
+
+/// Like [`compute`], one unit after the other (for units that measure their own time on
+/// one thread, such as a scene's segmentation).
+pub fn compute_in_order<T, F>(
+    units: usize,
+    shard: Shard,
+    progress: &dyn Progress,
+    mut f: F,
+) -> Result<Vec<(usize, Value)>, EvalError>
+where
+    T: Serialize,
+    F: FnMut(usize) -> Result<T, EvalError>,
+{
+    let mine: Vec<usize> = (0..units).filter(|&u| shard.owns(u)).collect();
+    progress.start(mine.len() as u64);
+    mine.into_iter()
+        .map(|unit| {
+            let value = serialise(unit, f(unit)?)?;
+            progress.advance(1);
+            Ok((unit, value))
+        })
+        .collect()
+}
+
+fn serialise(unit: usize, outcome: impl Serialize) -> Result<Value, EvalError> {
+    serde_json::to_value(outcome)
+        .map_err(|e| EvalError::Data(format!("outcome of unit {unit} is not serialisable: {e}")))
 }
 
 /// The outcomes of every unit of an evaluation, as the merge of its shards gives them.

@@ -4,11 +4,12 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::frame::Frame;
 use super::score::{SceneScore, Summary, mosd_truth, score_scene, summarize};
 use super::segment::{Params, segment};
+use crate::eval::{EvalError, shard::Outcomes};
 
 /// The mOSD learn split's scene groups (`../shared/datasets/scenes/README.md`): scene index
 /// ranges and names.
@@ -78,46 +79,53 @@ pub fn frames_in(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Segments and scores every frame of `dir` (each must carry a `label` field); `progress`
-/// is called after each scene with (done, total, scene name, its per-point labels).
-pub fn evaluate(
-    dir: &Path,
-    params: &Params,
-    mut progress: impl FnMut(usize, usize, &str, &[u32]),
-) -> anyhow::Result<Report> {
-    let files = frames_in(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-    if files.is_empty() {
-        anyhow::bail!("{}: no .pcd frames", dir.display());
-    }
-    let mut scenes = Vec::with_capacity(files.len());
-    for (k, path) in files.iter().enumerate() {
-        let frame = Frame::read(path)?;
-        let Some(labels) = &frame.labels else {
-            anyhow::bail!("{}: no `label` field to score against", path.display());
-        };
-        let start = Instant::now();
-        let seg = segment(&frame, params)?;
-        let ms = start.elapsed().as_secs_f64() * 1e3;
-        let truth: Vec<Option<u32>> = labels
-            .iter()
-            .zip(&frame.source)
-            .map(|(&l, &px)| mosd_truth(l, px != u32::MAX))
-            .collect();
-        let predicted = seg.point_labels(&frame);
-        let score = score_scene(&truth, &predicted);
-        let scene = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or_default()
-            .to_string();
-        progress(k + 1, files.len(), &scene, &predicted);
-        scenes.push(SceneResult {
-            group: group_of(&scene),
-            scene,
-            score,
-            ms,
-        });
-    }
+/// One scene segmented and scored: the unit of a sharded segmentation evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneOutcome {
+    /// File stem.
+    pub scene: String,
+    /// Scores.
+    pub score: SceneScore,
+    /// Segmentation time, milliseconds.
+    pub ms: f64,
+}
+
+/// Segments and scores the frame `path` (it must carry a `label` field); its outcome and
+/// per-point labels.
+pub fn evaluate_scene(path: &Path, params: &Params) -> anyhow::Result<(SceneOutcome, Vec<u32>)> {
+    let frame = Frame::read(path)?;
+    let Some(labels) = &frame.labels else {
+        anyhow::bail!("{}: no `label` field to score against", path.display());
+    };
+    let start = Instant::now();
+    let seg = segment(&frame, params)?;
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    let truth: Vec<Option<u32>> = labels
+        .iter()
+        .zip(&frame.source)
+        .map(|(&l, &px)| mosd_truth(l, px != u32::MAX))
+        .collect();
+    let predicted = seg.point_labels(&frame);
+    let score = score_scene(&truth, &predicted);
+    let scene = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or_default()
+        .to_string();
+    Ok((SceneOutcome { scene, score, ms }, predicted))
+}
+
+/// The report of the scenes' outcomes (in scene order): per scene, per group and `ALL`.
+pub fn report(outcomes: Vec<SceneOutcome>) -> Report {
+    let scenes: Vec<SceneResult> = outcomes
+        .into_iter()
+        .map(|o| SceneResult {
+            group: group_of(&o.scene),
+            scene: o.scene,
+            score: o.score,
+            ms: o.ms,
+        })
+        .collect();
     let mut groups = Vec::new();
     let names: Vec<&str> = MOSD_LEARN_GROUPS
         .iter()
@@ -138,7 +146,51 @@ pub fn evaluate(
         "ALL".to_string(),
         summarize(scenes.iter().map(|s| &s.score)),
     ));
-    Ok(Report { scenes, groups })
+    Report { scenes, groups }
+}
+
+/// The frames of `dir` ([`frames_in`]); none is an error.
+pub fn frames(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let files = frames_in(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    if files.is_empty() {
+        anyhow::bail!("{}: no .pcd frames", dir.display());
+    }
+    Ok(files)
+}
+
+/// `eval segmentation` as units ([`crate::eval::shard`]): unit k is scene k (in
+/// [`frames_in`] order), its [`SceneOutcome`] the outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SegmentationPlan {
+    /// The segmentation parameters.
+    pub params: Params,
+    /// The scenes' file stems, in order.
+    pub scenes: Vec<String>,
+}
+
+impl SegmentationPlan {
+    /// Units of the whole evaluation: the scenes.
+    pub fn units(&self) -> usize {
+        self.scenes.len()
+    }
+
+    /// The report of all units' `outcomes`.
+    pub fn aggregate(&self, outcomes: &Outcomes) -> Result<Report, EvalError> {
+        let all = (0..self.units())
+            .map(|u| outcomes.get(u))
+            .collect::<Result<_, _>>()?;
+        Ok(report(all))
+    }
+
+    /// Writes `results.json` (the parameters and the report) into `dir`.
+    pub fn write(&self, dir: &Path, report: &Report) -> Result<(), EvalError> {
+        std::fs::create_dir_all(dir).map_err(|e| EvalError::Output {
+            path: dir.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let json = serde_json::json!({ "params": self.params, "report": report });
+        crate::eval::report::write_json(&dir.join("results.json"), &json)
+    }
 }
 
 /// The report as a Markdown table: one row per group and `ALL`, the peer's columns.

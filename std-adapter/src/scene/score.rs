@@ -21,7 +21,7 @@ pub fn mosd_truth(label: u32, finite: bool) -> Option<u32> {
 }
 
 /// Scores of one scene.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SceneScore {
     /// Ground-truth objects.
     pub n_gt: usize,
