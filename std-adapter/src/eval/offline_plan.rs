@@ -330,7 +330,8 @@ impl OfflinePlan {
     }
 }
 
-/// The comparison's k-NN on one representation: k = 3, no unknown threshold.
+/// The comparison's k-NN on one representation: k = 3, no unknown threshold, full
+/// precision.
 fn knn(representation: &str, distance: Distance) -> Method {
     Method {
         members: vec![super::method::MemberSpec {
@@ -338,6 +339,7 @@ fn knn(representation: &str, distance: Distance) -> Method {
             distance,
             k: 3,
             unknown: UnknownThreshold::Off,
+            quantization: lense_core::Quantization::Off,
         }],
         fusion: Fusion::Vote,
     }
