@@ -14,7 +14,6 @@ use super::{
     shard::{self, Outcomes, Shard},
 };
 use rand::seq::SliceRandom;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the simulated user (defaults: spec §1.7).
@@ -303,41 +302,17 @@ pub fn simulate(
 }
 
 /// Runs every method `config.runs` times, in parallel; run r of every method uses the same
-/// order. `progress` advances once per finished run.
+/// order. `progress` advances once per finished run. The same units and aggregation as a
+/// sharded run ([`OpenEndedPlan`]), as one shard.
 pub fn run(
     set: &FeatureSet,
     methods: &[Method],
     config: &OpenEndedConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<MethodRuns>, EvalError> {
-    let orders = Order::random(set, config.runs, config.seed);
-    run_with_orders(set, methods, &orders, config, progress)
-}
-
-/// Like [`run`], with the caller's orders (one run per order).
-pub fn run_with_orders(
-    set: &FeatureSet,
-    methods: &[Method],
-    orders: &[Order],
-    config: &OpenEndedConfig,
-    progress: &dyn Progress,
-) -> Result<Vec<MethodRuns>, EvalError> {
-    let jobs: Vec<(usize, usize)> = (0..methods.len())
-        .flat_map(|m| (0..orders.len()).map(move |r| (m, r)))
-        .collect();
-    let logs: Vec<RunLog> = jobs
-        .par_iter()
-        .map(|&(m, r)| {
-            let log = simulate(set, &methods[m], &orders[r], config);
-            progress.advance(1);
-            log
-        })
-        .collect::<Result<_, _>>()?;
-    let mut logs = logs.into_iter();
-    Ok(methods
-        .iter()
-        .map(|method| MethodRuns::of(method.name(), logs.by_ref().take(orders.len()).collect()))
-        .collect())
+    let plan = OpenEndedPlan::new(*config, set.categories().to_vec(), methods);
+    let outcomes = plan.compute(set, methods, Shard::WHOLE, progress)?;
+    plan.aggregate(&Outcomes::complete(plan.units(), outcomes)?)
 }
 
 impl MethodRuns {

@@ -24,7 +24,6 @@ use super::{
     report::{self, Provenance},
     shard::{self, Outcomes, Shard},
 };
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -235,36 +234,6 @@ pub fn questions(
         }
     }
     Ok(out)
-}
-
-/// Every method over `config.runs` random orders (the same orders for every method), in
-/// parallel; `progress` advances once per finished run.
-pub fn run(
-    set: &FeatureSet,
-    methods: &[Method],
-    config: &OpenSetConfig,
-    progress: &dyn Progress,
-) -> Result<Vec<OpenSetResult>, EvalError> {
-    let orders = Order::random(set, config.runs, config.seed);
-    let jobs: Vec<(usize, usize)> = (0..methods.len())
-        .flat_map(|m| (0..orders.len()).map(move |r| (m, r)))
-        .collect();
-    let per_job: Vec<Vec<Question>> = jobs
-        .par_iter()
-        .map(|&(m, r)| {
-            let q = questions(set, &methods[m], &orders[r], config);
-            progress.advance(1);
-            q
-        })
-        .collect::<Result<_, _>>()?;
-    let mut per_job = per_job.into_iter();
-    Ok(methods
-        .iter()
-        .map(|method| {
-            let pooled: Vec<Question> = per_job.by_ref().take(orders.len()).flatten().collect();
-            summarise(&method.name(), &pooled)
-        })
-        .collect())
 }
 
 /// `eval open-set` as units ([`super::shard`]): unit `m · runs + r` is run `r` of method

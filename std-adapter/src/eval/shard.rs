@@ -192,6 +192,12 @@ impl Outcomes {
         Ok(Outcomes { values })
     }
 
+    /// [`Outcomes::new`] for the outcomes of a whole run, where a missing unit is a bug.
+    pub fn complete(units: usize, outcomes: Vec<(usize, Value)>) -> Result<Outcomes, EvalError> {
+        Outcomes::new(units, outcomes)
+            .map_err(|unit| EvalError::Data(format!("unit {unit} was not computed")))
+    }
+
     /// The outcome of `unit` as a `T`.
     pub fn get<T: DeserializeOwned>(&self, unit: usize) -> Result<T, EvalError> {
         let value = self
