@@ -36,12 +36,11 @@
 
 use super::{
     EvalError, FeatureSet, Progress,
-    method::{MemberSpec, Method},
     metrics::Confusion,
-    offline::{self, FoldOutcome, OfflineConfig, stratified_folds},
+    offline::{FoldOutcome, OfflineConfig},
+    offline_plan::{OfflinePlan, run_whole, unperturbed},
 };
 use lense_core::learning::distance::Distance;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 #[cfg(feature = "baselines")]
 use smartcore::{
@@ -176,72 +175,16 @@ pub fn compare(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<ClassifierResult>, EvalError> {
-    let mut out = Vec::new();
-    for representation in representations {
-        let r = set.representation_index(representation).ok_or_else(|| {
-            EvalError::UnknownRepresentation {
-                method: "classifier comparison".into(),
-                name: representation.clone(),
-                available: set.representations().join(", "),
-            }
-        })?;
-        for &classifier in classifiers {
-            let (confusion, seconds) = if classifier == Classifier::Knn {
-                let member = MemberSpec {
-                    representation: representation.clone(),
-                    distance,
-                    k: 3,
-                    unknown: lense_core::learning::unknown::UnknownThreshold::Off,
-                    quantization: lense_core::Quantization::Off,
-                };
-                let result = offline::evaluate(
-                    set,
-                    None,
-                    &Method {
-                        members: vec![member],
-                        fusion: lense_core::learning::ensemble::Fusion::Vote,
-                    },
-                    config,
-                    progress,
-                )?;
-                (result.confusion, result.seconds)
-            } else {
-                cross_validate(set, r, classifier, config, progress)?
-            };
-            out.push(ClassifierResult {
-                classifier,
-                representation: representation.clone(),
-                aca: confusion.average_class_accuracy(),
-                instance_accuracy: confusion.instance_accuracy(),
-                seconds,
-            });
-        }
-    }
-    Ok(out)
-}
-
-fn cross_validate(
-    set: &FeatureSet,
-    r: usize,
-    classifier: Classifier,
-    config: &OfflineConfig,
-    progress: &dyn Progress,
-) -> Result<(Confusion, f64), EvalError> {
-    let folds = stratified_folds(set, config.folds, config.seed)?;
-    let per_fold: Vec<FoldOutcome> = (0..config.folds)
-        .into_par_iter()
-        .map(|fold| {
-            let outcome = fold_outcome(set, r, classifier, &folds, fold);
-            progress.advance(1);
-            outcome
-        })
-        .collect::<Result<_, EvalError>>()?;
-    let pooled = offline::pool(set.categories().len(), &per_fold);
-    Ok((pooled.confusion, pooled.seconds))
+    let mut plan = OfflinePlan::new(*config, set.categories().to_vec(), &[]);
+    plan.plain = false;
+    plan.representations = representations.to_vec();
+    plan.classifiers = classifiers.to_vec();
+    plan.knn_distance = distance.name().into();
+    Ok(run_whole(&plan, set, &[], &unperturbed, progress)?.classifiers)
 }
 
 /// Fold `fold` of `classifier`'s cross-validation on representation `r` of `set` with the
-/// fold assignment `folds` ([`stratified_folds`]); no member votes.
+/// fold assignment `folds` ([`super::offline::stratified_folds`]); no member votes.
 pub fn fold_outcome(
     set: &FeatureSet,
     r: usize,

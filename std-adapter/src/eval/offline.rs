@@ -4,7 +4,10 @@
 //! the paper's distance-function comparison and its scalability experiment (§4.3.3).
 
 use super::{
-    EvalError, FeatureSet, Progress, build_agent, method::Method, metrics::Confusion,
+    EvalError, FeatureSet, Progress, build_agent,
+    method::Method,
+    metrics::Confusion,
+    offline_plan::{OfflinePlan, run_whole, unperturbed},
     vote_analysis::VoteAnalysis,
 };
 use lense_core::learning::distance::Distance;
@@ -202,10 +205,9 @@ pub fn run(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<OfflineResult>, EvalError> {
-    methods
-        .iter()
-        .map(|m| evaluate(set, None, m, config, progress))
-        .collect()
+    let plan = OfflinePlan::new(*config, set.categories().to_vec(), methods);
+    let report = run_whole(&plan, set, methods, &unperturbed, progress)?;
+    Ok(report.methods)
 }
 
 /// One cell of the distance sweep.
@@ -228,18 +230,11 @@ pub fn distance_sweep(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<SweepResult>, EvalError> {
-    let mut out = Vec::new();
-    for method in methods {
-        for &d in distances {
-            let result = evaluate(set, None, &method.with_distance(d), config, progress)?;
-            out.push(SweepResult {
-                method: method.name(),
-                distance: d.name(),
-                result,
-            });
-        }
-    }
-    Ok(out)
+    let mut plan = OfflinePlan::new(*config, set.categories().to_vec(), methods)
+        .with_sweep(methods, distances);
+    plan.plain = false;
+    let report = run_whole(&plan, set, methods, &unperturbed, progress)?;
+    Ok(report.distance_sweep)
 }
 
 /// The results on one subset of categories.
@@ -262,8 +257,8 @@ pub fn subset_order(categories: usize, seed: u64) -> Vec<usize> {
 }
 
 /// Scalability (paper §4.3.3): cross-validation on random subsets of `sizes` categories.
-/// The categories are shuffled once with the seed and each subset takes the first `size`, so
-/// smaller subsets are nested in larger ones.
+/// The categories are shuffled once with the seed ([`subset_order`]) and each subset takes
+/// the first `size`, so smaller subsets are nested in larger ones.
 pub fn scalability(
     set: &FeatureSet,
     methods: &[Method],
@@ -271,23 +266,9 @@ pub fn scalability(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<SubsetResults>, EvalError> {
-    let order = subset_order(set.categories().len(), config.seed);
-    sizes
-        .iter()
-        .map(|&size| {
-            if size < 2 || size > order.len() {
-                return Err(EvalError::Data(format!(
-                    "a subset of {size} categories is impossible: the set has {}",
-                    order.len()
-                )));
-            }
-            let subset = set.subset(&order[..size]);
-            let results = run(&subset, methods, config, progress)?;
-            Ok(SubsetResults {
-                categories: size,
-                names: subset.categories().to_vec(),
-                results,
-            })
-        })
-        .collect()
+    let mut plan = OfflinePlan::new(*config, set.categories().to_vec(), methods);
+    plan.plain = false;
+    plan.subsets = sizes.to_vec();
+    let report = run_whole(&plan, set, methods, &unperturbed, progress)?;
+    Ok(report.scalability)
 }

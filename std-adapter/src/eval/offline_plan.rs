@@ -28,6 +28,9 @@ pub struct OfflinePlan {
     pub categories: Vec<String>,
     /// The methods' canonical names, in the order given.
     pub methods: Vec<String>,
+    /// Whether the methods are cross-validated as they are (the report's `methods`); the
+    /// library's single experiments ([`offline::distance_sweep`], ...) leave it out.
+    pub plain: bool,
     /// The distances of the distance sweep (none: no sweep).
     pub distances: Vec<String>,
     /// `methods × distances`, method-major: each method with its members' distances replaced.
@@ -73,6 +76,7 @@ impl OfflinePlan {
             config,
             categories,
             methods: methods.iter().map(Method::name).collect(),
+            plain: true,
             distances: Vec::new(),
             sweep: Vec::new(),
             subsets: Vec::new(),
@@ -96,7 +100,8 @@ impl OfflinePlan {
 
     fn jobs(&self) -> Vec<Job> {
         let m = self.methods.len();
-        let mut jobs: Vec<Job> = (0..m).map(Job::Method).collect();
+        let plain = if self.plain { m } else { 0 };
+        let mut jobs: Vec<Job> = (0..plain).map(Job::Method).collect();
         let d = self.distances.len();
         jobs.extend((0..m * d).map(|i| Job::Sweep(i, i % d.max(1))));
         for s in 0..self.subsets.len() {
@@ -328,6 +333,27 @@ impl OfflinePlan {
         report.downsampling = downsampling;
         Ok(report)
     }
+}
+
+/// Computes every unit of `plan` on `set` and aggregates them: the plan run as one shard,
+/// with `perturbed` giving the test views of its perturbation levels.
+pub fn run_whole(
+    plan: &OfflinePlan,
+    set: &FeatureSet,
+    methods: &[Method],
+    perturbed: &Perturber<'_>,
+    progress: &dyn Progress,
+) -> Result<OfflineReport, EvalError> {
+    let outcomes = plan.compute(set, methods, perturbed, Shard::WHOLE, progress)?;
+    let outcomes = Outcomes::complete(plan.units(), outcomes)?;
+    plan.aggregate(&outcomes, Provenance::default(), PlotFormat::default())
+}
+
+/// A [`Perturber`] for plans without perturbation levels.
+pub fn unperturbed(kind: Perturbation, mm: f64) -> Result<FeatureSet, EvalError> {
+    Err(EvalError::Data(format!(
+        "no test views perturbed by {kind:?} at {mm} mm were given"
+    )))
 }
 
 /// The comparison's k-NN on one representation: k = 3, no unknown threshold, full

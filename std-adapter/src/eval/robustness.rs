@@ -8,7 +8,8 @@ use super::{
     data::EvalData,
     features::{self, OnFailure},
     method::Method,
-    offline::{self, OfflineConfig},
+    offline::OfflineConfig,
+    offline_plan::{OfflinePlan, run_whole},
 };
 use crate::{deep::EmbeddingCache, io::PointCloud, perturb};
 use serde::Serialize;
@@ -107,25 +108,15 @@ pub fn run(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<Curve>, EvalError> {
-    methods
-        .iter()
-        .map(|method| {
-            let tests =
-                std::iter::once((0.0, None)).chain(levels.iter().map(|(l, s)| (*l, Some(s))));
-            let points = tests
-                .map(|(level, test)| {
-                    let r = offline::evaluate(clean, test, method, config, progress)?;
-                    Ok(CurvePoint {
-                        level,
-                        aca: r.aca,
-                        instance_accuracy: r.instance_accuracy,
-                    })
-                })
-                .collect::<Result<_, EvalError>>()?;
-            Ok(Curve {
-                method: method.name(),
-                points,
-            })
-        })
-        .collect()
+    let mut plan = OfflinePlan::new(*config, clean.categories().to_vec(), methods);
+    plan.plain = false;
+    plan.noise = levels.iter().map(|(level, _)| *level).collect();
+    let given = |_: Perturbation, level: f64| {
+        levels
+            .iter()
+            .find(|(l, _)| *l == level)
+            .map(|(_, set)| set.clone())
+            .ok_or_else(|| EvalError::Data(format!("no test views at level {level}")))
+    };
+    Ok(run_whole(&plan, clean, methods, &given, progress)?.noise)
 }
