@@ -69,7 +69,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(String::from)
         .chain(eval.iter().cloned())
         .chain(["--shard", "0/1", "--out", "probe"].map(String::from));
-    super::Cli::try_parse_from(probe)?;
+    super::Cli::try_parse_from(probe).map_err(|e| {
+        let text = e.to_string();
+        let text = text.trim_start_matches("error: ").trim_end().to_string();
+        anyhow::anyhow!("the evaluation after `--`: {text}")
+    })?;
     let lense = match args.lense {
         Some(p) => absolute(&p)?,
         None => std::env::current_exe()?,
