@@ -36,13 +36,12 @@
 
 use super::{
     EvalError, FeatureSet, Progress,
-    method::{MemberSpec, Method},
     metrics::Confusion,
-    offline::{self, OfflineConfig, stratified_folds},
+    offline::{FoldOutcome, OfflineConfig},
+    offline_plan::{OfflinePlan, run_whole, unperturbed},
 };
 use lense_core::learning::distance::Distance;
-use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 #[cfg(feature = "baselines")]
 use smartcore::{
     linalg::basic::matrix::DenseMatrix,
@@ -53,8 +52,8 @@ use std::{str::FromStr, time::Instant};
 
 /// A classifier of the comparison. It serialises as its command-line name
 /// ([`Classifier::label`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(into = "String")]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
 pub enum Classifier {
     /// The core's k-NN (k = 3, the given distance).
     Knn,
@@ -120,6 +119,13 @@ impl From<Classifier> for String {
     }
 }
 
+impl TryFrom<String> for Classifier {
+    type Error = String;
+    fn try_from(label: String) -> Result<Classifier, String> {
+        label.parse().map_err(|e: EvalError| e.to_string())
+    }
+}
+
 impl FromStr for Classifier {
     type Err = EvalError;
     fn from_str(s: &str) -> Result<Self, EvalError> {
@@ -169,106 +175,59 @@ pub fn compare(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<ClassifierResult>, EvalError> {
-    let mut out = Vec::new();
-    for representation in representations {
-        let r = set.representation_index(representation).ok_or_else(|| {
-            EvalError::UnknownRepresentation {
-                method: "classifier comparison".into(),
-                name: representation.clone(),
-                available: set.representations().join(", "),
-            }
-        })?;
-        for &classifier in classifiers {
-            let (confusion, seconds) = if classifier == Classifier::Knn {
-                let member = MemberSpec {
-                    representation: representation.clone(),
-                    distance,
-                    k: 3,
-                    unknown: lense_core::learning::unknown::UnknownThreshold::Off,
-                    quantization: lense_core::Quantization::Off,
-                };
-                let result = offline::evaluate(
-                    set,
-                    None,
-                    &Method {
-                        members: vec![member],
-                        fusion: lense_core::learning::ensemble::Fusion::Vote,
-                    },
-                    config,
-                    progress,
-                )?;
-                (result.confusion, result.seconds)
-            } else {
-                cross_validate(set, r, classifier, config, progress)?
-            };
-            out.push(ClassifierResult {
-                classifier,
-                representation: representation.clone(),
-                aca: confusion.average_class_accuracy(),
-                instance_accuracy: confusion.instance_accuracy(),
-                seconds,
-            });
-        }
-    }
-    Ok(out)
+    let mut plan = OfflinePlan::new(*config, set.categories().to_vec(), &[]);
+    plan.plain = false;
+    plan.representations = representations.to_vec();
+    plan.classifiers = classifiers.to_vec();
+    plan.knn_distance = distance.name().into();
+    Ok(run_whole(&plan, set, &[], &unperturbed, progress)?.classifiers)
 }
 
-fn cross_validate(
+/// Fold `fold` of `classifier`'s cross-validation on representation `r` of `set` with the
+/// fold assignment `folds` ([`super::offline::stratified_folds`]); no member votes.
+pub fn fold_outcome(
     set: &FeatureSet,
     r: usize,
     classifier: Classifier,
-    config: &OfflineConfig,
-    progress: &dyn Progress,
-) -> Result<(Confusion, f64), EvalError> {
-    let folds = stratified_folds(set, config.folds, config.seed)?;
+    folds: &[usize],
+    fold: usize,
+) -> Result<FoldOutcome, EvalError> {
+    let start = Instant::now();
     let items = set.items();
-    let rows: Vec<Vec<f64>> = items
-        .iter()
-        .filter_map(|&item| set.view(item))
-        .map(|v| {
+    let row = |item| {
+        set.view(item).map(|v| {
             v.features
                 .get(r)
                 .map_or_else(Vec::new, |f| f.iter().map(|&x| f64::from(x)).collect())
         })
-        .collect();
-    let labels: Vec<u32> = items.iter().map(|&(c, _)| c as u32).collect();
+    };
     let fail = |message: String| EvalError::Classifier {
         classifier: classifier.label(),
         representation: set.representations().get(r).cloned().unwrap_or_default(),
         message,
     };
-    let per_fold: Vec<(Confusion, f64)> = (0..config.folds)
-        .into_par_iter()
-        .map(|fold| {
-            let start = Instant::now();
-            let pick = |test: bool| -> (Vec<Vec<f64>>, Vec<u32>) {
-                let keep = folds
-                    .iter()
-                    .zip(rows.iter().zip(&labels))
-                    .filter(|(f, _)| (**f == fold) == test);
-                keep.map(|(_, (x, &y))| (x.clone(), y)).unzip()
-            };
-            let (train_x, train_y) = pick(false);
-            let (test_x, test_y) = pick(true);
-            let mut confusion = Confusion::new(set.categories().len());
-            if !test_x.is_empty() {
-                let predicted =
-                    fit_predict(classifier, &train_x, &train_y, &test_x).map_err(fail)?;
-                for (&truth, &p) in test_y.iter().zip(&predicted) {
-                    confusion.add(truth as usize, Some(p as usize));
-                }
-            }
-            progress.advance(1);
-            Ok((confusion, start.elapsed().as_secs_f64()))
-        })
-        .collect::<Result<_, EvalError>>()?;
+    let pick = |test: bool| -> (Vec<Vec<f64>>, Vec<u32>) {
+        let keep = folds
+            .iter()
+            .zip(&items)
+            .filter(|&(&f, _)| (f == fold) == test);
+        keep.filter_map(|(_, &item)| Some((row(item)?, item.0 as u32)))
+            .unzip()
+    };
+    let (train_x, train_y) = pick(false);
+    let (test_x, test_y) = pick(true);
     let mut confusion = Confusion::new(set.categories().len());
-    let mut seconds = 0.0;
-    for (c, s) in &per_fold {
-        confusion.merge(c);
-        seconds += s;
+    if !test_x.is_empty() {
+        let predicted = fit_predict(classifier, &train_x, &train_y, &test_x).map_err(fail)?;
+        for (&truth, &p) in test_y.iter().zip(&predicted) {
+            confusion.add(truth as usize, Some(p as usize));
+        }
     }
-    Ok((confusion, seconds))
+    Ok(FoldOutcome {
+        confusion,
+        votes: Default::default(),
+        seconds: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// QDA's shrinkage: the ridge added to every class covariance, as a fraction of the mean

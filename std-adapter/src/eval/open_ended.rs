@@ -11,13 +11,13 @@ use super::{
     EvalError, FeatureSet, FeatureView, Progress, build_agent,
     method::Method,
     metrics::{OpenEndedMetrics, ratio},
+    shard::{self, Outcomes, Shard},
 };
 use rand::seq::SliceRandom;
-use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Settings of the simulated user (defaults: spec §1.7).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OpenEndedConfig {
     /// Protocol threshold τ: a category is learned when the protocol accuracy is > τ.
     pub tau: f64,
@@ -86,7 +86,7 @@ impl Order {
 }
 
 /// Why a run ended (spec §1.5).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// The last category passed τ.
@@ -98,7 +98,7 @@ pub enum StopReason {
 }
 
 /// One question/correction iteration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Iteration {
     /// True category (index in the feature set).
     pub category: usize,
@@ -113,7 +113,7 @@ pub struct Iteration {
 }
 
 /// A category introduction: after `after` iterations, category `category` was taught.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Introduction {
     /// Iterations done before the introduction.
     pub after: usize,
@@ -122,7 +122,7 @@ pub struct Introduction {
 }
 
 /// Everything one run logged.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunLog {
     /// The run's metrics.
     pub metrics: OpenEndedMetrics,
@@ -302,49 +302,88 @@ pub fn simulate(
 }
 
 /// Runs every method `config.runs` times, in parallel; run r of every method uses the same
-/// order. `progress` advances once per finished run.
+/// order. `progress` advances once per finished run. The same units and aggregation as a
+/// sharded run ([`OpenEndedPlan`]), as one shard.
 pub fn run(
     set: &FeatureSet,
     methods: &[Method],
     config: &OpenEndedConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<MethodRuns>, EvalError> {
-    let orders = Order::random(set, config.runs, config.seed);
-    run_with_orders(set, methods, &orders, config, progress)
+    let plan = OpenEndedPlan::new(*config, set.categories().to_vec(), methods);
+    let outcomes = plan.compute(set, methods, Shard::WHOLE, progress)?;
+    plan.aggregate(&Outcomes::complete(plan.units(), outcomes)?)
 }
 
-/// Like [`run`], with the caller's orders (one run per order).
-pub fn run_with_orders(
-    set: &FeatureSet,
-    methods: &[Method],
-    orders: &[Order],
-    config: &OpenEndedConfig,
-    progress: &dyn Progress,
-) -> Result<Vec<MethodRuns>, EvalError> {
-    let jobs: Vec<(usize, usize)> = (0..methods.len())
-        .flat_map(|m| (0..orders.len()).map(move |r| (m, r)))
-        .collect();
-    let logs: Vec<RunLog> = jobs
-        .par_iter()
-        .map(|&(m, r)| {
-            let log = simulate(set, &methods[m], &orders[r], config);
-            progress.advance(1);
-            log
+impl MethodRuns {
+    /// The runs `runs` of the method named `method`, with their means.
+    pub fn of(method: String, runs: Vec<RunLog>) -> MethodRuns {
+        let metrics: Vec<OpenEndedMetrics> = runs.iter().map(|r| r.metrics).collect();
+        MethodRuns {
+            method,
+            mean: OpenEndedMetrics::mean(&metrics),
+            runs,
+        }
+    }
+}
+
+/// `eval open-ended` as units ([`super::shard`]): unit `m · runs + r` is run `r` of method
+/// `m`, whose log is the outcome; every run uses the seeded order [`Order::random`] gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OpenEndedPlan {
+    /// The simulated user's settings, runs and seed.
+    pub config: OpenEndedConfig,
+    /// The category names of the evaluated set.
+    pub categories: Vec<String>,
+    /// The methods' canonical names, in the order given.
+    pub methods: Vec<String>,
+}
+
+impl OpenEndedPlan {
+    /// The plan of `methods` with `config` on the categories `categories`.
+    pub fn new(config: OpenEndedConfig, categories: Vec<String>, methods: &[Method]) -> Self {
+        let methods = methods.iter().map(Method::name).collect();
+        OpenEndedPlan {
+            config,
+            categories,
+            methods,
+        }
+    }
+
+    /// Units of the whole evaluation: methods × runs.
+    pub fn units(&self) -> usize {
+        self.methods.len() * self.config.runs
+    }
+
+    /// Runs the units of `shard` on `set` with `methods` (the plan's, as parsed).
+    pub fn compute(
+        &self,
+        set: &FeatureSet,
+        methods: &[Method],
+        shard: Shard,
+        progress: &dyn Progress,
+    ) -> Result<Vec<(usize, serde_json::Value)>, EvalError> {
+        let runs = self.config.runs;
+        let orders = Order::random(set, runs, self.config.seed);
+        shard::compute(self.units(), shard, progress, |u| {
+            simulate(set, &methods[u / runs], &orders[u % runs], &self.config)
         })
-        .collect::<Result<_, _>>()?;
-    let mut logs = logs.into_iter();
-    Ok(methods
-        .iter()
-        .map(|method| {
-            let runs: Vec<RunLog> = logs.by_ref().take(orders.len()).collect();
-            let metrics: Vec<OpenEndedMetrics> = runs.iter().map(|r| r.metrics).collect();
-            MethodRuns {
-                method: method.name(),
-                mean: OpenEndedMetrics::mean(&metrics),
-                runs,
-            }
-        })
-        .collect())
+    }
+
+    /// Every method's runs from all units' `outcomes`.
+    pub fn aggregate(&self, outcomes: &Outcomes) -> Result<Vec<MethodRuns>, EvalError> {
+        let runs = self.config.runs;
+        self.methods
+            .iter()
+            .enumerate()
+            .map(|(m, name)| {
+                let logs = (0..runs)
+                    .map(|r| outcomes.get(m * runs + r))
+                    .collect::<Result<_, _>>()?;
+                Ok(MethodRuns::of(name.clone(), logs))
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]

@@ -8,9 +8,10 @@ use super::{
     data::EvalData,
     features::{self, OnFailure},
     method::Method,
-    offline::{self, OfflineConfig},
+    offline::OfflineConfig,
+    offline_plan::{OfflinePlan, run_whole},
 };
-use crate::{io::PointCloud, perturb};
+use crate::{deep::EmbeddingCache, io::PointCloud, perturb};
 use serde::Serialize;
 
 /// How the test views are perturbed (paper §4.4).
@@ -42,13 +43,15 @@ impl Perturbation {
 /// features, and how many of them have no features: those are zero-filled, so that the set
 /// stays aligned with the clean one (such a view is then almost surely misrecognised, as the
 /// robot would misrecognise it). View `v` of category `c` is perturbed with a seed derived
-/// from `seed`, `c`, `v` and `mm`, so every level and method sees the same noise.
+/// from `seed`, `c`, `v` and `mm`, so every level and method sees the same noise. With a
+/// `cache`, features computed before (by any shard) are read from it.
 pub fn perturbed_set(
     data: &EvalData,
     clean: &features::Computed,
     kind: Perturbation,
     mm: f64,
     seed: u64,
+    cache: Option<&EmbeddingCache>,
 ) -> Result<(FeatureSet, usize), EvalError> {
     let metres = (mm / 1000.0) as f32;
     let mut clouds: Vec<Vec<PointCloud>> = Vec::new();
@@ -70,6 +73,7 @@ pub fn perturbed_set(
         &clouds,
         &data.representations,
         OnFailure::Zero,
+        cache,
         &NoProgress,
     )?;
     Ok((computed.set, computed.failures))
@@ -104,25 +108,15 @@ pub fn run(
     config: &OfflineConfig,
     progress: &dyn Progress,
 ) -> Result<Vec<Curve>, EvalError> {
-    methods
-        .iter()
-        .map(|method| {
-            let tests =
-                std::iter::once((0.0, None)).chain(levels.iter().map(|(l, s)| (*l, Some(s))));
-            let points = tests
-                .map(|(level, test)| {
-                    let r = offline::evaluate(clean, test, method, config, progress)?;
-                    Ok(CurvePoint {
-                        level,
-                        aca: r.aca,
-                        instance_accuracy: r.instance_accuracy,
-                    })
-                })
-                .collect::<Result<_, EvalError>>()?;
-            Ok(Curve {
-                method: method.name(),
-                points,
-            })
-        })
-        .collect()
+    let mut plan = OfflinePlan::new(*config, clean.categories().to_vec(), methods);
+    plan.plain = false;
+    plan.noise = levels.iter().map(|(level, _)| *level).collect();
+    let given = |_: Perturbation, level: f64| {
+        levels
+            .iter()
+            .find(|(l, _)| *l == level)
+            .map(|(_, set)| set.clone())
+            .ok_or_else(|| EvalError::Data(format!("no test views at level {level}")))
+    };
+    Ok(run_whole(&plan, clean, methods, &given, progress)?.noise)
 }
