@@ -137,13 +137,13 @@ impl Distance {
 
     fn of_bins<P, Q>(self, p: P, q: Q) -> f32
     where
-        P: Iterator<Item = f32> + Clone,
-        Q: Iterator<Item = f32> + Clone,
+        P: Bins,
+        Q: Bins,
     {
         let value = match self {
             Distance::Cosine => cosine(p, q),
             Distance::Gower => {
-                let d = p.clone().zip(q.clone()).count();
+                let d = p.len().min(q.len());
                 if d == 0 {
                     0.0
                 } else {
@@ -215,8 +215,8 @@ impl Distance {
 }
 
 /// The bins of one vector, as [`Distance::of_bins`] walks them.
-trait Bins: Iterator<Item = f32> + Clone {}
-impl<I: Iterator<Item = f32> + Clone> Bins for I {}
+trait Bins: ExactSizeIterator<Item = f32> + Clone {}
+impl<I: ExactSizeIterator<Item = f32> + Clone> Bins for I {}
 
 fn sum(p: impl Bins, q: impl Bins, term: impl Fn(f32, f32) -> f32) -> f32 {
     p.zip(q).map(|(a, b)| term(a, b)).sum()

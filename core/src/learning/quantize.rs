@@ -151,29 +151,6 @@ pub enum Features<'a> {
 }
 
 impl<'a> Features<'a> {
-    /// Number of bins.
-    pub fn len(&self) -> usize {
-        match self {
-            Features::F32(v) => v.len(),
-            Features::U16(c, _) => c.len(),
-            Features::U8(c, _) => c.len(),
-        }
-    }
-
-    /// True when there is no bin.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// How the vector is stored.
-    pub fn quantization(&self) -> Quantization {
-        match self {
-            Features::F32(_) => Quantization::Off,
-            Features::U16(..) => Quantization::U16,
-            Features::U8(..) => Quantization::U8,
-        }
-    }
-
     /// The bins' values, in order.
     pub fn bins(&self) -> Bins<'a> {
         match *self {
@@ -229,6 +206,9 @@ impl Iterator for Bins<'_> {
         }
     }
 }
+
+/// Exact: the bins are a slice's.
+impl ExactSizeIterator for Bins<'_> {}
 
 /// The element type a memory stores per bin: `f32` (full precision), `u16` or `u8`.
 pub trait Code: Copy + Default + core::fmt::Debug + 'static {
