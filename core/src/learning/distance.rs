@@ -135,6 +135,62 @@ impl Distance {
         }
     }
 
+    /// [`Distance::between`] of full-precision query `p` and [`LANES`] stored vectors at
+    /// once, each result bit for bit the one [`Distance::between`] gives: every lane adds its
+    /// terms in the same order from the same start, the lanes only run side by side, so the
+    /// k-NN scan's additions no longer wait on one dependency chain. Lanes stored in
+    /// different forms or of another length than `p`, and the functions that need more than
+    /// one pass (cosine's norms, the KL divergences' masses), are evaluated one by one.
+    pub fn between_lanes(self, p: &[f32], qs: [Features<'_>; LANES]) -> [f32; LANES] {
+        use Features::{F32, U8, U16};
+        if let Some(qs) = every_lane(qs, |q| if let F32(q) = q { Some(q) } else { None }) {
+            return self.of_lanes(p, qs.map(|q| q.iter().copied()));
+        }
+        if let Some(qs) = every_lane(qs, |q| if let U8(c, s) = q { Some((c, s)) } else { None }) {
+            return self.of_lanes(
+                p,
+                qs.map(|(c, s)| c.iter().map(move |&c| s.value(f32::from(c)))),
+            );
+        }
+        if let Some(qs) = every_lane(qs, |q| {
+            if let U16(c, s) = q {
+                Some((c, s))
+            } else {
+                None
+            }
+        }) {
+            return self.of_lanes(
+                p,
+                qs.map(|(c, s)| c.iter().map(move |&c| s.value(f32::from(c)))),
+            );
+        }
+        qs.map(|q| self.between(F32(p), q))
+    }
+
+    fn of_lanes<Q: Bins>(self, p: &[f32], qs: [Q; LANES]) -> [f32; LANES] {
+        let one_by_one = |qs: [Q; LANES]| qs.map(|q| self.of_bins(p.iter().copied(), q));
+        if qs.iter().any(|q| q.len() != p.len()) {
+            return one_by_one(qs);
+        }
+        let values = match self {
+            Distance::Motyka => lane_sums(p, qs, motyka_terms).map(motyka),
+            Distance::Dice => lane_sums(p, qs, dice_terms).map(dice),
+            Distance::Sorensen => lane_sums(p, qs, sorensen_terms).map(sorensen),
+            Distance::Euclidean => lane_sum(p, qs, squared_difference).map(libm::sqrtf),
+            Distance::Manhattan => lane_sum(p, qs, absolute_difference),
+            Distance::Gower => lane_sum(p, qs, absolute_difference).map(|s| gower(s, p.len())),
+            Distance::PearsonChi2 => lane_sum(p, qs, pearson_term),
+            Distance::NeymanChi2 => lane_sum(p, qs, neyman_term),
+            Distance::Bhattacharyya => lane_sum(p, qs, bhattacharyya_term).map(bhattacharyya),
+            Distance::ChiSquared => lane_sum(p, qs, chi_squared_term),
+            Distance::Canberra => lane_sum(p, qs, canberra_term),
+            Distance::Cosine | Distance::KlDivergence | Distance::SymmetricKl => {
+                return one_by_one(qs);
+            }
+        };
+        values.map(finite)
+    }
+
     fn of_bins<P, Q>(self, p: P, q: Q) -> f32
     where
         P: Bins,
@@ -144,45 +200,15 @@ impl Distance {
             Distance::Cosine => cosine(p, q),
             Distance::Gower => {
                 let d = p.len().min(q.len());
-                if d == 0 {
-                    0.0
-                } else {
-                    manhattan(p, q) / d as f32
-                }
+                gower(sum(p, q, absolute_difference), d)
             }
-            Distance::Motyka => {
-                let (num, den) = sums(p, q, |a, b| (a.max(b), a + b));
-                if den > 0.0 { num / den } else { 0.5 }
-            }
-            Distance::Euclidean => libm::sqrtf(sum(p, q, |a, b| (a - b) * (a - b))),
-            Distance::Dice => {
-                let (num, den) = sums(p, q, |a, b| ((a - b) * (a - b), a * a + b * b));
-                if den > 0.0 { num / den } else { 0.0 }
-            }
-            Distance::Sorensen => {
-                let (num, den) = sums(p, q, |a, b| ((a - b).abs(), a + b));
-                if den > 0.0 {
-                    num / den
-                } else if num == 0.0 {
-                    0.0
-                } else {
-                    1.0
-                }
-            }
-            Distance::PearsonChi2 => sum(
-                p,
-                q,
-                |a, b| if b != 0.0 { (a - b) * (a - b) / b } else { 0.0 },
-            ),
-            Distance::NeymanChi2 => sum(
-                p,
-                q,
-                |a, b| if a != 0.0 { (a - b) * (a - b) / a } else { 0.0 },
-            ),
-            Distance::Bhattacharyya => {
-                let bc = sum(p, q, |a, b| libm::sqrtf((a * b).max(0.0)));
-                if bc > 0.0 { -libm::logf(bc) } else { f32::MAX }
-            }
+            Distance::Motyka => motyka(sums(p, q, motyka_terms)),
+            Distance::Euclidean => libm::sqrtf(sum(p, q, squared_difference)),
+            Distance::Dice => dice(sums(p, q, dice_terms)),
+            Distance::Sorensen => sorensen(sums(p, q, sorensen_terms)),
+            Distance::PearsonChi2 => sum(p, q, pearson_term),
+            Distance::NeymanChi2 => sum(p, q, neyman_term),
+            Distance::Bhattacharyya => bhattacharyya(sum(p, q, bhattacharyya_term)),
             Distance::KlDivergence => kl(p, q, |a, b| {
                 if a > 0.0 {
                     a * libm::logf(a / b.max(KL_EPSILON))
@@ -190,28 +216,157 @@ impl Distance {
                     0.0
                 }
             }),
-            Distance::Manhattan => manhattan(p, q),
-            Distance::ChiSquared => sum(p, q, |a, b| {
-                if a + b > 0.0 {
-                    (a - b) * (a - b) / (a + b)
-                } else {
-                    0.0
-                }
-            }),
-            Distance::Canberra => sum(p, q, |a, b| {
-                let den = a.abs() + b.abs();
-                if den > 0.0 { (a - b).abs() / den } else { 0.0 }
-            }),
+            Distance::Manhattan => sum(p, q, absolute_difference),
+            Distance::ChiSquared => sum(p, q, chi_squared_term),
+            Distance::Canberra => sum(p, q, canberra_term),
             Distance::SymmetricKl => kl(p, q, |a, b| {
                 0.5 * (a - b) * libm::logf(a.max(KL_EPSILON) / b.max(KL_EPSILON))
             }),
         };
-        if value.is_nan() {
-            f32::MAX
-        } else {
-            value.clamp(-f32::MAX, f32::MAX)
+        finite(value)
+    }
+}
+
+/// How many stored vectors [`Distance::between_lanes`] compares with the query at once:
+/// four lanes of two sums keep eight additions in flight, enough to hide the latency of
+/// each. (Eight lanes read memory with more parallelism in a separate loop, but in the
+/// scan the compiler stopped inlining the zipped iterators and it ran 2–3× slower.)
+pub const LANES: usize = 4;
+
+/// `qs` as `T`s when `part` finds one in every lane.
+fn every_lane<'a, T: Default>(
+    qs: [Features<'a>; LANES],
+    part: impl Fn(Features<'a>) -> Option<T>,
+) -> Option<[T; LANES]> {
+    let parts = qs.map(part);
+    parts
+        .iter()
+        .all(Option::is_some)
+        .then(|| parts.map(Option::unwrap_or_default))
+}
+
+/// A distance as returned: NaN becomes `f32::MAX`, infinities the largest finite values.
+fn finite(value: f32) -> f32 {
+    if value.is_nan() {
+        f32::MAX
+    } else {
+        value.clamp(-f32::MAX, f32::MAX)
+    }
+}
+
+// The per-bin terms and the final formulas, shared by the one-vector and the lane paths.
+
+/// Motyka's terms: the larger bin, and the bins' sum. The larger bin is a plain select, one
+/// instruction, where `f32::max` adds a NaN fix-up to every bin. The sums are the same to
+/// the bit: a NaN bin makes Σ (p + q) NaN whichever bin the select keeps, so the distance is
+/// `f32::MAX` either way; and the two can only differ in the sign of a zero (±0 against ∓0),
+/// which leaves a sum that starts at +0 unchanged.
+fn motyka_terms(a: f32, b: f32) -> (f32, f32) {
+    (if a > b { a } else { b }, a + b)
+}
+
+fn motyka((num, den): (f32, f32)) -> f32 {
+    if den > 0.0 { num / den } else { 0.5 }
+}
+
+fn dice_terms(a: f32, b: f32) -> (f32, f32) {
+    ((a - b) * (a - b), a * a + b * b)
+}
+
+fn dice((num, den): (f32, f32)) -> f32 {
+    if den > 0.0 { num / den } else { 0.0 }
+}
+
+fn sorensen_terms(a: f32, b: f32) -> (f32, f32) {
+    ((a - b).abs(), a + b)
+}
+
+fn sorensen((num, den): (f32, f32)) -> f32 {
+    if den > 0.0 {
+        num / den
+    } else if num == 0.0 {
+        0.0
+    } else {
+        1.0
+    }
+}
+
+fn gower(manhattan: f32, bins: usize) -> f32 {
+    if bins == 0 {
+        0.0
+    } else {
+        manhattan / bins as f32
+    }
+}
+
+fn squared_difference(a: f32, b: f32) -> f32 {
+    (a - b) * (a - b)
+}
+
+fn absolute_difference(a: f32, b: f32) -> f32 {
+    (a - b).abs()
+}
+
+fn pearson_term(a: f32, b: f32) -> f32 {
+    if b != 0.0 { (a - b) * (a - b) / b } else { 0.0 }
+}
+
+fn neyman_term(a: f32, b: f32) -> f32 {
+    if a != 0.0 { (a - b) * (a - b) / a } else { 0.0 }
+}
+
+fn bhattacharyya_term(a: f32, b: f32) -> f32 {
+    libm::sqrtf((a * b).max(0.0))
+}
+
+fn bhattacharyya(bc: f32) -> f32 {
+    if bc > 0.0 { -libm::logf(bc) } else { f32::MAX }
+}
+
+fn chi_squared_term(a: f32, b: f32) -> f32 {
+    if a + b > 0.0 {
+        (a - b) * (a - b) / (a + b)
+    } else {
+        0.0
+    }
+}
+
+fn canberra_term(a: f32, b: f32) -> f32 {
+    let den = a.abs() + b.abs();
+    if den > 0.0 { (a - b).abs() / den } else { 0.0 }
+}
+
+/// [`sums`] of `p` against each of `qs` (all of `p`'s length), bin by bin across the lanes.
+fn lane_sums<Q: Bins>(
+    p: &[f32],
+    [q0, q1, q2, q3]: [Q; LANES],
+    terms: impl Fn(f32, f32) -> (f32, f32),
+) -> [(f32, f32); LANES] {
+    let mut acc = [(0.0f32, 0.0f32); LANES];
+    for ((((&a, b0), b1), b2), b3) in p.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
+        for (lane, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
+            let (dx, dy) = terms(a, b);
+            *lane = (lane.0 + dx, lane.1 + dy);
         }
     }
+    acc
+}
+
+/// [`sum`] of `p` against each of `qs` (all of `p`'s length), from the same start as
+/// [`Iterator::sum`], bin by bin across the lanes.
+fn lane_sum<Q: Bins>(
+    p: &[f32],
+    [q0, q1, q2, q3]: [Q; LANES],
+    term: impl Fn(f32, f32) -> f32,
+) -> [f32; LANES] {
+    let start: f32 = core::iter::empty::<f32>().sum();
+    let mut acc = [start; LANES];
+    for ((((&a, b0), b1), b2), b3) in p.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
+        for (lane, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
+            *lane += term(a, b);
+        }
+    }
+    acc
 }
 
 /// The bins of one vector, as [`Distance::of_bins`] walks them.
@@ -241,10 +396,6 @@ fn kl(p: impl Bins, q: impl Bins, term: impl Fn(f32, f32) -> f32) -> f32 {
     }
     let norm_q = |b: f32| if sq > 0.0 { b.max(0.0) / sq } else { 0.0 };
     sum(p, q, |a, b| term(a.max(0.0) / sp, norm_q(b)))
-}
-
-fn manhattan(p: impl Bins, q: impl Bins) -> f32 {
-    sum(p, q, |a, b| (a - b).abs())
 }
 
 fn cosine(p: impl Bins, q: impl Bins) -> f32 {
@@ -432,6 +583,98 @@ mod tests {
             );
             let full = d.eval(&P, &R);
             assert!((d.between(fp, fr) - full).abs() < 0.02, "{d:?}");
+        }
+    }
+
+    /// Four lanes give each lane's one-vector distance to the bit, for every function, on
+    /// vectors with zero, negative, tiny and NaN bins, stored at full precision, as u8 or
+    /// u16 codes or mixed; lanes of another length fall back.
+    #[test]
+    fn lanes_equal_one_vector_distances_bit_for_bit() {
+        use super::LANES;
+        use crate::learning::quantize::{
+            Affine, Code,
+            Features::{self, F32, U8, U16},
+        };
+        let mut state = 0x2545_f491_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        let mut vector = |n: usize| -> [f32; 37] {
+            let mut v = [0.0f32; 37];
+            for x in v.iter_mut().take(n) {
+                *x = match next() % 8 {
+                    0 => 0.0,
+                    1 => -((next() % 1000) as f32) / 997.0,
+                    2 => 1e-30,
+                    _ => (next() % 100_000) as f32 / 9973.0,
+                };
+            }
+            v
+        };
+        let p = vector(37);
+        let mut qs = [[0.0f32; 37]; LANES];
+        for q in qs.iter_mut() {
+            *q = vector(37);
+        }
+        qs[2] = p; // an identical lane
+        qs[3][5] = f32::NAN;
+        for d in Distance::ALL {
+            let lanes = d.between_lanes(&p, qs.each_ref().map(|q| F32(q)));
+            for (lane, q) in lanes.iter().zip(&qs) {
+                assert_eq!(lane.to_bits(), d.eval(&p, q).to_bits(), "{d:?}");
+            }
+            // One lane shorter: every lane still gets its own distance.
+            let mut short: [&[f32]; LANES] = qs.each_ref().map(|q| q.as_slice());
+            short[1] = &qs[1][..36];
+            let lanes = d.between_lanes(&p, short.map(F32));
+            for (lane, q) in lanes.iter().zip(short) {
+                assert_eq!(lane.to_bits(), d.eval(&p, q).to_bits(), "{d:?} short");
+            }
+            // Quantised lanes, all of one code or mixed.
+            let (mut c8, mut c16) = ([[0u8; 37]; LANES], [[0u16; 37]; LANES]);
+            let mut s8 = [Affine::default(); LANES];
+            let mut s16 = [Affine::default(); LANES];
+            for j in 0..LANES {
+                s8[j] = u8::encode(&qs[j], &mut c8[j]);
+                s16[j] = u16::encode(&qs[j], &mut c16[j]);
+            }
+            let u8s: [Features<'_>; LANES] = core::array::from_fn(|j| U8(&c8[j], s8[j]));
+            let u16s: [Features<'_>; LANES] = core::array::from_fn(|j| U16(&c16[j], s16[j]));
+            let mut mixed = u8s;
+            mixed[1] = F32(&qs[1]);
+            mixed[2] = u16s[2];
+            for lanes in [u8s, u16s, mixed] {
+                let got = d.between_lanes(&p, lanes);
+                for (g, q) in got.iter().zip(lanes) {
+                    assert_eq!(g.to_bits(), d.between(F32(&p), q).to_bits(), "{d:?} codes");
+                }
+            }
+        }
+        // Motyka's select is `f32::max` to the bit, NaN and signed zeros included.
+        let mut signed = p;
+        signed[0] = -0.0;
+        signed[1] = f32::NAN;
+        for q in qs.iter().chain([&signed, &p]) {
+            for (a, b) in [(&p, q), (q, &p), (&signed, q), (q, &signed)] {
+                let (num, den) = a.iter().zip(b).fold((0.0f32, 0.0f32), |(x, y), (&a, &b)| {
+                    (x + a.max(b), y + (a + b))
+                });
+                let expected = super::finite(if den > 0.0 { num / den } else { 0.5 });
+                assert_eq!(Motyka.eval(a, b).to_bits(), expected.to_bits());
+            }
+        }
+        // Empty vectors too (the sums' start values).
+        for d in Distance::ALL {
+            let lanes = d.between_lanes(&[], [F32(&[]); LANES]);
+            assert!(
+                lanes
+                    .iter()
+                    .all(|v| v.to_bits() == d.eval(&[], &[]).to_bits())
+            );
         }
     }
 

@@ -11,7 +11,7 @@
 
 use crate::{
     Error,
-    learning::distance::Distance,
+    learning::distance::{Distance, LANES},
     learning::labels::CategoryId,
     learning::memory::Storage,
     learning::quantize::Features,
@@ -127,17 +127,13 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     }
     let first = first.min(memory.len());
     let mut neighbours: heapless::Vec<Neighbour, MAX_K> = heapless::Vec::new();
-    for index in 0..first {
-        let Some((label, features)) = memory.instance(index) else {
-            continue;
-        };
-        let distance = params.distance.between(Features::F32(query), features);
+    let mut offer = |label, distance, index| {
         let at = neighbours
             .iter()
             .position(|n| n.distance >= distance)
             .unwrap_or(neighbours.len());
         if at >= params.k {
-            continue;
+            return;
         }
         if neighbours.len() == params.k {
             neighbours.pop();
@@ -153,6 +149,27 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
                 },
             )
             .ok();
+    };
+    // Instances are compared LANES at a time (the same distances, computed side by side),
+    // in index order, so neighbours and ties are those of a one-by-one scan.
+    let mut index = 0;
+    while index < first {
+        if let Some(block) = block_at(memory, index, first) {
+            let distances = params.distance.between_lanes(query, block.map(|(_, q)| q));
+            for (j, ((label, _), distance)) in block.into_iter().zip(distances).enumerate() {
+                offer(label, distance, index + j);
+            }
+            index += LANES;
+            continue;
+        }
+        if let Some((label, features)) = memory.instance(index) {
+            offer(
+                label,
+                params.distance.between(Features::F32(query), features),
+                index,
+            );
+        }
+        index += 1;
     }
     let Some(nearest) = neighbours.first().copied() else {
         return Ok(Answer::unknown());
@@ -185,6 +202,19 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     })
 }
 
+/// Instances `index .. index + LANES` of `memory` when all of them are below `first`.
+fn block_at<S: Storage + ?Sized>(
+    memory: &S,
+    index: usize,
+    first: usize,
+) -> Option<[(CategoryId, Features<'_>); LANES]> {
+    if index + LANES > first {
+        return None;
+    }
+    let lane = |j| memory.instance(index + j);
+    Some([lane(0)?, lane(1)?, lane(2)?, lane(3)?])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,6 +231,58 @@ mod tests {
             m.push(l, &[v]).unwrap();
         }
         m
+    }
+
+    /// The scan compares four instances at a time; a memory whose length is no multiple of
+    /// four, with exact ties, gives the neighbours of a one-by-one scan (the later of two
+    /// equal instances first).
+    #[test]
+    fn lane_scan_finds_the_neighbours_of_a_one_by_one_scan() {
+        let mut m: FixedMemory<16, 3> = FixedMemory::new();
+        let stored: [[f32; 3]; 13] = [
+            [0.1, 0.2, 0.7],
+            [0.3, 0.3, 0.4],
+            [0.2, 0.2, 0.6],
+            [0.1, 0.2, 0.7],
+            [0.6, 0.1, 0.3],
+            [0.3, 0.3, 0.4],
+            [0.0, 0.5, 0.5],
+            [0.2, 0.1, 0.7],
+            [0.9, 0.0, 0.1],
+            [0.2, 0.2, 0.6],
+            [0.1, 0.2, 0.7],
+            [0.4, 0.4, 0.2],
+            [0.25, 0.25, 0.5],
+        ];
+        for (i, v) in stored.iter().enumerate() {
+            m.push(CategoryId((i % 3) as u16), v).unwrap();
+        }
+        let query = [0.15, 0.2, 0.65];
+        for distance in [Distance::Motyka, Distance::Manhattan, Distance::Cosine] {
+            let mut expected: std::vec::Vec<(f32, usize)> = stored
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (distance.eval(&query, v), i))
+                .collect();
+            expected.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+            for k in 1..=5 {
+                let p = KnnParams {
+                    k,
+                    distance,
+                    unknown: UnknownThreshold::Off,
+                };
+                let answer = classify(&m, &query, &p, &NONE).unwrap();
+                let got: std::vec::Vec<(f32, usize)> = answer
+                    .neighbours
+                    .iter()
+                    .map(|n| (n.distance, n.index))
+                    .collect();
+                assert_eq!(got, expected[..k], "{distance:?} k = {k}");
+                for n in &answer.neighbours {
+                    assert_eq!(n.label, CategoryId((n.index % 3) as u16));
+                }
+            }
+        }
     }
 
     fn params(k: usize) -> KnnParams {
