@@ -10,7 +10,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 shared="${LENSE_SHARED:-$root/../shared}"
 cd "$root"
-cargo build --release -p lense --bin lense
+cargo build --release -p lense --bin lense --features cnn
 nets=("$@")
 [ ${#nets[@]} -gt 0 ] || nets=(efficientnet_lite0 efficientnet_lite1 efficientnet_lite2)
 out="$(mktemp)"
