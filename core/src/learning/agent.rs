@@ -13,7 +13,7 @@ use super::{
     labels::{CategoryId, Labels},
     learner::Member,
     memory::EvictionPolicy,
-    unknown::{Calibration, UnknownThreshold},
+    unknown::Calibration,
 };
 use crate::Error;
 use core::fmt::Write;
@@ -192,14 +192,14 @@ impl<V: ?Sized, M: Members<V>, const C: usize, const NAME: usize> Agent<V, M, C,
         Ok(())
     }
 
-    /// Rebuilds the calibration of every member that uses it (an `Auto` unknown threshold,
+    /// Rebuilds the calibration of every member that uses it (an `Auto` or `Midpoint` unknown threshold,
     /// or the `Distance` fusion) when it is stale or `force` is set; teaching, forgetting and
     /// loading call it, and a host after changing thresholds or fusion.
     pub fn recalibrate(&mut self, force: bool) {
         let fusion_needs = self.config.fusion == Fusion::Distance;
         for i in 0..self.members.count() {
             if let Some(m) = self.members.get_mut(i)
-                && (fusion_needs || m.knn().unknown == UnknownThreshold::Auto)
+                && (fusion_needs || m.knn().unknown.is_calibrated())
             {
                 m.recalibrate(force);
             }

@@ -1,10 +1,17 @@
 //! Combining the learners' answers (paper §3.2, Fig. "ensemble overview").
 //!
-//! **Unknown.** Each member with a threshold reports its novelty (nearest distance in units
-//! of its threshold, [`super::knn::Answer::novelty`]); the ensemble's novelty is their median,
-//! and above 1 the object is *unknown*: with three members, unknown when at least two say so.
-//! Members without a threshold do not take part; when none has one, the ensemble is never
-//! unknown (unless every memory is empty). When the object is known every member's candidate
+//! **Unknown.** Each member with a threshold reports its novelty (nearest distance over its
+//! threshold in log space and in units of its spread, [`super::knn::Answer::novelty`]); the
+//! ensemble's novelty is their geometric mean, and above 1 the object is *unknown*. With
+//! `auto` thresholds a member's log novelty is its standard score on its own within-category
+//! distances less [`super::unknown::WITHIN_Z`], so the ensemble answers unknown when the
+//! members' *mean* standard score exceeds 1.645: members that are unsure but agree add up,
+//! and one member far off (a view its representation describes badly) is tempered by the
+//! others. (The median was the first rule: on the simulated restaurant set the mean ranks
+//! unknown views above known ones slightly more often, AUROC 0.874 against 0.869 with 20
+//! views per category, and at the `auto` bound catches more unknown views for fewer false
+//! unknowns, `REPRODUCTION.md` "Open set".) Members without a threshold do not take part;
+//! when none has one, the ensemble is never unknown (unless every memory is empty). When the object is known every member's candidate
 //! takes part in the fusion, also a member that alone would have said unknown.
 //!
 //! **Fusion** ([`Fusion`]) then picks the category:
@@ -86,8 +93,8 @@ pub struct Verdict {
     pub votes: usize,
     /// The smallest distance reported by a member whose candidate is the winner.
     pub distance: f32,
-    /// The median of the members' novelties (`None` when no member has a threshold): the
-    /// ensemble's unknown score.
+    /// The geometric mean of the members' novelties (`None` when no member has a threshold):
+    /// the ensemble's unknown score.
     pub novelty: Option<f32>,
 }
 
@@ -99,7 +106,7 @@ pub fn fuse(
     fusion: Fusion,
     categories: usize,
 ) -> Verdict {
-    let novelty = median_novelty(answers);
+    let novelty = mean_novelty(answers);
     let mut verdict = match fusion {
         Fusion::Vote => weighted_vote(answers, |_| 1.0),
         Fusion::Accuracy => {
@@ -121,20 +128,17 @@ pub fn fuse(
     verdict
 }
 
-fn median_novelty(answers: &[Answer]) -> Option<f32> {
-    let mut values: heapless::Vec<f32, MAX_MEMBERS> = heapless::Vec::new();
+/// The geometric mean of the members' novelties: `exp(mean ln n)`, a NaN novelty counting as
+/// infinitely far and 0 (a view on a stored instance) as the smallest positive value.
+fn mean_novelty(answers: &[Answer]) -> Option<f32> {
+    let mut sum = 0.0f32;
+    let mut count = 0usize;
     for n in answers.iter().filter_map(|a| a.novelty) {
-        // At most MAX_MEMBERS answers exist; a value that does not fit is not possible.
-        values.push(if n.is_nan() { f32::INFINITY } else { n }).ok();
+        let n = if n.is_nan() { f32::INFINITY } else { n };
+        sum += libm::logf(n.max(f32::MIN_POSITIVE));
+        count += 1;
     }
-    values.sort_unstable_by(f32::total_cmp);
-    let len = values.len();
-    let mid = |i: usize| values.get(i).copied();
-    match len {
-        0 => None,
-        _ if len % 2 == 1 => mid(len / 2),
-        _ => Some(0.5 * (mid(len / 2 - 1)? + mid(len / 2)?)),
-    }
+    (count > 0).then(|| libm::expf(sum / count as f32))
 }
 
 /// Weighted majority over the members' candidates; among labels with the highest weight the
@@ -317,35 +321,56 @@ mod tests {
     }
 
     #[test]
-    fn the_median_novelty_decides_unknown() {
-        // Novelties 1.4, 0.6, 1.2 → median 1.2 > 1: unknown, although one member knows it.
+    fn the_geometric_mean_novelty_decides_unknown() {
+        // Novelties 1.4, 0.6, 1.2 → (1.008)^(1/3) = 1.00266 > 1: unknown, although one member
+        // knows it.
         let v = vote(&[
             novel(1, 0.3, Some(1.4)),
             novel(1, 0.2, Some(0.6)),
             novel(2, 0.4, Some(1.2)),
         ]);
-        assert_eq!((v.label, v.novelty), (None, Some(1.2)));
+        assert_eq!(v.label, None);
+        assert!((v.novelty.unwrap() - 1.002_66).abs() < 1e-4);
         assert_eq!(v.candidate, Some(CategoryId(1)), "what it looks most like");
-        // 1.4, 0.6, 0.9 → median 0.9: known, and the member that alone said unknown still
-        // votes its candidate: 1 wins 2 to 1.
+        // 1.4, 0.6, 0.9 → 0.756^(1/3) = 0.91098: known (the median, 0.9, agrees), and the
+        // member that alone said unknown still votes its candidate: 1 wins 2 to 1.
         let v = vote(&[
             novel(1, 0.3, Some(1.4)),
             novel(1, 0.2, Some(0.6)),
             novel(2, 0.4, Some(0.9)),
         ]);
-        assert_eq!(
-            (v.label, v.votes, v.novelty),
-            (Some(CategoryId(1)), 2, Some(0.9))
-        );
-        // Even count: the mean of the middle two, (0.8 + 1.4) / 2 = 1.1. Members without a
-        // threshold do not take part.
+        assert_eq!((v.label, v.votes), (Some(CategoryId(1)), 2));
+        assert!((v.novelty.unwrap() - 0.910_98).abs() < 1e-4);
+        // One member far off does not decide alone: 4, 0.5, 0.25 → 0.5^(1/3) = 0.7937, known,
+        // where two of three saying known is also the median's answer (0.5); but 4, 0.9, 0.8
+        // → 2.88^(1/3) = 1.4227, unknown, where the median (0.9) says known: the others'
+        // doubt adds up. Members without a threshold do not take part: √(0.8 · 1.4) = 1.0583.
+        let v = vote(&[
+            novel(1, 0.3, Some(4.0)),
+            novel(1, 0.2, Some(0.5)),
+            novel(1, 0.2, Some(0.25)),
+        ]);
+        assert_eq!(v.label, Some(CategoryId(1)));
+        assert!((v.novelty.unwrap() - 0.793_70).abs() < 1e-4);
+        let v = vote(&[
+            novel(1, 0.3, Some(4.0)),
+            novel(1, 0.2, Some(0.9)),
+            novel(1, 0.2, Some(0.8)),
+        ]);
+        assert_eq!(v.label, None);
+        assert!((v.novelty.unwrap() - 1.422_7).abs() < 1e-3);
         let v = vote(&[
             novel(1, 0.3, Some(0.8)),
             novel(1, 0.2, Some(1.4)),
             novel(1, 0.2, None),
         ]);
         assert_eq!(v.label, None);
-        assert!((v.novelty.unwrap() - 1.1).abs() < 1e-6);
+        assert!((v.novelty.unwrap() - 1.058_30).abs() < 1e-4);
+        // A view on a stored instance (novelty 0) and a NaN: finite and infinite, no NaN.
+        let v = vote(&[novel(1, 0.0, Some(0.0)), novel(1, 0.0, Some(0.5))]);
+        assert!(v.novelty.unwrap() < 1e-10 && v.label.is_some());
+        let v = vote(&[novel(1, 0.0, Some(f32::NAN)), novel(1, 0.0, Some(0.5))]);
+        assert_eq!((v.label, v.novelty), (None, Some(f32::INFINITY)));
         // No thresholds at all: never unknown.
         assert_eq!(vote(&[novel(3, 9.0, None)]).label, Some(CategoryId(3)));
     }

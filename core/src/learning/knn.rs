@@ -15,7 +15,7 @@ use crate::{
     learning::labels::CategoryId,
     learning::memory::Storage,
     learning::quantize::Features,
-    learning::unknown::{Calibration, MIN_OFFSET, UnknownThreshold},
+    learning::unknown::{Calibration, Threshold, UnknownThreshold},
 };
 use serde::{Deserialize, Serialize};
 
@@ -68,8 +68,9 @@ pub struct Answer {
     pub votes: usize,
     /// Distance of the candidate's nearest neighbour (`f32::MAX` when the memory is empty).
     pub distance: f32,
-    /// How far the nearest instance is, in units of the threshold above the distance's floor:
-    /// `(d − d₀) / (t − d₀)`; above 1 is unknown. `None` without a threshold.
+    /// How far the nearest instance is from the threshold, `((d − d₀) / (t − d₀))^(1/σ)` in
+    /// the threshold's log scale σ ([`Threshold::novelty`]: the within spread for `auto`, 1
+    /// for a fixed threshold); above 1 is unknown. `None` without a threshold.
     pub novelty: Option<f32>,
     /// The k nearest neighbours, nearest first.
     pub neighbours: heapless::Vec<Neighbour, MAX_K>,
@@ -114,7 +115,7 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     first: usize,
     query: &[f32],
     params: &KnnParams,
-    threshold: Option<f32>,
+    threshold: Option<Threshold>,
 ) -> Result<Answer, Error> {
     if params.k == 0 || params.k > MAX_K {
         return Err(Error::InvalidParameter("k must be between 1 and 16"));
@@ -172,9 +173,8 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
             winner = *n;
         }
     }
-    let floor = params.distance.floor();
-    let novelty = threshold.map(|t| (nearest.distance - floor) / (t - floor).max(MIN_OFFSET));
-    let known = threshold.is_none_or(|t| nearest.distance <= t);
+    let novelty = threshold.map(|t| t.novelty(nearest.distance));
+    let known = threshold.is_none_or(|t| nearest.distance <= t.distance);
     Ok(Answer {
         label: known.then_some(winner.label),
         candidate: Some(winner.label),

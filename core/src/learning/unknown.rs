@@ -22,15 +22,36 @@
 //! The learner also counts, for every view taught, whether it recognised the view before
 //! storing it (its prequential accuracy, used by [`super::ensemble::Fusion::Accuracy`]).
 //!
-//! **Threshold.** In log space, midway between the two means, `x = (μw + μa) / 2`, then
-//! `t = d₀ + eˣ`: where two normal densities of equal (pooled) variance cross, the
-//! geometric mean of the typical within- and across-category distances. A view whose
-//! nearest neighbour is farther than `t` is unknown to that learner. Until both summaries
-//! have two samples, or when the categories do not separate (`μa ≤ μw`), there is no
-//! threshold and the learner never answers unknown. (The point of equal standard scores,
-//! `(μw·σa + μa·σw) / (σw + σa)`, was tried first: the across distances of a small memory
-//! are tightly spread, which pulled it close to the across mean and let most unknown views
-//! through on the restaurant set.)
+//! **Threshold** (`auto`). A one-sided tolerance bound on the within distribution in log
+//! space: `x = μw + z·σw` with `z = ` [`WITHIN_Z`] (1.645, the 95th percentile of a normal
+//! distribution), then `t = d₀ + eˣ`. A view of a taught category is like a left-out instance
+//! of its category, so under a log-normal model of the within distances about 5 % of known
+//! views fall beyond `t`; everything farther is unknown. The bound is set from what a *known*
+//! view looks like only, which is what the cost on known views depends on: the across
+//! distances (the other side of the decision) overlap the within ones heavily with few views
+//! per category, and a rule placed between the two (below) pays for its recall with known
+//! views answered unknown. (Leave-one-out within distances come from a category one view
+//! smaller than the memory the question meets, so they run slightly large and the bound errs
+//! towards *known*.) Until the within summary has two samples and a spread (`σw > 0`) there
+//! is no threshold and the learner never answers unknown.
+//!
+//! **Novelty** (how far a view is, [`Threshold::novelty`]): `((d − d₀) / (t − d₀))^(1/σ)`, the
+//! distance over the threshold in log space and in units of the learner's spread σ (σw for
+//! `auto`, 1 for a fixed threshold). For `auto`, `ln novelty = (ln(d − d₀) − μw) / σw − z`: the
+//! view's standard score on the within distribution less `z`, the same scale for every
+//! member whatever its distance function, so the ensemble can average them
+//! ([`super::ensemble`]). Above 1 is unknown either way.
+//!
+//! **Midpoint** (`midpoint`, the first rule, kept for a robot that would rather ask than
+//! guess): midway between the two log means, `x = (μw + μa) / 2`, where two normal densities
+//! of equal (pooled) variance cross, the geometric mean of the typical within- and
+//! across-category distances. Measured on the simulated restaurant set with three views per
+//! category (`REPRODUCTION.md`, "Open set"), it answers unknown for about 0.72 of the views of
+//! never-taught categories but also for 0.15 of the known views the memory would have named
+//! right. It needs both summaries and `μa > μw`. (The point of equal standard scores,
+//! `(μw·σa + μa·σw) / (σw + σa)`, was tried before it: the across distances of a small
+//! memory are tightly spread, which pulled it close to the across mean and let most unknown
+//! views through.)
 //!
 //! **Separation.** `(μa − μw) / σ²` with the pooled variance `σ² = (σw² + σa²) / 2`: the
 //! weight of the learner's log distance in a naive-Bayes combination of the members'
@@ -52,18 +73,70 @@ pub enum UnknownThreshold {
     Off,
     /// Unknown when the nearest instance is farther than this distance.
     Fixed(f32),
-    /// Unknown when the nearest instance is farther than the calibrated threshold
-    /// ([`Calibration::threshold`]).
+    /// Unknown when the nearest instance is farther than the calibrated threshold, the 95th
+    /// percentile of the within distances ([`Calibration::threshold`]).
     Auto,
+    /// Unknown beyond the midpoint of the within and across log means
+    /// ([`Calibration::midpoint`]): more unknown answers, known views among them.
+    /// Added after `Auto`, so memories saved before it read unchanged.
+    Midpoint,
 }
 
 impl UnknownThreshold {
     /// The threshold in force given the learner's calibration (`None`: never unknown).
-    pub fn resolve(self, calibration: &Calibration, distance: Distance) -> Option<f32> {
+    pub fn resolve(self, calibration: &Calibration, distance: Distance) -> Option<Threshold> {
+        let floor = distance.floor();
         match self {
             UnknownThreshold::Off => None,
-            UnknownThreshold::Fixed(t) => Some(t),
-            UnknownThreshold::Auto => calibration.threshold(distance),
+            UnknownThreshold::Fixed(t) => Some(Threshold {
+                distance: t,
+                floor,
+                log_scale: 1.0,
+            }),
+            UnknownThreshold::Auto => calibration.threshold(distance).map(|t| Threshold {
+                distance: t,
+                floor,
+                log_scale: calibration.within.std_dev(),
+            }),
+            UnknownThreshold::Midpoint => calibration.midpoint(distance).map(|t| Threshold {
+                distance: t,
+                floor,
+                log_scale: 1.0,
+            }),
+        }
+    }
+
+    /// True for the modes that read the calibration (`Auto`, `Midpoint`).
+    pub const fn is_calibrated(self) -> bool {
+        matches!(self, UnknownThreshold::Auto | UnknownThreshold::Midpoint)
+    }
+}
+
+/// The standard score beyond which `auto` answers unknown: the one-sided 95 % point of a
+/// normal distribution (module documentation).
+pub const WITHIN_Z: f32 = 1.645;
+
+/// A resolved unknown threshold: the distance, the distance function's floor and the log
+/// scale the novelty is measured in (module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Threshold {
+    /// A view whose nearest instance is farther than this is unknown.
+    pub distance: f32,
+    /// The distance function's value for identical vectors, `d₀`.
+    pub floor: f32,
+    /// σ of the novelty: the within spread for `auto`, 1 otherwise.
+    pub log_scale: f32,
+}
+
+impl Threshold {
+    /// `((d − d₀) / (t − d₀))^(1/σ)` for a nearest distance `d` (module documentation): above
+    /// 1 exactly when `d > t`. 0 for a view at the floor; never NaN for finite inputs.
+    pub fn novelty(&self, d: f32) -> f32 {
+        let ratio = (d - self.floor).max(0.0) / (self.distance - self.floor).max(MIN_OFFSET);
+        if self.log_scale == 1.0 || self.log_scale.is_nan() || self.log_scale <= 0.0 {
+            ratio
+        } else {
+            libm::powf(ratio, 1.0 / self.log_scale)
         }
     }
 }
@@ -144,9 +217,23 @@ impl Calibration {
         }
     }
 
-    /// The calibrated threshold for `distance` (module documentation), `None` while there is
-    /// not enough evidence or the categories do not separate.
+    /// The calibrated `auto` threshold for `distance`, `d₀ + exp(μw + z·σw)` with `z =`
+    /// [`WITHIN_Z`] (module documentation); `None` while the within summary has fewer than
+    /// two samples or no spread.
     pub fn threshold(&self, distance: Distance) -> Option<f32> {
+        let w = &self.within;
+        let spread = w.std_dev();
+        if w.count < 2 || spread.is_nan() || spread <= 0.0 {
+            return None;
+        }
+        let t = distance.floor() + libm::expf(w.mean + WITHIN_Z * spread);
+        t.is_finite().then_some(t)
+    }
+
+    /// The `midpoint` threshold for `distance`, `d₀ + exp((μw + μa) / 2)` (module
+    /// documentation); `None` while there is not enough evidence or the categories do not
+    /// separate.
+    pub fn midpoint(&self, distance: Distance) -> Option<f32> {
         let (w, a) = (&self.within, &self.across);
         if w.count < 2 || a.count < 2 || a.mean <= w.mean {
             return None;
@@ -265,7 +352,37 @@ mod tests {
     }
 
     #[test]
-    fn threshold_is_midway_between_the_log_means_and_separation_is_pooled() {
+    fn threshold_is_the_95th_percentile_of_the_within_log_distances() {
+        // within: ln d ∈ {−3, −1} → μ −2, σ² 2 (σ √2); across ignored.
+        // x = −2 + 1.645·√2 = 0.32638; t = e^x = 1.38595 (Euclidean, floor 0).
+        let c = Calibration {
+            within: summary(&[-3.0, -1.0]),
+            across: summary(&[-1.5, -0.5]),
+            ..Calibration::new()
+        };
+        let x = -2.0 + WITHIN_Z * core::f32::consts::SQRT_2;
+        assert!((x - 0.326_38).abs() < 1e-4);
+        let t = c.threshold(Distance::Euclidean).unwrap();
+        assert!((t - 1.385_95).abs() < 1e-4, "{t}");
+        // Motyka adds its floor 0.5.
+        let m = c.threshold(Distance::Motyka).unwrap();
+        assert!((m - 0.5 - 1.385_95).abs() < 1e-4);
+        // The across summary plays no part: one category only, or across below within.
+        let one_category = Calibration {
+            within: summary(&[-3.0, -1.0]),
+            ..Calibration::new()
+        };
+        assert_eq!(one_category.threshold(Distance::Euclidean), Some(t));
+        let inverted = Calibration {
+            within: summary(&[-3.0, -1.0]),
+            across: summary(&[-5.0, -4.0]),
+            ..Calibration::new()
+        };
+        assert_eq!(inverted.threshold(Distance::Euclidean), Some(t));
+    }
+
+    #[test]
+    fn midpoint_is_midway_between_the_log_means_and_separation_is_pooled() {
         // within: ln d ∈ {−3, −1} → μ −2, σ² 2; across: {−1.5, −0.5} → μ −1, σ² ½.
         // x = (−2 − 1) / 2 = −1.5; separation (−1 + 2) / ((2 + ½) / 2) = 0.8.
         let c = Calibration {
@@ -273,37 +390,74 @@ mod tests {
             across: summary(&[-1.5, -0.5]),
             ..Calibration::new()
         };
-        let t = c.threshold(Distance::Euclidean).unwrap();
+        let t = c.midpoint(Distance::Euclidean).unwrap();
         assert!((t - libm::expf(-1.5)).abs() < 1e-5, "{t}");
         assert!((c.separation().unwrap() - 0.8).abs() < 1e-5);
         // Motyka adds its floor 0.5.
-        let m = c.threshold(Distance::Motyka).unwrap();
+        let m = c.midpoint(Distance::Motyka).unwrap();
         assert!((m - 0.5 - libm::expf(-1.5)).abs() < 1e-5);
-        // No spread at all: a threshold, but no separation weight.
+        // No spread at all: a midpoint, but no separation weight and no `auto` threshold.
         let z = Calibration {
             within: summary(&[-2.0, -2.0]),
             across: summary(&[0.0, 0.0]),
             ..Calibration::new()
         };
-        assert!((z.threshold(Distance::Euclidean).unwrap() - libm::expf(-1.0)).abs() < 1e-5);
+        assert!((z.midpoint(Distance::Euclidean).unwrap() - libm::expf(-1.0)).abs() < 1e-5);
         assert_eq!(z.separation(), None);
+        assert_eq!(z.threshold(Distance::Euclidean), None);
     }
 
     #[test]
     fn no_threshold_without_evidence_or_separation() {
         assert_eq!(Calibration::new().threshold(Distance::Euclidean), None);
+        assert_eq!(Calibration::new().midpoint(Distance::Euclidean), None);
+        // One within sample: neither rule.
         let one = Calibration {
             within: summary(&[-3.0]),
             across: summary(&[0.0, 1.0]),
             ..Calibration::new()
         };
         assert_eq!(one.threshold(Distance::Euclidean), None);
+        assert_eq!(one.midpoint(Distance::Euclidean), None);
+        // Categories that do not separate: no midpoint (the `auto` bound still exists).
         let inverted = Calibration {
             within: summary(&[0.0, 1.0]),
             across: summary(&[-1.0, 0.0]),
             ..Calibration::new()
         };
-        assert_eq!(inverted.threshold(Distance::Euclidean), None);
+        assert_eq!(inverted.midpoint(Distance::Euclidean), None);
+        assert!(inverted.threshold(Distance::Euclidean).is_some());
+    }
+
+    #[test]
+    fn novelty_is_the_log_distance_over_the_threshold_in_units_of_the_spread() {
+        // Floor 0.5, t = 0.5 + e^0 = 1.5, σ = ½. d = 0.5 + e^0.25: ln((d − d₀)/(t − d₀)) =
+        // 0.25 → novelty e^(0.25/0.5) = e^0.5 = 1.64872 (unknown: d > t).
+        let auto = Threshold {
+            distance: 1.5,
+            floor: 0.5,
+            log_scale: 0.5,
+        };
+        let d = 0.5 + libm::expf(0.25);
+        assert!((auto.novelty(d) - 1.648_72).abs() < 1e-4);
+        // Inside the threshold by e^−0.5: novelty e^−1.
+        assert!((auto.novelty(0.5 + libm::expf(-0.5)) - libm::expf(-1.0)).abs() < 1e-5);
+        // At the threshold, 1; at the floor (an identical view), 0.
+        assert!((auto.novelty(1.5) - 1.0).abs() < 1e-6);
+        assert_eq!(auto.novelty(0.5), 0.0);
+        // σ = 1 (fixed thresholds): the plain ratio (0.75 − 0.5) / (0.625 − 0.5) = 2.
+        let fixed = Threshold {
+            distance: 0.625,
+            floor: 0.5,
+            log_scale: 1.0,
+        };
+        assert!((fixed.novelty(0.75) - 2.0).abs() < 1e-5);
+        // A degenerate scale falls back to the ratio rather than NaN.
+        let flat = Threshold {
+            log_scale: 0.0,
+            ..fixed
+        };
+        assert!((flat.novelty(0.75) - 2.0).abs() < 1e-5);
     }
 
     #[test]
@@ -355,9 +509,24 @@ mod tests {
             ..Calibration::new()
         };
         let d = Distance::Euclidean;
-        assert_eq!(UnknownThreshold::Off.resolve(&c, d), None);
-        assert_eq!(UnknownThreshold::Fixed(0.25).resolve(&c, d), Some(0.25));
-        assert_eq!(UnknownThreshold::Auto.resolve(&c, d), c.threshold(d));
+        let at = |mode: UnknownThreshold| mode.resolve(&c, d).map(|t| (t.distance, t.log_scale));
+        assert_eq!(at(UnknownThreshold::Off), None);
+        assert_eq!(at(UnknownThreshold::Fixed(0.25)), Some((0.25, 1.0)));
+        let spread = c.within.std_dev();
+        assert!((spread - core::f32::consts::SQRT_2).abs() < 1e-5);
+        assert_eq!(
+            at(UnknownThreshold::Auto),
+            Some((c.threshold(d).unwrap(), spread))
+        );
+        assert_eq!(
+            at(UnknownThreshold::Midpoint),
+            Some((c.midpoint(d).unwrap(), 1.0))
+        );
+        assert!(
+            UnknownThreshold::Auto.is_calibrated() && UnknownThreshold::Midpoint.is_calibrated()
+        );
+        assert!(!UnknownThreshold::Off.is_calibrated());
+        assert!(!UnknownThreshold::Fixed(1.0).is_calibrated());
     }
 
     #[test]
@@ -371,6 +540,16 @@ mod tests {
         assert_eq!(
             postcard::to_slice(&UnknownThreshold::Off, &mut a).unwrap(),
             postcard::to_slice(&None::<f32>, &mut b).unwrap()
+        );
+        // `Auto` keeps its tag (2), `Midpoint` comes after it (3).
+        let mut a = [0u8; 8];
+        assert_eq!(
+            postcard::to_slice(&UnknownThreshold::Auto, &mut a).unwrap(),
+            &[2]
+        );
+        assert_eq!(
+            postcard::to_slice(&UnknownThreshold::Midpoint, &mut a).unwrap(),
+            &[3]
         );
     }
 }

@@ -121,7 +121,7 @@ pub struct MemberSummary {
     pub k: usize,
     /// Its distance function.
     pub distance: &'static str,
-    /// Its unknown threshold setting (`auto`, `off` or a fixed distance).
+    /// Its unknown threshold setting (`auto`, `midpoint`, `off` or a fixed distance).
     pub unknown: String,
     /// The threshold its calibration gives now, if it has one (spec: issue 11's
     /// leave-one-out calibration, `lense_core::Calibration::threshold`).
@@ -195,7 +195,10 @@ impl MemorySummary {
                     k: h.knn.k,
                     distance: h.knn.distance.name(),
                     unknown: crate::representation::unknown_name(h.knn.unknown),
-                    calibrated_threshold: m.calibration.and_then(|c| c.threshold(h.knn.distance)),
+                    calibrated_threshold: m.calibration.and_then(|c| match h.knn.unknown {
+                        lense_core::UnknownThreshold::Midpoint => c.midpoint(h.knn.distance),
+                        _ => c.threshold(h.knn.distance),
+                    }),
                     instances: h.instances,
                     quantization: h.quantization.name(),
                     instance_bytes: h

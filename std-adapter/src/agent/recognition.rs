@@ -21,7 +21,7 @@ pub struct RecognitionReport {
     /// The category the members' evidence points to, also when the answer is unknown
     /// (`null` when nothing is known).
     pub nearest: Option<String>,
-    /// How far the view is, in units of the members' unknown thresholds (median over the
+    /// How far the view is, in units of the members' unknown thresholds (geometric mean over the
     /// members that have one; above 1 the answer is unknown); `null` when no member has a
     /// calibrated or fixed threshold.
     pub novelty: Option<f32>,

@@ -113,8 +113,10 @@ pub struct TeachArgs {
     /// k of a new memory's members that do not give one, 1..=16 [default: 3].
     #[arg(long, value_parser = super::options::k())]
     k: Option<usize>,
-    /// When a member answers unknown: `auto` (a threshold it calibrates from its own memory),
-    /// `off` (never, as in the paper's protocols) or a distance. For a new memory: members
+    /// When a member answers unknown: `auto` (beyond the 95th percentile of its own
+    /// within-category distances, calibrated from its memory), `midpoint` (calibrated, midway
+    /// to its across-category distances: more unknown answers, known views among them), `off`
+    /// (never, as in the paper's protocols) or a distance. For a new memory: members
     /// that do not set one (`esf:motyka:3:0.7`) [default: auto]; for an existing memory:
     /// every member, saved.
     #[arg(long, value_parser = super::options::unknown)]
@@ -140,8 +142,8 @@ pub struct TeachArgs {
 pub struct RecognizeArgs {
     #[command(flatten)]
     memory: MemoryArg,
-    /// Overrides every member's saved unknown threshold for this call: `auto`, `off` or a
-    /// distance.
+    /// Overrides every member's saved unknown threshold for this call: `auto`, `midpoint`,
+    /// `off` or a distance.
     #[arg(long, value_parser = super::options::unknown)]
     unknown: Option<UnknownThreshold>,
     /// Overrides the saved fusion rule for this call: `vote`, `accuracy` or `distance`.

@@ -120,7 +120,8 @@ pub(super) struct DataArgs {
     #[arg(long, value_delimiter = ',', value_parser = super::options::fusion())]
     fusion: Vec<Fusion>,
     /// Unknown threshold of members that set none (`esf:motyka:3:auto`): `off` (the paper's
-    /// protocols), `auto` (calibrated from the memory) or a distance [default: off].
+    /// protocols), `auto` or `midpoint` (calibrated from the memory) or a distance [default:
+    /// off].
     #[arg(long, value_parser = super::options::unknown)]
     unknown: Option<UnknownThreshold>,
     /// How the memories of members that do not say (`esf:motyka:3:off:u8`) store their

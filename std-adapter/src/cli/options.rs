@@ -80,7 +80,8 @@ pub fn quantization(text: &str) -> Result<Quantization, String> {
     lense::representation::parse_quantization(text)
 }
 
-/// An `--unknown` setting: `auto` (calibrated from the memory), `off` or a distance.
+/// An `--unknown` setting: `auto` or `midpoint` (calibrated from the memory), `off` or a
+/// distance.
 pub fn unknown(text: &str) -> Result<UnknownThreshold, String> {
     lense::representation::parse_unknown(text)
 }

@@ -217,7 +217,7 @@ pub struct EvalArgs {
     #[arg(long, default_value = "good+esf+vfh+grsd")]
     representations: String,
     /// Unknown threshold of members that set none: `auto` (calibrated from the memory, as
-    /// `lense teach` makes them), `off` or a distance.
+    /// `lense teach` makes them), `midpoint`, `off` or a distance.
     #[arg(long, default_value = "auto", value_parser = super::options::unknown)]
     unknown: lense_core::UnknownThreshold,
     /// Voxel leaf, metres, of every object view, taught and asked (0: every point).

@@ -54,7 +54,7 @@ pub struct MemberSpec {
     pub distance: Distance,
     /// Number of neighbours.
     pub k: usize,
-    /// When the learner answers *unknown* (`off`, `auto` or a distance).
+    /// When the learner answers *unknown* (`off`, `auto`, `midpoint` or a distance).
     pub unknown: UnknownThreshold,
     /// How its memory stores instances (`off`, `u16`, `u8`; `lense_core::learning::quantize`).
     pub quantization: Quantization,
@@ -221,15 +221,18 @@ pub fn parse_quantization(text: &str) -> Result<Quantization, String> {
 }
 
 /// Parses an unknown-threshold setting: `off` (never unknown), `auto` (calibrated from the
-/// memory, `lense_core::learning::unknown`) or a distance above which a view is unknown.
+/// memory: the 95th percentile of its within-category distances, `lense_core::learning::unknown`),
+/// `midpoint` (calibrated: midway between its within- and across-category distances, more
+/// unknown answers) or a distance above which a view is unknown.
 pub fn parse_unknown(text: &str) -> Result<UnknownThreshold, String> {
     match text.trim() {
         "off" => Ok(UnknownThreshold::Off),
         "auto" => Ok(UnknownThreshold::Auto),
+        "midpoint" => Ok(UnknownThreshold::Midpoint),
         value => match value.parse::<f32>() {
             Ok(t) if t.is_finite() && t >= 0.0 => Ok(UnknownThreshold::Fixed(t)),
             _ => Err(format!(
-                "the unknown threshold is `off`, `auto` or a distance ≥ 0, got `{value}`"
+                "the unknown threshold is `off`, `auto`, `midpoint` or a distance ≥ 0, got `{value}`"
             )),
         },
     }
@@ -240,6 +243,7 @@ pub fn unknown_name(unknown: UnknownThreshold) -> String {
     match unknown {
         UnknownThreshold::Off => "off".into(),
         UnknownThreshold::Auto => "auto".into(),
+        UnknownThreshold::Midpoint => "midpoint".into(),
         UnknownThreshold::Fixed(t) => t.to_string(),
     }
 }
