@@ -129,16 +129,23 @@ pub fn fuse(
 }
 
 /// The geometric mean of the members' novelties: `exp(mean ln n)`, a NaN novelty counting as
-/// infinitely far and 0 (a view on a stored instance) as the smallest positive value.
+/// infinitely far and 0 (a view on a stored instance) as the smallest positive value; a
+/// single novelty is returned as it is (exactly).
 fn mean_novelty(answers: &[Answer]) -> Option<f32> {
     let mut sum = 0.0f32;
     let mut count = 0usize;
+    let mut only = None;
     for n in answers.iter().filter_map(|a| a.novelty) {
         let n = if n.is_nan() { f32::INFINITY } else { n };
         sum += libm::logf(n.max(f32::MIN_POSITIVE));
         count += 1;
+        only = Some(n);
     }
-    (count > 0).then(|| libm::expf(sum / count as f32))
+    match count {
+        0 => None,
+        1 => only,
+        _ => Some(libm::expf(sum / count as f32)),
+    }
 }
 
 /// Weighted majority over the members' candidates; among labels with the highest weight the
@@ -371,6 +378,9 @@ mod tests {
         assert!(v.novelty.unwrap() < 1e-10 && v.label.is_some());
         let v = vote(&[novel(1, 0.0, Some(f32::NAN)), novel(1, 0.0, Some(0.5))]);
         assert_eq!((v.label, v.novelty), (None, Some(f32::INFINITY)));
+        // One member with a threshold: its novelty exactly (no exp ∘ ln rounding).
+        let v = vote(&[novel(1, 0.3, Some(31.75)), novel(1, 0.2, None)]);
+        assert_eq!(v.novelty, Some(31.75));
         // No thresholds at all: never unknown.
         assert_eq!(vote(&[novel(3, 9.0, None)]).label, Some(CategoryId(3)));
     }
