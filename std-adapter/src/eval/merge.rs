@@ -120,7 +120,11 @@ impl Report {
         match self {
             Report::Offline(r) => r.tables(),
             Report::OpenEnded { results, .. } => report::open_ended_table(results),
-            Report::OpenSet { results, .. } => open_set::table(results),
+            Report::OpenSet { results, .. } => format!(
+                "{}\n{}",
+                open_set::table(results),
+                open_set::category_table(results)
+            ),
             Report::Segmentation { report, .. } => format!("{}\n", segmentation::table(report)),
             Report::Scenes { report, .. } => scenes::table(report),
         }

@@ -13,7 +13,10 @@
 //! - **AUROC** of the ensemble's novelty ([`lense_core::Verdict::novelty`]) as a score for
 //!   "unknown question" (ties count one half; 0.5 when no member has a threshold);
 //! - the **threshold sweep**: every member's threshold scaled together (an answer is unknown
-//!   when the novelty exceeds s instead of 1), known accuracy against unknown recall.
+//!   when the novelty exceeds s instead of 1), known accuracy against unknown recall;
+//! - **by held-back category**: the share of each category's views answered unknown, pooled
+//!   over the runs that held it back, and how many categories had most of their views
+//!   answered unknown (share above one half; issue 11's "most held-back categories").
 
 use super::{
     EvalError, FeatureSet, FeatureView, Progress, build_agent,
@@ -62,6 +65,21 @@ pub struct Question {
     pub novelty: Option<f32>,
     /// True when the answer was *unknown*.
     pub said_unknown: bool,
+    /// The view's category, an index into the set's categories (0 in outcomes written
+    /// before it was recorded).
+    #[serde(default)]
+    pub category: usize,
+}
+
+/// How one held-back category's views were answered.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CategoryUnknown {
+    /// The category's name.
+    pub category: String,
+    /// Its views asked as unknown questions, over every run that held it back.
+    pub questions: usize,
+    /// The share of them answered unknown.
+    pub answered_unknown: f64,
 }
 
 /// One point of the threshold sweep.
@@ -96,10 +114,16 @@ pub struct OpenSetResult {
     pub auroc: f64,
     /// Known accuracy against unknown recall as the thresholds are scaled.
     pub sweep: Vec<SweepPoint>,
+    /// Each category ever held back, in the set's order, with the share of its views
+    /// answered unknown.
+    pub unknown_by_category: Vec<CategoryUnknown>,
+    /// Of those, the categories with more than half of their views answered unknown.
+    pub categories_mostly_unknown: usize,
 }
 
-/// The figures of pooled `questions` (module documentation).
-pub fn summarise(method: &str, questions: &[Question]) -> OpenSetResult {
+/// The figures of pooled `questions` (module documentation); `categories` names the set's
+/// categories (a category index beyond it is named by its number).
+pub fn summarise(method: &str, categories: &[String], questions: &[Question]) -> OpenSetResult {
     let known: Vec<&Question> = questions.iter().filter(|q| q.known).collect();
     let unknown: Vec<&Question> = questions.iter().filter(|q| !q.known).collect();
     let count =
@@ -138,6 +162,25 @@ pub fn summarise(method: &str, questions: &[Question]) -> OpenSetResult {
             ),
         })
         .collect();
+    let held_back: std::collections::BTreeMap<usize, (usize, usize)> =
+        unknown.iter().fold(Default::default(), |mut by, q| {
+            let (asked, said) = by.entry(q.category).or_default();
+            *asked += 1;
+            *said += usize::from(q.said_unknown);
+            by
+        });
+    let unknown_by_category: Vec<CategoryUnknown> = held_back
+        .into_iter()
+        .map(|(c, (asked, said))| CategoryUnknown {
+            category: categories.get(c).cloned().unwrap_or_else(|| c.to_string()),
+            questions: asked,
+            answered_unknown: ratio(said as f64, asked as f64),
+        })
+        .collect();
+    let categories_mostly_unknown = unknown_by_category
+        .iter()
+        .filter(|c| c.answered_unknown > 0.5)
+        .count();
     OpenSetResult {
         method: method.to_string(),
         known_questions: known.len(),
@@ -154,6 +197,8 @@ pub fn summarise(method: &str, questions: &[Question]) -> OpenSetResult {
         unknown_precision: ratio(caught as f64, said_unknown as f64),
         auroc: auroc(&unknown, &known),
         sweep,
+        unknown_by_category,
+        categories_mostly_unknown,
     }
 }
 
@@ -230,6 +275,7 @@ pub fn questions(
                 candidate_right: is_known && verdict.candidate == id_of[c],
                 novelty: verdict.novelty,
                 said_unknown: verdict.label.is_none(),
+                category: c,
             });
         }
     }
@@ -290,7 +336,7 @@ impl OpenSetPlan {
                 for r in 0..runs {
                     pooled.extend(outcomes.get::<Vec<Question>>(m * runs + r)?);
                 }
-                Ok(summarise(name, &pooled))
+                Ok(summarise(name, &self.categories, &pooled))
             })
             .collect()
     }
@@ -309,6 +355,11 @@ pub fn table(results: &[OpenSetResult]) -> String {
                 f(r.unknown_recall),
                 f(r.unknown_precision),
                 f(r.auroc),
+                format!(
+                    "{}/{}",
+                    r.categories_mostly_unknown,
+                    r.unknown_by_category.len()
+                ),
                 format!("{}/{}", r.known_questions, r.unknown_questions),
             ]
         })
@@ -321,10 +372,42 @@ pub fn table(results: &[OpenSetResult]) -> String {
             "unknown recall",
             "unknown precision",
             "AUROC",
+            "categories mostly unknown",
             "questions known/unknown",
         ],
         &rows,
     )
+}
+
+/// The share of each held-back category's views answered unknown: one row per category, one
+/// column per method (numbered in the order of [`table`]'s rows).
+pub fn category_table(results: &[OpenSetResult]) -> String {
+    let mut names: Vec<&str> = Vec::new();
+    for r in results {
+        for c in &r.unknown_by_category {
+            if !names.contains(&c.category.as_str()) {
+                names.push(&c.category);
+            }
+        }
+    }
+    let rows: Vec<Vec<String>> = names
+        .iter()
+        .map(|&name| {
+            let mut row = vec![name.to_string()];
+            row.extend(results.iter().map(|r| {
+                r.unknown_by_category
+                    .iter()
+                    .find(|c| c.category == name)
+                    .map_or_else(|| "-".into(), |c| format!("{:.2}", c.answered_unknown))
+            }));
+            row
+        })
+        .collect();
+    let heads: Vec<String> = std::iter::once("held-back category, answered unknown".to_string())
+        .chain((1..=results.len()).map(|i| format!("method {i}")))
+        .collect();
+    let heads: Vec<&str> = heads.iter().map(String::as_str).collect();
+    report::table(&heads, &rows)
 }
 
 /// Writes `results.json` (settings and every figure, the sweeps included) and
@@ -418,7 +501,8 @@ mod tests {
         let qs = questions(&set, &method, &order, &config).unwrap();
         let novelties: Vec<f32> = qs.iter().map(|q| q.novelty.unwrap()).collect();
         assert_eq!(novelties, [0.25, 0.5, 0.25, 0.5, 0.75, 23.75, 31.75]);
-        let r = summarise("x", &qs);
+        let names = ["A".to_string(), "B".to_string(), "C".to_string()];
+        let r = summarise("x", &names, &qs);
         assert_eq!((r.known_questions, r.unknown_questions), (4, 3));
         assert_eq!(r.known_accuracy, 1.0);
         assert!((r.unknown_recall - 2.0 / 3.0).abs() < 1e-12);
@@ -434,6 +518,57 @@ mod tests {
         );
         assert_eq!((at(0.5).known_accuracy, at(0.5).unknown_recall), (1.0, 1.0));
         assert!((at(1.0).unknown_recall - 2.0 / 3.0).abs() < 1e-12);
+        // By held-back category: only C was held back, 2 of its 3 views answered unknown →
+        // 2/3 > ½, one category of one mostly unknown.
+        assert_eq!(
+            r.unknown_by_category,
+            [CategoryUnknown {
+                category: "C".into(),
+                questions: 3,
+                answered_unknown: 2.0 / 3.0,
+            }]
+        );
+        assert_eq!(r.categories_mostly_unknown, 1);
+        let tables = category_table(&[r]);
+        assert!(tables.contains("C") && tables.contains("0.67"), "{tables}");
+    }
+
+    #[test]
+    fn categories_are_mostly_unknown_above_one_half() {
+        // Held back: category 0 with 2 of 4 unknown (½: not most), category 2 with 2 of 3,
+        // category 1 known only; a category without a name is named by its index.
+        let q = |known: bool, category: usize, said_unknown: bool| Question {
+            known,
+            candidate_right: known,
+            novelty: Some(if said_unknown { 2.0 } else { 0.5 }),
+            said_unknown,
+            category,
+        };
+        let qs = [
+            q(false, 0, true),
+            q(false, 0, true),
+            q(false, 0, false),
+            q(false, 0, false),
+            q(true, 1, false),
+            q(false, 2, true),
+            q(false, 2, false),
+            q(false, 2, true),
+        ];
+        let r = summarise("m", &["zero".to_string()], &qs);
+        let shares: Vec<(&str, usize, f64)> = r
+            .unknown_by_category
+            .iter()
+            .map(|c| (c.category.as_str(), c.questions, c.answered_unknown))
+            .collect();
+        assert_eq!(shares, [("zero", 4, 0.5), ("2", 3, 2.0 / 3.0)]);
+        assert_eq!(r.categories_mostly_unknown, 1);
+        assert!(table(&[r]).contains("1/2"));
+        // Outcomes saved before the category was recorded still read (category 0).
+        let old: Question = serde_json::from_str(
+            r#"{"known":false,"candidate_right":false,"novelty":1.5,"said_unknown":true}"#,
+        )
+        .unwrap();
+        assert_eq!(old.category, 0);
     }
 
     #[test]
@@ -443,11 +578,12 @@ mod tests {
             candidate_right: known,
             novelty: Some(n),
             said_unknown: false,
+            category: 0,
         };
         // Unknown 0.5, 2; known 0.5, 1 → pairs (0.5,0.5) ½, (0.5,1) 0, (2,0.5) 1, (2,1) 1 →
         // 2.5 / 4.
         let qs = [q(false, 0.5), q(false, 2.0), q(true, 0.5), q(true, 1.0)];
-        assert!((summarise("m", &qs).auroc - 0.625).abs() < 1e-12);
+        assert!((summarise("m", &[], &qs).auroc - 0.625).abs() < 1e-12);
         // No novelty at all: 0.5.
         let none = [
             Question {
@@ -459,7 +595,7 @@ mod tests {
                 ..q(true, 0.0)
             },
         ];
-        assert_eq!(summarise("m", &none).auroc, 0.5);
+        assert_eq!(summarise("m", &[], &none).auroc, 0.5);
     }
 
     #[test]
