@@ -183,9 +183,22 @@ fn unknown_by_default_overridable_per_call_and_saved() {
         &can,
     ]);
     assert!(
-        !ok && text.contains("`off`, `auto` or a distance"),
+        !ok && text.contains("`off`, `auto`, `midpoint` or a distance"),
         "{text}"
     );
+    // The midpoint rule (the first `auto`) for one call; not saved.
+    let (ok, text) = lense(&[
+        "recognize",
+        "--memory",
+        &memory,
+        "--unknown",
+        "midpoint",
+        &can,
+        &rod,
+    ]);
+    assert!(ok && text.contains("rod.pcd: unknown (nearest: "), "{text}");
+    let (_, text) = lense(&["memory", "show", &memory]);
+    assert!(text.contains("unknown threshold 0.7 "), "{text}");
 }
 
 #[test]

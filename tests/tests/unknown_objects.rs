@@ -1,7 +1,10 @@
 //! Unknown objects on real views of the shared (simulated) restaurant set: with calibrated
-//! thresholds (`auto`) a category never taught is *unknown*, a taught one is still
-//! recognised, and in self-supervised mode at the paper's k = 3 an unknown view founds a new
-//! category that later views of the same object are recognised as.
+//! thresholds a category never taught is *unknown*, a taught one is still recognised, and in
+//! self-supervised mode at the paper's k = 3 an unknown view founds a new category that later
+//! views of the same object are recognised as. With three views per category only the
+//! `midpoint` rule says unknown often (`auto` bounds the false unknowns and catches few
+//! unseen views from so small a memory, `REPRODUCTION.md` "Open set"); `auto` is checked on
+//! a memory of twenty views per category.
 
 use lense::{
     agent::{self, ViewAgent},
@@ -24,10 +27,10 @@ fn views(dataset: &Dataset, category: &str, range: std::ops::Range<usize>) -> Ve
         .collect()
 }
 
-/// The handcrafted members the CLI's `teach` creates by default, thresholds `auto`, k = 3.
-fn new_agent(config: AgentConfig) -> ViewAgent {
+/// The handcrafted members the CLI's `teach` creates by default, k = 3, thresholds `unknown`.
+fn new_agent(config: AgentConfig, unknown: UnknownThreshold) -> ViewAgent {
     let defaults = MemberDefaults {
-        unknown: UnknownThreshold::Auto,
+        unknown,
         ..MemberDefaults::PAPER
     };
     let members: Vec<MemberSpec> = split_outside_parentheses("good+esf+vfh", '+')
@@ -38,68 +41,95 @@ fn new_agent(config: AgentConfig) -> ViewAgent {
     agent::new_agent(&members, config, &Context::default()).unwrap()
 }
 
-fn teach(agent: &mut ViewAgent, dataset: &Dataset, category: &str) {
-    let taught = views(dataset, category, 0..3);
+fn teach(agent: &mut ViewAgent, dataset: &Dataset, category: &str, count: usize) {
+    let taught = views(dataset, category, 0..count);
     let refs: Vec<&[_]> = taught.iter().map(|c| c.points.as_slice()).collect();
     agent.teach(category, &refs).unwrap();
 }
 
 const KNOWN: [&str; 4] = ["bowl", "fork", "cocacola", "plate"];
 
-#[test]
-#[ignore = "needs ../shared"]
-fn an_untaught_category_is_unknown_and_a_taught_one_is_not() {
+/// Teaches `KNOWN` with `count` views each, then asks views `asked` of them and of four
+/// untaught categories: (known views right, unseen views unknown), of 12 each.
+fn ask_known_and_unseen(
+    unknown: UnknownThreshold,
+    count: usize,
+    asked: std::ops::Range<usize>,
+) -> (usize, usize) {
     let dataset = Dataset::open(&shared_dir().join("datasets/restaurant"), Layout::Auto).unwrap();
-    let mut agent = new_agent(AgentConfig::default());
+    let mut agent = new_agent(AgentConfig::default(), unknown);
     for c in KNOWN {
-        teach(&mut agent, &dataset, c);
+        teach(&mut agent, &dataset, c, count);
     }
     for m in &agent.members().0 {
         let t = m.calibration.threshold(m.params.distance);
+        let mid = m.calibration.midpoint(m.params.distance);
         assert!(
-            t.is_some(),
-            "{} calibrated a threshold",
+            t.is_some() && mid.is_some(),
+            "{} calibrated both thresholds",
             m.representation.name()
         );
     }
     let mut known_right = 0;
     for c in KNOWN {
-        for v in views(&dataset, c, 10..13) {
+        for v in views(&dataset, c, asked.clone()) {
             let r = agent.ask(&v.points).unwrap();
             known_right += usize::from(r.verdict.label == agent.labels().find(c));
         }
     }
-    let mut unknown = 0;
+    let mut unseen = 0;
     for c in ["knife", "milk", "mug", "yogurt"] {
-        for v in views(&dataset, c, 10..13) {
+        for v in views(&dataset, c, asked.clone()) {
             let r = agent.ask(&v.points).unwrap();
             assert!(
                 r.verdict.novelty.is_some(),
                 "calibrated thresholds give a novelty"
             );
-            unknown += usize::from(r.verdict.label.is_none());
+            unseen += usize::from(r.verdict.label.is_none());
         }
     }
-    eprintln!("known views right: {known_right} of 12; unseen views unknown: {unknown} of 12");
-    // Measured when written: 12 of 12 known views right, 7 of 12 unseen views unknown (the
-    // misses are knives, which look like the taught forks, and mugs, like the cans).
-    assert!(known_right >= 11, "known views right: {known_right} of 12");
-    assert!(
-        unknown >= 6,
-        "unseen views answered unknown: {unknown} of 12"
+    eprintln!(
+        "{unknown:?}, {count} views taught: known views right: {known_right} of 12; unseen views \
+         unknown: {unseen} of 12"
     );
+    (known_right, unseen)
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn an_untaught_category_is_unknown_and_a_taught_one_is_not() {
+    // Three views per category, the midpoint rule. Measured when written with the median
+    // ensemble: 12 of 12 known views right, 7 of 12 unseen views unknown (the misses are
+    // knives, which look like the taught forks, and mugs, like the cans); with the geometric
+    // mean of the novelties, 11 and 6.
+    let (known_right, unseen) = ask_known_and_unseen(UnknownThreshold::Midpoint, 3, 10..13);
+    assert!(known_right >= 11, "known views right: {known_right} of 12");
+    assert!(unseen >= 6, "unseen views answered unknown: {unseen} of 12");
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn auto_keeps_known_views_and_catches_unseen_ones_from_twenty_views_a_category() {
+    // Measured when written: 12 of 12 known views right, 9 of 12 unseen views unknown.
+    let (known_right, unseen) = ask_known_and_unseen(UnknownThreshold::Auto, 20, 40..43);
+    assert!(known_right >= 11, "known views right: {known_right} of 12");
+    assert!(unseen >= 7, "unseen views answered unknown: {unseen} of 12");
 }
 
 #[test]
 #[ignore = "needs ../shared"]
 fn self_supervised_at_k3_recognises_a_category_founded_from_one_view() {
     let dataset = Dataset::open(&shared_dir().join("datasets/restaurant"), Layout::Auto).unwrap();
-    let mut agent = new_agent(AgentConfig {
-        self_supervised: true,
-        ..AgentConfig::default()
-    });
+    // Three views per category: the midpoint rule, which says unknown from so small a memory.
+    let mut agent = new_agent(
+        AgentConfig {
+            self_supervised: true,
+            ..AgentConfig::default()
+        },
+        UnknownThreshold::Midpoint,
+    );
     for c in KNOWN {
-        teach(&mut agent, &dataset, c);
+        teach(&mut agent, &dataset, c, 3);
     }
     let milk = views(&dataset, "milk", 0..1).remove(0);
     let first = agent.ask(&milk.points).unwrap();

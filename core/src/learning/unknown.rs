@@ -129,10 +129,20 @@ pub struct Threshold {
 }
 
 impl Threshold {
-    /// `((d − d₀) / (t − d₀))^(1/σ)` for a nearest distance `d` (module documentation): above
-    /// 1 exactly when `d > t`. 0 for a view at the floor; never NaN for finite inputs.
+    /// `((d − d₀) / (t − d₀))^(1/σ)` for a nearest distance `d` (module documentation), with
+    /// `d − d₀` at least [`MIN_OFFSET`] as in the calibration: above 1 exactly when `d > t`.
+    /// A threshold at or below the floor (`t − d₀ < MIN_OFFSET`: every view beyond it is
+    /// unknown) gives ∞ beyond it and 0 otherwise. Never NaN for finite inputs.
     pub fn novelty(&self, d: f32) -> f32 {
-        let ratio = (d - self.floor).max(0.0) / (self.distance - self.floor).max(MIN_OFFSET);
+        let span = self.distance - self.floor;
+        if span.is_nan() || span < MIN_OFFSET {
+            return if d > self.distance {
+                f32::INFINITY
+            } else {
+                0.0
+            };
+        }
+        let ratio = (d - self.floor).max(MIN_OFFSET) / span;
         if self.log_scale == 1.0 || self.log_scale.is_nan() || self.log_scale <= 0.0 {
             ratio
         } else {
@@ -442,9 +452,19 @@ mod tests {
         assert!((auto.novelty(d) - 1.648_72).abs() < 1e-4);
         // Inside the threshold by e^−0.5: novelty e^−1.
         assert!((auto.novelty(0.5 + libm::expf(-0.5)) - libm::expf(-1.0)).abs() < 1e-5);
-        // At the threshold, 1; at the floor (an identical view), 0.
+        // At the threshold, 1; at the floor (an identical view), the offset clamped as in the
+        // calibration: (10⁻⁶ / 1)^2 = 10⁻¹².
         assert!((auto.novelty(1.5) - 1.0).abs() < 1e-6);
-        assert_eq!(auto.novelty(0.5), 0.0);
+        assert!((auto.novelty(0.5) - 1e-12).abs() < 1e-14);
+        // A threshold at or below the floor (Motyka's 0.5, `--unknown 0`): everything beyond
+        // it is infinitely novel, so no geometric mean can pull it back to known.
+        let zero = Threshold {
+            distance: 0.0,
+            floor: 0.5,
+            log_scale: 1.0,
+        };
+        assert_eq!(zero.novelty(0.5), f32::INFINITY);
+        assert_eq!(zero.novelty(0.0), 0.0);
         // σ = 1 (fixed thresholds): the plain ratio (0.75 − 0.5) / (0.625 − 0.5) = 2.
         let fixed = Threshold {
             distance: 0.625,
