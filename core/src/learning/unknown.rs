@@ -22,8 +22,8 @@
 //! The learner also counts, for every view taught, whether it recognised the view before
 //! storing it (its prequential accuracy, used by [`super::ensemble::Fusion::Accuracy`]).
 //!
-//! **Threshold** (`auto`). A one-sided tolerance bound on the within distribution in log
-//! space: `x = μw + z·σw` with `z = ` [`WITHIN_Z`] (1.645, the 95th percentile of a normal
+//! **Threshold** (`auto`). A high quantile of the within distribution in log space, under
+//! a normal model: `x = μw + z·σw` with `z = ` [`WITHIN_Z`] (1.645, the 95th percentile of a normal
 //! distribution), then `t = d₀ + eˣ`. A view of a taught category is like a left-out instance
 //! of its category, so under a log-normal model of the within distances about 5 % of known
 //! views fall beyond `t`; everything farther is unknown. The bound is set from what a *known*
@@ -33,7 +33,11 @@
 //! views answered unknown. (Leave-one-out within distances come from a category one view
 //! smaller than the memory the question meets, so they run slightly large and the bound errs
 //! towards *known*.) Until the within summary has two samples and a spread (`σw > 0`) there
-//! is no threshold and the learner never answers unknown.
+//! is no threshold and the learner never answers unknown. Measured on the simulated
+//! restaurant set (`REPRODUCTION.md`, "Open set"), the ESF+GOOD+VFH ensemble loses 0.0088 of
+//! known accuracy and answers unknown for 0.56 of the views of never-taught categories with
+//! 20 views per category; with 3 views it loses 0.0004 and catches 0.12: so few views do not
+//! separate known from unknown by distance, whatever the threshold.
 //!
 //! **Novelty** (how far a view is, [`Threshold::novelty`]): `((d − d₀) / (t − d₀))^(1/σ)`, the
 //! distance over the threshold in log space and in units of the learner's spread σ (σw for
@@ -47,8 +51,8 @@
 //! of equal (pooled) variance cross, the geometric mean of the typical within- and
 //! across-category distances. Measured on the simulated restaurant set with three views per
 //! category (`REPRODUCTION.md`, "Open set"), it answers unknown for about 0.72 of the views of
-//! never-taught categories but also for 0.15 of the known views the memory would have named
-//! right. It needs both summaries and `μa > μw`. (The point of equal standard scores,
+//! never-taught categories but costs 0.16 of known accuracy (views the memory would have named
+//! right). It needs both summaries and `μa > μw`. (The point of equal standard scores,
 //! `(μw·σa + μa·σw) / (σw + σa)`, was tried before it: the across distances of a small
 //! memory are tightly spread, which pulled it close to the across mean and let most unknown
 //! views through.)
