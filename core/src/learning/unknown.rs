@@ -133,9 +133,9 @@ pub struct Threshold {
 }
 
 impl Threshold {
-    /// `((d − d₀) / (t − d₀))^(1/σ)` for a nearest distance `d` (module documentation), with
-    /// `d − d₀` at least [`MIN_OFFSET`] as in the calibration: above 1 exactly when `d > t`.
-    /// A threshold at or below the floor (`t − d₀ < MIN_OFFSET`: every view beyond it is
+    /// `((d − d₀) / (t − d₀))^(1/σ)` for a nearest distance `d` (module documentation): above
+    /// 1 exactly when `d > t`, 0 for a view identical to a stored one (the ensemble's
+    /// geometric mean then says known, [`super::ensemble`]). A threshold at or below the floor (`t − d₀ < MIN_OFFSET`: every view beyond it is
     /// unknown) gives ∞ beyond it and 0 otherwise. Never NaN for finite inputs.
     pub fn novelty(&self, d: f32) -> f32 {
         let span = self.distance - self.floor;
@@ -146,7 +146,7 @@ impl Threshold {
                 0.0
             };
         }
-        let ratio = (d - self.floor).max(MIN_OFFSET) / span;
+        let ratio = (d - self.floor).max(0.0) / span;
         if self.log_scale == 1.0 || self.log_scale.is_nan() || self.log_scale <= 0.0 {
             ratio
         } else {
@@ -456,10 +456,9 @@ mod tests {
         assert!((auto.novelty(d) - 1.648_72).abs() < 1e-4);
         // Inside the threshold by e^−0.5: novelty e^−1.
         assert!((auto.novelty(0.5 + libm::expf(-0.5)) - libm::expf(-1.0)).abs() < 1e-5);
-        // At the threshold, 1; at the floor (an identical view), the offset clamped as in the
-        // calibration: (10⁻⁶ / 1)^2 = 10⁻¹².
+        // At the threshold, 1; at the floor (an identical view), 0.
         assert!((auto.novelty(1.5) - 1.0).abs() < 1e-6);
-        assert!((auto.novelty(0.5) - 1e-12).abs() < 1e-14);
+        assert_eq!(auto.novelty(0.5), 0.0);
         // A threshold at or below the floor (Motyka's 0.5, `--unknown 0`): everything beyond
         // it is infinitely novel, so no geometric mean can pull it back to known.
         let zero = Threshold {
