@@ -246,7 +246,7 @@ components:
         votes: { type: integer, description: members that voted for the winner }
         distance: { type: number, description: smallest distance among the winner's voters }
         nearest: { type: string, nullable: true, description: "the category the evidence points to, also when label is null (unknown)" }
-        novelty: { type: number, nullable: true, description: "distance in units of the members' unknown thresholds (median); above 1 the answer is unknown" }
+        novelty: { type: number, nullable: true, description: "distance in units of the members' unknown thresholds (geometric mean over the members); above 1 the answer is unknown" }
         members:
           type: array
           items:
@@ -292,7 +292,7 @@ components:
               dim: { type: integer }
               k: { type: integer }
               distance: { type: string }
-              unknown: { type: string, description: "auto, off or a fixed distance" }
+              unknown: { type: string, description: "auto, midpoint, off or a fixed distance" }
               calibrated_threshold: { type: number, nullable: true, description: the threshold auto gives now }
               quantization: { type: string, enum: [off, u16, u8], description: how the instances are stored }
               instance_bytes: { type: integer, description: bytes the stored instances take }
