@@ -50,9 +50,10 @@
 //! guess): midway between the two log means, `x = (μw + μa) / 2`, where two normal densities
 //! of equal (pooled) variance cross, the geometric mean of the typical within- and
 //! across-category distances. Measured on the simulated restaurant set with three views per
-//! category (`REPRODUCTION.md`, "Open set"), it answers unknown for about 0.72 of the views of
-//! never-taught categories but costs 0.16 of known accuracy (views the memory would have named
-//! right). It needs both summaries and `μa > μw`. (The point of equal standard scores,
+//! category (`REPRODUCTION.md`, "Open set"), the ESF+GOOD+VFH ensemble answers unknown for
+//! 0.71 of the views of never-taught categories but loses 0.14 of known accuracy (views the
+//! memory would have named right; 0.72 and 0.16 with the median ensemble of the first
+//! measurement). It needs both summaries and `μa > μw`. (The point of equal standard scores,
 //! `(μw·σa + μa·σw) / (σw + σa)`, was tried before it: the across distances of a small
 //! memory are tightly spread, which pulled it close to the across mean and let most unknown
 //! views through.)
