@@ -203,7 +203,7 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
 }
 
 /// Instances `index .. index + LANES` of `memory` when all of them are below `first`.
-fn block_at<S: Storage + ?Sized>(
+pub(crate) fn block_at<S: Storage + ?Sized>(
     memory: &S,
     index: usize,
     first: usize,

@@ -64,7 +64,13 @@
 //!
 //! The state is a few numbers per learner (no heap), saved with the memory.
 
-use crate::learning::{distance::Distance, labels::CategoryId, memory::Storage};
+use crate::learning::{
+    distance::{Distance, LANES},
+    knn::block_at,
+    labels::CategoryId,
+    memory::Storage,
+    quantize::Features,
+};
 use serde::{Deserialize, Serialize};
 
 /// How a learner decides that a view is unknown.
@@ -293,15 +299,29 @@ impl Calibration {
             };
             let mut same = f32::INFINITY;
             let mut other = f32::INFINITY;
-            for j in (0..memory.len()).filter(|&j| j != i) {
-                let Some((l, features)) = memory.instance(j) else {
-                    continue;
-                };
-                let d = distance.between(query, features);
+            let mut note = |j: usize, l: CategoryId, d: f32| {
                 let nearest = if l == label { &mut same } else { &mut other };
-                if d < *nearest {
+                if j != i && d < *nearest {
                     *nearest = d;
                 }
+            };
+            // A full-precision instance meets the others LANES at a time, as the k-NN scan
+            // does (the same distances to the bit).
+            let mut j = 0;
+            while j < memory.len() {
+                if let (Features::F32(q), Some(block)) = (query, block_at(memory, j, memory.len()))
+                {
+                    let distances = distance.between_lanes(q, block.map(|(_, f)| f));
+                    for (k, ((l, _), d)) in block.into_iter().zip(distances).enumerate() {
+                        note(j + k, l, d);
+                    }
+                    j += LANES;
+                    continue;
+                }
+                if let Some((l, features)) = memory.instance(j) {
+                    note(j, l, distance.between(query, features));
+                }
+                j += 1;
             }
             if same.is_finite() {
                 within.add(same, floor);
@@ -482,6 +502,52 @@ mod tests {
             ..fixed
         };
         assert!((flat.novelty(0.75) - 2.0).abs() < 1e-5);
+    }
+
+    /// The leave-one-out pass compares four instances at a time; on memories whose length is
+    /// no multiple of four, full precision and u8 (one by one), the summaries are those of a
+    /// plain double loop.
+    #[test]
+    fn rebuild_in_lanes_equals_the_double_loop() {
+        fn brute<S: Storage>(m: &S, distance: Distance) -> (LogSummary, LogSummary) {
+            let (mut w, mut a) = (LogSummary::default(), LogSummary::default());
+            for i in 0..m.len() {
+                let (li, qi) = m.instance(i).unwrap();
+                let (mut same, mut other) = (f32::INFINITY, f32::INFINITY);
+                for j in (0..m.len()).filter(|&j| j != i) {
+                    let (lj, qj) = m.instance(j).unwrap();
+                    let d = distance.between(qi, qj);
+                    let nearest = if lj == li { &mut same } else { &mut other };
+                    *nearest = nearest.min(d);
+                }
+                if same.is_finite() {
+                    w.add(same, distance.floor());
+                }
+                if other.is_finite() {
+                    a.add(other, distance.floor());
+                }
+            }
+            (w, a)
+        }
+        let mut f: FixedMemory<16, 3> = FixedMemory::new();
+        let mut q: FixedMemory<16, 3, u8> = FixedMemory::new();
+        for i in 0..13u16 {
+            let x = f32::from(i);
+            let v = [0.1 + 0.07 * x, 0.5 - 0.03 * x, 0.2 + 0.01 * x * x];
+            f.push(CategoryId(i % 3), &v).unwrap();
+            q.push(CategoryId(i % 3), &v).unwrap();
+        }
+        for distance in [
+            Distance::Motyka,
+            Distance::Euclidean,
+            Distance::KlDivergence,
+        ] {
+            let mut c = Calibration::new();
+            c.rebuild(&f, distance);
+            assert_eq!((c.within, c.across), brute(&f, distance), "{distance:?}");
+            c.rebuild(&q, distance);
+            assert_eq!((c.within, c.across), brute(&q, distance), "{distance:?} u8");
+        }
     }
 
     #[test]
