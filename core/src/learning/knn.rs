@@ -151,27 +151,13 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
             )
             .ok();
     };
-    // Instances are compared LANES at a time (the same distances, computed side by side),
-    // in index order, so neighbours and ties are those of a one-by-one scan.
-    let mut index = 0;
-    while index < first {
-        if let Some(block) = block_at(memory, index, first) {
-            let distances = params.distance.between_lanes(query, block.map(|(_, q)| q));
-            for (j, ((label, _), distance)) in block.into_iter().zip(distances).enumerate() {
-                offer(label, distance, index + j);
-            }
-            index += LANES;
-            continue;
-        }
-        if let Some((label, features)) = memory.instance(index) {
-            offer(
-                label,
-                params.distance.between(Features::F32(query), features),
-                index,
-            );
-        }
-        index += 1;
-    }
+    for_each_distance(
+        memory,
+        first,
+        Features::F32(query),
+        params.distance,
+        |index, label, distance| offer(label, distance, index),
+    );
     let Some(nearest) = neighbours.first().copied() else {
         return Ok(Answer::unknown());
     };
@@ -202,8 +188,36 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     })
 }
 
+/// Calls `visit(index, label, distance)` for the instances `0..first` of `memory`, in index
+/// order, with their distance from `query`. A full-precision query meets [`LANES`] instances
+/// at a time ([`Distance::between_lanes`]: the same distances to the bit, computed side by
+/// side); the k-NN scan and the calibration's leave-one-out pass both walk a memory so.
+pub(crate) fn for_each_distance<S: Storage + ?Sized>(
+    memory: &S,
+    first: usize,
+    query: Features<'_>,
+    distance: Distance,
+    mut visit: impl FnMut(usize, CategoryId, f32),
+) {
+    let mut index = 0;
+    while index < first {
+        if let (Features::F32(q), Some(block)) = (query, block_at(memory, index, first)) {
+            let distances = distance.between_lanes(q, block.map(|(_, f)| f));
+            for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
+                visit(index + j, label, d);
+            }
+            index += LANES;
+            continue;
+        }
+        if let Some((label, features)) = memory.instance(index) {
+            visit(index, label, distance.between(query, features));
+        }
+        index += 1;
+    }
+}
+
 /// Instances `index .. index + LANES` of `memory` when all of them are below `first`.
-pub(crate) fn block_at<S: Storage + ?Sized>(
+fn block_at<S: Storage + ?Sized>(
     memory: &S,
     index: usize,
     first: usize,

@@ -65,11 +65,7 @@
 //! The state is a few numbers per learner (no heap), saved with the memory.
 
 use crate::learning::{
-    distance::{Distance, LANES},
-    knn::block_at,
-    labels::CategoryId,
-    memory::Storage,
-    quantize::Features,
+    distance::Distance, knn::for_each_distance, labels::CategoryId, memory::Storage,
 };
 use serde::{Deserialize, Serialize};
 
@@ -299,30 +295,12 @@ impl Calibration {
             };
             let mut same = f32::INFINITY;
             let mut other = f32::INFINITY;
-            let mut note = |j: usize, l: CategoryId, d: f32| {
+            for_each_distance(memory, memory.len(), query, distance, |j, l, d| {
                 let nearest = if l == label { &mut same } else { &mut other };
                 if j != i && d < *nearest {
                     *nearest = d;
                 }
-            };
-            // A full-precision instance meets the others LANES at a time, as the k-NN scan
-            // does (the same distances to the bit).
-            let mut j = 0;
-            while j < memory.len() {
-                if let (Features::F32(q), Some(block)) = (query, block_at(memory, j, memory.len()))
-                {
-                    let distances = distance.between_lanes(q, block.map(|(_, f)| f));
-                    for (k, ((l, _), d)) in block.into_iter().zip(distances).enumerate() {
-                        note(j + k, l, d);
-                    }
-                    j += LANES;
-                    continue;
-                }
-                if let Some((l, features)) = memory.instance(j) {
-                    note(j, l, distance.between(query, features));
-                }
-                j += 1;
-            }
+            });
             if same.is_finite() {
                 within.add(same, floor);
             }
