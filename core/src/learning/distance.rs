@@ -6,7 +6,7 @@
 //! never NaN, and nothing panics. Vectors of different lengths are compared over the
 //! shorter prefix; the instance memory guarantees equal dimensions before calling.
 
-use crate::learning::quantize::Features;
+use crate::learning::quantize::{Affine, Features};
 use serde::{Deserialize, Serialize};
 
 /// The distance functions lense offers. The first ten are those the paper compares.
@@ -123,14 +123,12 @@ impl Distance {
         // own per storage (the bins decoded inline); other pairs decode through `Bins`.
         match (p, q) {
             (Features::F32(p), Features::F32(q)) => self.eval(p, q),
-            (Features::F32(p), Features::U8(c, a)) => self.of_bins(
-                p.iter().copied(),
-                c.iter().map(move |&c| a.value(f32::from(c))),
-            ),
-            (Features::F32(p), Features::U16(c, a)) => self.of_bins(
-                p.iter().copied(),
-                c.iter().map(move |&c| a.value(f32::from(c))),
-            ),
+            (Features::F32(p), Features::U8(c, a)) => {
+                self.of_bins(p.iter().copied(), decoded(c, a))
+            }
+            (Features::F32(p), Features::U16(c, a)) => {
+                self.of_bins(p.iter().copied(), decoded(c, a))
+            }
             (p, q) => self.of_bins(p.bins(), q.bins()),
         }
     }
@@ -147,10 +145,7 @@ impl Distance {
             return self.of_lanes(p, qs.map(|q| q.iter().copied()));
         }
         if let Some(qs) = every_lane(qs, |q| if let U8(c, s) = q { Some((c, s)) } else { None }) {
-            return self.of_lanes(
-                p,
-                qs.map(|(c, s)| c.iter().map(move |&c| s.value(f32::from(c)))),
-            );
+            return self.of_lanes(p, qs.map(|(c, s)| decoded(c, s)));
         }
         if let Some(qs) = every_lane(qs, |q| {
             if let U16(c, s) = q {
@@ -159,10 +154,7 @@ impl Distance {
                 None
             }
         }) {
-            return self.of_lanes(
-                p,
-                qs.map(|(c, s)| c.iter().map(move |&c| s.value(f32::from(c)))),
-            );
+            return self.of_lanes(p, qs.map(|(c, s)| decoded(c, s)));
         }
         qs.map(|q| self.between(F32(p), q))
     }
@@ -367,6 +359,14 @@ fn lane_sum<Q: Bins>(
         }
     }
     acc
+}
+
+/// The values of quantised `codes` of scale `a`, decoded bin by bin as they are read.
+fn decoded<C: Copy>(codes: &[C], a: Affine) -> impl Bins + '_
+where
+    f32: From<C>,
+{
+    codes.iter().map(move |&c| a.value(f32::from(c)))
 }
 
 /// The bins of one vector, as [`Distance::of_bins`] walks them.
