@@ -7,7 +7,9 @@
 //! shorter prefix; the instance memory guarantees equal dimensions before calling.
 
 use crate::learning::quantize::{Affine, Features};
+use core::ops::{Add, Mul, Sub};
 use serde::{Deserialize, Serialize};
+use wide::f32x4;
 
 /// The distance functions lense offers. The first ten are those the paper compares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -165,12 +167,14 @@ impl Distance {
             return one_by_one(qs);
         }
         let values = match self {
-            Distance::Motyka => lane_sums(p, qs, motyka_terms).map(motyka),
-            Distance::Dice => lane_sums(p, qs, dice_terms).map(dice),
-            Distance::Sorensen => lane_sums(p, qs, sorensen_terms).map(sorensen),
-            Distance::Euclidean => lane_sum(p, qs, squared_difference).map(libm::sqrtf),
-            Distance::Manhattan => lane_sum(p, qs, absolute_difference),
-            Distance::Gower => lane_sum(p, qs, absolute_difference).map(|s| gower(s, p.len())),
+            Distance::Motyka => lane_sums(p, qs, MotykaTerms).map(motyka),
+            Distance::Dice => lane_sums(p, qs, DiceTerms).map(dice),
+            Distance::Sorensen => lane_sums(p, qs, SorensenTerms).map(sorensen),
+            Distance::Euclidean => lane_sum(p, qs, single(SquaredDifference)).map(libm::sqrtf),
+            Distance::Manhattan => lane_sum(p, qs, single(AbsoluteDifference)),
+            Distance::Gower => {
+                lane_sum(p, qs, single(AbsoluteDifference)).map(|s| gower(s, p.len()))
+            }
             Distance::PearsonChi2 => lane_sum(p, qs, pearson_term),
             Distance::NeymanChi2 => lane_sum(p, qs, neyman_term),
             Distance::Bhattacharyya => lane_sum(p, qs, bhattacharyya_term).map(bhattacharyya),
@@ -183,6 +187,47 @@ impl Distance {
         values.map(finite)
     }
 
+    /// [`Distance::between_lanes`] of [`WIDE_LANES`] stored vectors in f32x4 lanes
+    /// ([`vertical`]), each result again bit for bit [`Distance::between`]'s. `None` unless
+    /// the target has SIMD registers ([`VECTOR`]), every lane is full precision and of
+    /// `p`'s length, and the function's terms are [`Terms`] (Motyka, Dice, Sorensen,
+    /// Euclidean, Manhattan, Gower); the caller then goes on with [`Distance::between_lanes`].
+    pub fn between_wide(
+        self,
+        p: &[f32],
+        qs: [Features<'_>; WIDE_LANES],
+    ) -> Option<[f32; WIDE_LANES]> {
+        if !VECTOR {
+            return None;
+        }
+        let qs = every_lane(qs, |q| {
+            if let Features::F32(q) = q {
+                Some(q)
+            } else {
+                None
+            }
+        })?;
+        if qs.iter().any(|q| q.len() != p.len()) {
+            return None;
+        }
+        let values = match self {
+            Distance::Motyka => vertical(p, qs, MotykaTerms, 0.0).map(|[x, y]| motyka((x, y))),
+            Distance::Dice => vertical(p, qs, DiceTerms, 0.0).map(|[x, y]| dice((x, y))),
+            Distance::Sorensen => {
+                vertical(p, qs, SorensenTerms, 0.0).map(|[x, y]| sorensen((x, y)))
+            }
+            Distance::Euclidean => {
+                vertical(p, qs, SquaredDifference, sum_start()).map(|[s]| libm::sqrtf(s))
+            }
+            Distance::Manhattan => vertical(p, qs, AbsoluteDifference, sum_start()).map(|[s]| s),
+            Distance::Gower => {
+                vertical(p, qs, AbsoluteDifference, sum_start()).map(|[s]| gower(s, p.len()))
+            }
+            _ => return None,
+        };
+        Some(values.map(finite))
+    }
+
     fn of_bins<P, Q>(self, p: P, q: Q) -> f32
     where
         P: Bins,
@@ -192,12 +237,12 @@ impl Distance {
             Distance::Cosine => cosine(p, q),
             Distance::Gower => {
                 let d = p.len().min(q.len());
-                gower(sum(p, q, absolute_difference), d)
+                gower(sum(p, q, single(AbsoluteDifference)), d)
             }
-            Distance::Motyka => motyka(sums(p, q, motyka_terms)),
-            Distance::Euclidean => libm::sqrtf(sum(p, q, squared_difference)),
-            Distance::Dice => dice(sums(p, q, dice_terms)),
-            Distance::Sorensen => sorensen(sums(p, q, sorensen_terms)),
+            Distance::Motyka => motyka(sums(p, q, MotykaTerms)),
+            Distance::Euclidean => libm::sqrtf(sum(p, q, single(SquaredDifference))),
+            Distance::Dice => dice(sums(p, q, DiceTerms)),
+            Distance::Sorensen => sorensen(sums(p, q, SorensenTerms)),
             Distance::PearsonChi2 => sum(p, q, pearson_term),
             Distance::NeymanChi2 => sum(p, q, neyman_term),
             Distance::Bhattacharyya => bhattacharyya(sum(p, q, bhattacharyya_term)),
@@ -208,7 +253,7 @@ impl Distance {
                     0.0
                 }
             }),
-            Distance::Manhattan => sum(p, q, absolute_difference),
+            Distance::Manhattan => sum(p, q, single(AbsoluteDifference)),
             Distance::ChiSquared => sum(p, q, chi_squared_term),
             Distance::Canberra => sum(p, q, canberra_term),
             Distance::SymmetricKl => kl(p, q, |a, b| {
@@ -222,14 +267,28 @@ impl Distance {
 /// How many stored vectors [`Distance::between_lanes`] compares with the query at once:
 /// four lanes of two sums keep eight additions in flight, enough to hide the latency of
 /// each. (Eight lanes read memory with more parallelism in a separate loop, but in the
-/// scan the compiler stopped inlining the zipped iterators and it ran 2–3× slower.)
+/// scan the compiler stopped inlining the zipped iterators and it ran 2–3× slower.) On x86
+/// LLVM already does a bin of the four lanes in one SSE operation per term (`maxps`,
+/// `addps`), so four lanes in explicit f32x4 vectors were no faster (GOOD 114 ns against 83
+/// per instance): that leaves only two chains of vector additions in flight.
 pub const LANES: usize = 4;
 
+/// How many stored vectors [`Distance::between_wide`] compares with the query at once:
+/// four f32x4 vectors per sum, eight chains of vector additions in flight.
+pub const WIDE_LANES: usize = 16;
+
+/// The lanes of an `f32x4`, and so the stored vectors per vector in [`vertical`]; also the
+/// bins it reads of each lane at a time, since its transpose is square.
+const WIDTH: usize = 4;
+
+/// The `f32x4`s that hold one sum of all [`WIDE_LANES`] lanes in [`vertical`].
+const GROUPS: usize = WIDE_LANES / WIDTH;
+
 /// `qs` as `T`s when `part` finds one in every lane.
-fn every_lane<'a, T: Default>(
-    qs: [Features<'a>; LANES],
+fn every_lane<'a, T: Default, const N: usize>(
+    qs: [Features<'a>; N],
     part: impl Fn(Features<'a>) -> Option<T>,
-) -> Option<[T; LANES]> {
+) -> Option<[T; N]> {
     let parts = qs.map(part);
     parts
         .iter()
@@ -248,29 +307,85 @@ fn finite(value: f32) -> f32 {
 
 // The per-bin terms and the final formulas, shared by the one-vector and the lane paths.
 
-/// Motyka's terms: the larger bin, and the bins' sum. The larger bin is a plain select, one
-/// instruction, where `f32::max` adds a NaN fix-up to every bin. The sums are the same to
-/// the bit: a NaN bin makes Σ (p + q) NaN whichever bin the select keeps, so the distance is
-/// `f32::MAX` either way; and the two can only differ in the sign of a zero (±0 against ∓0),
-/// which leaves a sum that starts at +0 unchanged.
-fn motyka_terms(a: f32, b: f32) -> (f32, f32) {
-    (if a > b { a } else { b }, a + b)
+/// The arithmetic of the [`Terms`], on one bin (`f32`) or on one bin of four lanes
+/// (`f32x4`, in [`vertical`]). Each lane of an `f32x4` addition, subtraction and product is
+/// the IEEE single-precision operation `f32` does (wide's `_mm_*_ps` on x86, the `f32`
+/// operators in its fallback), and Rust contracts no `a * b + c` into a fused multiply-add in
+/// either, so a term written once over `Arith` has the same bits in both.
+trait Arith: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
+    /// The larger of the two; which one when they compare equal (±0 against ∓0) or one is
+    /// NaN is left open, as wide's `fast_max` leaves it ([`MotykaTerms`] says why the
+    /// distance does not depend on it).
+    fn larger(self, other: Self) -> Self;
+    /// The value with its sign bit cleared, as [`f32::abs`].
+    fn abs(self) -> Self;
+}
+
+impl Arith for f32 {
+    /// A plain select, one instruction (`maxss`), where `f32::max` adds a NaN fix-up.
+    fn larger(self, other: f32) -> f32 {
+        if self > other { self } else { other }
+    }
+    fn abs(self) -> f32 {
+        f32::abs(self)
+    }
+}
+
+impl Arith for f32x4 {
+    /// One `maxps` on x86, where wide's exact select is a compare and three mask operations.
+    fn larger(self, other: f32x4) -> f32x4 {
+        self.fast_max(other)
+    }
+    /// wide clears the sign bits with a mask, as [`f32::abs`] does.
+    fn abs(self) -> f32x4 {
+        f32x4::abs(self)
+    }
+}
+
+/// A distance's per-bin terms, `K` of them, each summed over the bins on its own: one
+/// definition for the one-vector and four-lane walks (`f32`) and [`vertical`] (`f32x4`).
+trait Terms<const K: usize>: Copy {
+    fn of<T: Arith>(self, a: T, b: T) -> [T; K];
+}
+
+/// Motyka's terms: the larger bin, and the bins' sum. Any [`Arith::larger`] gives the same
+/// distance to the bit, as `f32::max` would: a NaN bin makes Σ (p + q) NaN whichever bin is
+/// kept, and the distance of a NaN denominator is 0.5 whatever the numerator; and two bins
+/// that compare equal without being the same are ±0 and ∓0, and Σ max starts at +0, so it
+/// is never −0, and adding either zero to a sum that is not −0 leaves its bits as they are.
+#[derive(Clone, Copy)]
+struct MotykaTerms;
+
+impl Terms<2> for MotykaTerms {
+    fn of<T: Arith>(self, a: T, b: T) -> [T; 2] {
+        [a.larger(b), a + b]
+    }
 }
 
 fn motyka((num, den): (f32, f32)) -> f32 {
     if den > 0.0 { num / den } else { 0.5 }
 }
 
-fn dice_terms(a: f32, b: f32) -> (f32, f32) {
-    ((a - b) * (a - b), a * a + b * b)
+#[derive(Clone, Copy)]
+struct DiceTerms;
+
+impl Terms<2> for DiceTerms {
+    fn of<T: Arith>(self, a: T, b: T) -> [T; 2] {
+        [(a - b) * (a - b), a * a + b * b]
+    }
 }
 
 fn dice((num, den): (f32, f32)) -> f32 {
     if den > 0.0 { num / den } else { 0.0 }
 }
 
-fn sorensen_terms(a: f32, b: f32) -> (f32, f32) {
-    ((a - b).abs(), a + b)
+#[derive(Clone, Copy)]
+struct SorensenTerms;
+
+impl Terms<2> for SorensenTerms {
+    fn of<T: Arith>(self, a: T, b: T) -> [T; 2] {
+        [(a - b).abs(), a + b]
+    }
 }
 
 fn sorensen((num, den): (f32, f32)) -> f32 {
@@ -291,12 +406,27 @@ fn gower(manhattan: f32, bins: usize) -> f32 {
     }
 }
 
-fn squared_difference(a: f32, b: f32) -> f32 {
-    (a - b) * (a - b)
+#[derive(Clone, Copy)]
+struct SquaredDifference;
+
+impl Terms<1> for SquaredDifference {
+    fn of<T: Arith>(self, a: T, b: T) -> [T; 1] {
+        [(a - b) * (a - b)]
+    }
 }
 
-fn absolute_difference(a: f32, b: f32) -> f32 {
-    (a - b).abs()
+#[derive(Clone, Copy)]
+struct AbsoluteDifference;
+
+impl Terms<1> for AbsoluteDifference {
+    fn of<T: Arith>(self, a: T, b: T) -> [T; 1] {
+        [(a - b).abs()]
+    }
+}
+
+/// A single term as the closure [`sum`] and [`lane_sum`] take.
+fn single(term: impl Terms<1>) -> impl Fn(f32, f32) -> f32 {
+    move |a, b| term.of(a, b)[0]
 }
 
 fn pearson_term(a: f32, b: f32) -> f32 {
@@ -328,16 +458,75 @@ fn canberra_term(a: f32, b: f32) -> f32 {
     if den > 0.0 { (a - b).abs() / den } else { 0.0 }
 }
 
+/// Whether wide has SIMD registers on this target (SSE on x86, NEON on AArch64, simd128 on
+/// wasm), the cases its backends use. Elsewhere (the Cortex-M4F) an `f32x4` is four `f32`s
+/// and its transpose register moves, more work than the scalar lanes, so
+/// [`Distance::between_wide`] declines there.
+const VECTOR: bool = cfg!(any(
+    target_feature = "sse",
+    all(target_feature = "neon", target_arch = "aarch64"),
+    target_feature = "simd128"
+));
+
+/// The start of every sum [`Iterator::sum`] makes, which [`sum`] and [`lane_sum`] keep.
+fn sum_start() -> f32 {
+    core::iter::empty::<f32>().sum()
+}
+
+/// Four values of lanes `WIDTH·g ..`, `read(lane)` of each.
+#[inline(always)]
+fn group<T>(g: usize, read: impl Fn(usize) -> T) -> [T; WIDTH] {
+    let lane = |i: usize| read(WIDTH * g + i);
+    [lane(0), lane(1), lane(2), lane(3)]
+}
+
+/// The sums of `terms` of `p` against each of `qs` (all of `p`'s length), each from
+/// `start`: lane i of the g-th `f32x4` of a sum is stored vector `WIDTH·g + i`, so one vector
+/// operation does a bin's arithmetic for four of them, and each lane adds its terms in bin
+/// order exactly as the one-vector walk does (bins in blocks of [`WIDTH`], each block's
+/// four bins of four lanes read as four vectors and transposed, then the rest one by one).
+fn vertical<const K: usize>(
+    p: &[f32],
+    qs: [&[f32]; WIDE_LANES],
+    terms: impl Terms<K>,
+    start: f32,
+) -> [[f32; K]; WIDE_LANES] {
+    let mut acc = [[f32x4::splat(start); GROUPS]; K];
+    let mut add = |g: usize, a: f32, b: f32x4| {
+        for (s, t) in acc.iter_mut().zip(terms.of(f32x4::splat(a), b)) {
+            s[g] += t;
+        }
+    };
+    let (blocks, rest) = p.as_chunks::<WIDTH>();
+    for (k, a) in blocks.iter().enumerate() {
+        for g in 0..GROUPS {
+            let bins = group(g, |lane| {
+                f32x4::from_array(qs[lane].as_chunks::<WIDTH>().0[k])
+            });
+            for (&a, b) in a.iter().zip(f32x4::transpose(bins)) {
+                add(g, a, b);
+            }
+        }
+    }
+    for (j, &a) in (blocks.len() * WIDTH..).zip(rest) {
+        for g in 0..GROUPS {
+            add(g, a, f32x4::from_array(group(g, |lane| qs[lane][j])));
+        }
+    }
+    let sums = acc.map(|s| s.map(f32x4::to_array));
+    core::array::from_fn(|lane| sums.map(|s| s[lane / WIDTH][lane % WIDTH]))
+}
+
 /// [`sums`] of `p` against each of `qs` (all of `p`'s length), bin by bin across the lanes.
 fn lane_sums<Q: Bins>(
     p: &[f32],
     [q0, q1, q2, q3]: [Q; LANES],
-    terms: impl Fn(f32, f32) -> (f32, f32),
+    terms: impl Terms<2>,
 ) -> [(f32, f32); LANES] {
     let mut acc = [(0.0f32, 0.0f32); LANES];
     for ((((&a, b0), b1), b2), b3) in p.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
         for (lane, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
-            let (dx, dy) = terms(a, b);
+            let [dx, dy] = terms.of(a, b);
             *lane = (lane.0 + dx, lane.1 + dy);
         }
     }
@@ -351,8 +540,7 @@ fn lane_sum<Q: Bins>(
     [q0, q1, q2, q3]: [Q; LANES],
     term: impl Fn(f32, f32) -> f32,
 ) -> [f32; LANES] {
-    let start: f32 = core::iter::empty::<f32>().sum();
-    let mut acc = [start; LANES];
+    let mut acc = [sum_start(); LANES];
     for ((((&a, b0), b1), b2), b3) in p.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
         for (lane, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
             *lane += term(a, b);
@@ -377,9 +565,9 @@ fn sum(p: impl Bins, q: impl Bins, term: impl Fn(f32, f32) -> f32) -> f32 {
     p.zip(q).map(|(a, b)| term(a, b)).sum()
 }
 
-fn sums(p: impl Bins, q: impl Bins, terms: impl Fn(f32, f32) -> (f32, f32)) -> (f32, f32) {
+fn sums(p: impl Bins, q: impl Bins, terms: impl Terms<2>) -> (f32, f32) {
     p.zip(q).fold((0.0, 0.0), |(x, y), (a, b)| {
-        let (dx, dy) = terms(a, b);
+        let [dx, dy] = terms.of(a, b);
         (x + dx, y + dy)
     })
 }
@@ -675,6 +863,76 @@ mod tests {
                     .iter()
                     .all(|v| v.to_bits() == d.eval(&[], &[]).to_bits())
             );
+        }
+    }
+
+    /// Every length from 0 to 13 runs the wide walk's blocks of four bins, its remainder,
+    /// or both; on random bins with ±0 and NaN every lane of [`Distance::between_wide`] and
+    /// [`Distance::between_lanes`] (full precision, u8 and u16 codes) is still
+    /// [`Distance::between`] to the bit. The wide walk declines a short or quantised lane.
+    #[test]
+    fn lanes_of_every_length_equal_one_vector_distances_bit_for_bit() {
+        use super::{LANES, VECTOR, WIDE_LANES};
+        use crate::learning::quantize::{
+            Affine, Code,
+            Features::{self, F32, U8, U16},
+        };
+        let mut state = 0x9e37_79b9_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        const N: usize = 13;
+        let mut bin = || match next() % 10 {
+            0 => 0.0,
+            1 => -0.0,
+            2 => f32::NAN,
+            3 => -((next() % 1000) as f32) / 997.0,
+            _ => (next() % 100_000) as f32 / 9973.0,
+        };
+        let wide_terms = [Motyka, Dice, Sorensen, Euclidean, Manhattan, Gower];
+        for len in 0..=N {
+            for _ in 0..20 {
+                let p: [f32; N] = core::array::from_fn(|_| bin());
+                let mut qs = [[0.0f32; N]; WIDE_LANES];
+                qs.iter_mut().flatten().for_each(|x| *x = bin());
+                let (mut c8, mut c16) = ([[0u8; N]; LANES], [[0u16; N]; LANES]);
+                let mut s8 = [Affine::default(); LANES];
+                let mut s16 = [Affine::default(); LANES];
+                for j in 0..LANES {
+                    s8[j] = u8::encode(&qs[j][..len], &mut c8[j][..len]);
+                    s16[j] = u16::encode(&qs[j][..len], &mut c16[j][..len]);
+                }
+                let wide: [Features<'_>; WIDE_LANES] = core::array::from_fn(|j| F32(&qs[j][..len]));
+                let f32s: [Features<'_>; LANES] = core::array::from_fn(|j| wide[j]);
+                let u8s = core::array::from_fn(|j| U8(&c8[j][..len], s8[j]));
+                let u16s = core::array::from_fn(|j| U16(&c16[j][..len], s16[j]));
+                let p = &p[..len];
+                for d in Distance::ALL {
+                    for lanes in [f32s, u8s, u16s] {
+                        let got = d.between_lanes(p, lanes);
+                        for (g, q) in got.iter().zip(lanes) {
+                            let expected = d.between(F32(p), q);
+                            assert_eq!(g.to_bits(), expected.to_bits(), "{d:?} {len} {q:?}");
+                        }
+                    }
+                    let got = d.between_wide(p, wide);
+                    assert_eq!(got.is_some(), VECTOR && wide_terms.contains(&d), "{d:?}");
+                    for (g, q) in got.iter().flatten().zip(wide) {
+                        let expected = d.between(F32(p), q);
+                        assert_eq!(g.to_bits(), expected.to_bits(), "{d:?} {len} {q:?}");
+                    }
+                    let mut other = wide;
+                    other[7] = u8s[0];
+                    assert_eq!(d.between_wide(p, other), None);
+                    if len > 0 {
+                        other[7] = F32(&qs[7][..len - 1]);
+                        assert_eq!(d.between_wide(p, other), None);
+                    }
+                }
+            }
         }
     }
 

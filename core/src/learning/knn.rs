@@ -11,7 +11,7 @@
 
 use crate::{
     Error,
-    learning::distance::{Distance, LANES},
+    learning::distance::{Distance, LANES, WIDE_LANES},
     learning::labels::CategoryId,
     learning::memory::Storage,
     learning::quantize::Features,
@@ -189,9 +189,10 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
 }
 
 /// Calls `visit(index, label, distance)` for the instances `0..first` of `memory`, in index
-/// order, with their distance from `query`. A full-precision query meets [`LANES`] instances
-/// at a time ([`Distance::between_lanes`]: the same distances to the bit, computed side by
-/// side); the k-NN scan and the calibration's leave-one-out pass both walk a memory so.
+/// order, with their distance from `query`. A full-precision query meets [`WIDE_LANES`]
+/// instances at a time ([`Distance::between_wide`]) or else [`LANES`]
+/// ([`Distance::between_lanes`]): the same distances to the bit, computed side by side.
+/// The k-NN scan and the calibration's leave-one-out pass both walk a memory so.
 pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     memory: &S,
     first: usize,
@@ -200,7 +201,22 @@ pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     mut visit: impl FnMut(usize, CategoryId, f32),
 ) {
     let mut index = 0;
+    // Until a block of them has no wide form (another storage, another length, or not
+    // on this target or for this function), WIDE_LANES instances at a time.
+    let mut wide = true;
     while index < first {
+        if let (true, Features::F32(q), Some(block)) =
+            (wide, query, block_at::<_, WIDE_LANES>(memory, index, first))
+        {
+            if let Some(distances) = distance.between_wide(q, block.map(|(_, f)| f)) {
+                for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
+                    visit(index + j, label, d);
+                }
+                index += WIDE_LANES;
+                continue;
+            }
+            wide = false;
+        }
         if let (Features::F32(q), Some(block)) = (query, block_at(memory, index, first)) {
             let distances = distance.between_lanes(q, block.map(|(_, f)| f));
             for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
@@ -216,17 +232,20 @@ pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     }
 }
 
-/// Instances `index .. index + LANES` of `memory` when all of them are below `first`.
-fn block_at<S: Storage + ?Sized>(
+/// Instances `index .. index + N` of `memory` when all of them are below `first`.
+fn block_at<S: Storage + ?Sized, const N: usize>(
     memory: &S,
     index: usize,
     first: usize,
-) -> Option<[(CategoryId, Features<'_>); LANES]> {
-    if index + LANES > first {
+) -> Option<[(CategoryId, Features<'_>); N]> {
+    if index + N > first {
         return None;
     }
-    let lane = |j| memory.instance(index + j);
-    Some([lane(0)?, lane(1)?, lane(2)?, lane(3)?])
+    let mut lanes = [(CategoryId(0), Features::F32(&[])); N];
+    for (j, lane) in lanes.iter_mut().enumerate() {
+        *lane = memory.instance(index + j)?;
+    }
+    Some(lanes)
 }
 
 #[cfg(test)]
