@@ -103,17 +103,20 @@ pub fn estimate(
         });
     }
     let grid = Grid::build(cloud.points(), params.radius_m as f32, slots, cells)?;
+    // The points in grid order, so that consecutive queries share their rows of cells.
+    let mut queries = grid.queries();
     let mut valid = 0;
-    for (p, slot) in cloud.points().iter().zip(out.iter_mut()) {
-        let q = p.position();
+    for point in grid.slots() {
+        let q = point.pos();
         let mut acc = Moments::default();
-        grid.for_each_within(q, radius_sq, true, |hit| match hit {
+        queries.for_each_within(q, radius_sq, true, |hit| match hit {
             Hit::Point { pos, .. } => acc.add_point(pos, q),
             Hit::Cell(c) => acc.add_cell(c, q),
         });
-        *slot = acc.normal(q, params.viewpoint);
-        if slot.is_valid() {
-            valid += 1;
+        let normal = acc.normal(q, params.viewpoint);
+        valid += usize::from(normal.is_valid());
+        if let Some(slot) = out.get_mut(point.index() as usize) {
+            *slot = normal;
         }
     }
     Ok(valid)

@@ -296,30 +296,26 @@ impl<'s> Grid<'s> {
 
     /// Calls `visit` for every point whose f32 squared distance to `q` is strictly below
     /// `radius_sq`. With `whole_cells`, a cell whose bounding box lies safely inside the
-    /// ball is reported once as [`Hit::Cell`] instead of point by point.
+    /// ball is reported once as [`Hit::Cell`] instead of point by point. Many queries near
+    /// each other are cheaper through one [`Grid::queries`] run (the same hits).
     pub fn for_each_within(
         &self,
         q: [f32; 3],
         radius_sq: f32,
         whole_cells: bool,
-        mut visit: impl FnMut(Hit<'_>),
+        visit: impl FnMut(Hit<'_>),
     ) {
-        self.for_each_cell_near(q, radius_sq, |_, cell, _, far| {
-            if whole_cells && far < f64::from(radius_sq) * 0.9999 {
-                visit(Hit::Cell(cell));
-                return;
-            }
-            for s in self.points_of(cell) {
-                let sq_dist = sq_dist_f32(q, s.pos);
-                if sq_dist < radius_sq {
-                    visit(Hit::Point {
-                        index: s.index,
-                        pos: s.pos,
-                        sq_dist,
-                    });
-                }
-            }
-        });
+        self.queries()
+            .for_each_within(q, radius_sq, whole_cells, visit);
+    }
+
+    /// A run of radius queries on this grid that shares their row searches (see
+    /// [`Queries`]).
+    pub fn queries(&self) -> Queries<'_, 's> {
+        Queries {
+            grid: self,
+            rows: [None; REMEMBERED_ROWS],
+        }
     }
 
     /// The point nearest to `q` among those strictly within `radius_sq` that `accept`s,
@@ -345,7 +341,8 @@ impl<'s> Grid<'s> {
         if let Some(cell) = own.and_then(|i| self.cells.get(i)) {
             scan(cell, &mut best);
         }
-        self.for_each_cell_near(q, radius_sq, |at, cell, near, _| {
+        let mut rows = [None; REMEMBERED_ROWS];
+        self.for_each_cell_near(q, radius_sq, &mut rows, |at, cell, near, _| {
             let beaten = best.is_some_and(|(d, _)| near > f64::from(d) * 1.0001);
             if Some(at) != own && !beaten {
                 scan(cell, &mut best);
@@ -356,11 +353,14 @@ impl<'s> Grid<'s> {
 
     /// Calls `visit(index, cell, near, far)` for every occupied cell whose bounding box
     /// comes within (a hair over) `radius_sq` of `q`; near and far are the smallest and
-    /// largest f64 squared distances from `q` to the box.
+    /// largest f64 squared distances from `q` to the box. The first cell of each row is
+    /// found from the t-th entry of `rows` when that row began at most [`NEAR_KEYS`] keys
+    /// before, else by a binary search, and kept there.
     fn for_each_cell_near(
         &self,
         q: [f32; 3],
         radius_sq: f32,
+        rows: &mut RowStarts,
         mut visit: impl FnMut(usize, &Cell, f64, f64),
     ) {
         if !radius_sq.is_finite() || radius_sq <= 0.0 || !q.iter().all(|v| v.is_finite()) {
@@ -384,6 +384,7 @@ impl<'s> Grid<'s> {
             }
         }
         let keys = self.keys();
+        let mut row = 0;
         for k in lo[2]..=hi[2] {
             for j in lo[1]..=hi[1] {
                 let (Some(key_lo), Some(key_hi)) =
@@ -391,7 +392,28 @@ impl<'s> Grid<'s> {
                 else {
                     continue;
                 };
-                let first = self.cells.partition_point(|c| c.key < key_lo);
+                let remembered = rows.get_mut(row);
+                row += 1;
+                let first = match remembered {
+                    // Keys are distinct and increasing, so at most `key_lo − key` cells lie
+                    // between the remembered start and this one (the next cell along x: 1).
+                    Some(Some((key, first))) if *key <= key_lo && key_lo - *key <= NEAR_KEYS => {
+                        let mut at = *first;
+                        while self.cells.get(at).is_some_and(|c| c.key < key_lo) {
+                            at += 1;
+                        }
+                        *key = key_lo;
+                        *first = at;
+                        at
+                    }
+                    entry => {
+                        let first = self.cells.partition_point(|c| c.key < key_lo);
+                        if let Some(entry) = entry {
+                            *entry = Some((key_lo, first));
+                        }
+                        first
+                    }
+                };
                 let row = self.cells.get(first..).unwrap_or(&[]);
                 for (at, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
                     let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
@@ -408,6 +430,61 @@ impl<'s> Grid<'s> {
             min: self.min,
             dims: self.dims,
         }
+    }
+}
+
+/// How many rows of cells a [`Queries`] run remembers the start of: the 3 × 3 rows of a
+/// query whose radius is the cell size (normal estimation's grid).
+const REMEMBERED_ROWS: usize = 9;
+
+/// For the t-th row of cells a query visited: the row's lowest key and the index of the
+/// first cell at or after it in the cell order.
+type RowStarts = [Option<(u64, usize)>; REMEMBERED_ROWS];
+
+/// How far past a remembered row start (in keys) a row start is looked for by stepping
+/// through the cells rather than by a binary search.
+const NEAR_KEYS: u64 = 8;
+
+/// Radius queries on one grid that share their binary searches: each row of cells a query
+/// visits is looked for from where the previous query's same row started, when that is at
+/// most a few keys before. Points queried in grid order ([`Grid::slots`]) meet the same
+/// rows as the point before, or the rows one cell further along x, so nearly only the first
+/// query of each row of cells searches; the searches' scattered reads over the cells had
+/// been a third of normal estimation's time at VFH's radius.
+/// Every query gives the same hits in the same order as [`Grid::for_each_within`].
+#[derive(Debug)]
+pub struct Queries<'g, 's> {
+    grid: &'g Grid<'s>,
+    rows: RowStarts,
+}
+
+impl Queries<'_, '_> {
+    /// [`Grid::for_each_within`], with the row searches shared with this run's other
+    /// queries.
+    pub fn for_each_within(
+        &mut self,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
+        mut visit: impl FnMut(Hit<'_>),
+    ) {
+        let grid = self.grid;
+        grid.for_each_cell_near(q, radius_sq, &mut self.rows, |_, cell, _, far| {
+            if whole_cells && far < f64::from(radius_sq) * 0.9999 {
+                visit(Hit::Cell(cell));
+                return;
+            }
+            for s in grid.points_of(cell) {
+                let sq_dist = sq_dist_f32(q, s.pos);
+                if sq_dist < radius_sq {
+                    visit(Hit::Point {
+                        index: s.index,
+                        pos: s.pos,
+                        sq_dist,
+                    });
+                }
+            }
+        });
     }
 }
 
@@ -592,6 +669,46 @@ mod tests {
                     })
                     .count();
                 assert_eq!(count, expected);
+            }
+        }
+    }
+
+    /// Every hit of a query, in order, as (index or cell start, squared distance bits).
+    fn hits_of(run: impl FnOnce(&mut dyn FnMut(Hit<'_>))) -> heapless::Vec<(u32, u32), 300> {
+        let mut hits = heapless::Vec::new();
+        run(&mut |hit| {
+            let entry = match hit {
+                Hit::Point { index, sq_dist, .. } => (index, sq_dist.to_bits()),
+                Hit::Cell(c) => (u32::MAX - c.start, 0),
+            };
+            hits.push(entry).expect("at most 300 hits");
+        });
+        hits
+    }
+
+    #[test]
+    fn a_run_of_queries_gives_each_query_the_hits_of_a_fresh_one() {
+        let pts = lcg_points(300, 11, 0.15);
+        let mut slots = [Slot::default(); 300];
+        let mut cells = [Cell::default(); 300];
+        let grid = Grid::build(&pts, 0.03, &mut slots, &mut cells).unwrap();
+        // Grid order (the rows are reused), then cloud order and the cell size above and
+        // below the radius (the rows mostly differ from one query to the next).
+        let in_grid_order = grid.slots().iter().map(|s| s.pos());
+        let in_cloud_order = pts.iter().map(|p| p.position());
+        for (queries, radius) in [
+            (in_grid_order.collect::<heapless::Vec<_, 300>>(), 0.03f32),
+            (in_cloud_order.clone().collect(), 0.03),
+            (in_cloud_order.clone().collect(), 0.05),
+            (in_cloud_order.collect(), 0.012),
+        ] {
+            let mut run = grid.queries();
+            for q in queries {
+                for whole in [true, false] {
+                    let shared = hits_of(|v| run.for_each_within(q, radius * radius, whole, v));
+                    let fresh = hits_of(|v| grid.for_each_within(q, radius * radius, whole, v));
+                    assert_eq!(shared, fresh, "query {q:?} radius {radius}");
+                }
             }
         }
     }
