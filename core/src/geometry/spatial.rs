@@ -305,8 +305,35 @@ impl<'s> Grid<'s> {
         whole_cells: bool,
         visit: impl FnMut(Hit<'_>),
     ) {
-        self.queries()
-            .for_each_within(q, radius_sq, whole_cells, visit);
+        let mut rows = [None; REMEMBERED_ROWS];
+        self.visit_cells_near(q, radius_sq, whole_cells, &mut rows, visit);
+    }
+
+    /// [`Grid::for_each_within`] cell by cell, with the row searches of `rows`.
+    fn visit_cells_near(
+        &self,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
+        rows: &mut RowStarts,
+        mut visit: impl FnMut(Hit<'_>),
+    ) {
+        self.for_each_cell_near(q, radius_sq, rows, |_, cell, _, far| {
+            if whole_cells && far < f64::from(radius_sq) * 0.9999 {
+                visit(Hit::Cell(cell));
+                return;
+            }
+            for s in self.points_of(cell) {
+                let sq_dist = sq_dist_f32(q, s.pos);
+                if sq_dist < radius_sq {
+                    visit(Hit::Point {
+                        index: s.index,
+                        pos: s.pos,
+                        sq_dist,
+                    });
+                }
+            }
+        });
     }
 
     /// A run of radius queries on this grid that shares their row searches (see
@@ -315,6 +342,7 @@ impl<'s> Grid<'s> {
         Queries {
             grid: self,
             rows: [None; REMEMBERED_ROWS],
+            gathered: Gathered::EMPTY,
         }
     }
 
@@ -445,46 +473,222 @@ type RowStarts = [Option<(u64, usize)>; REMEMBERED_ROWS];
 /// through the cells rather than by a binary search.
 const NEAR_KEYS: u64 = 8;
 
-/// Radius queries on one grid that share their binary searches: each row of cells a query
-/// visits is looked for from where the previous query's same row started, when that is at
-/// most a few keys before. Points queried in grid order ([`Grid::slots`]) meet the same
-/// rows as the point before, or the rows one cell further along x, so nearly only the first
-/// query of each row of cells searches; the searches' scattered reads over the cells had
-/// been a third of normal estimation's time at VFH's radius.
-/// Every query gives the same hits in the same order as [`Grid::for_each_within`].
+/// Radius queries on one grid that share their work. Every query gives the same hits in
+/// the same order as [`Grid::for_each_within`]; queries from the grid's own points in
+/// grid order ([`Grid::slots`]), as normal estimation makes them, are the cheap case:
+///
+/// - The points of the cells that can meet the ball of any point of the query's cell are
+///   gathered once per cell into f32 lanes ([`Gathered`]); each query then tests them all
+///   in one branch-free pass (the same f32 arithmetic as the point-by-point test) and
+///   visits the hits cell by cell in key order, the order of the row-by-row search.
+/// - Otherwise (a cell whose neighbourhood does not fit, a query outside its cell's points'
+///   box) the rows of cells are searched from where the previous query's same row started
+///   when that is at most a few keys before, else by a binary search.
+///
+/// The per-query box tests and binary searches over the cells had been most of normal
+/// estimation's time at VFH's radius (2–4 points per cell, 27 cells per query).
 #[derive(Debug)]
 pub struct Queries<'g, 's> {
     grid: &'g Grid<'s>,
     rows: RowStarts,
+    gathered: Gathered,
 }
 
 impl Queries<'_, '_> {
-    /// [`Grid::for_each_within`], with the row searches shared with this run's other
-    /// queries.
+    /// [`Grid::for_each_within`], sharing the gathered points and row searches with this
+    /// run's other queries.
     pub fn for_each_within(
         &mut self,
         q: [f32; 3],
         radius_sq: f32,
         whole_cells: bool,
+        visit: impl FnMut(Hit<'_>),
+    ) {
+        if self.gather_around(q, radius_sq) {
+            self.gathered
+                .visit(self.grid, q, radius_sq, whole_cells, visit);
+        } else {
+            self.grid
+                .visit_cells_near(q, radius_sq, whole_cells, &mut self.rows, visit);
+        }
+    }
+
+    /// Whether the gathered points serve a query from `q`, gathering those around `q`'s
+    /// cell first when they are another cell's (the next cell is tried before a search).
+    fn gather_around(&mut self, q: [f32; 3], radius_sq: f32) -> bool {
+        let grid = self.grid;
+        let in_box = |at: usize| {
+            grid.cells
+                .get(at)
+                .is_some_and(|c| (0..3).all(|a| c.lo[a] <= q[a] && q[a] <= c.hi[a]))
+        };
+        let bits = radius_sq.to_bits();
+        if let Some((at, r)) = self.gathered.around
+            && r == bits
+            && in_box(at)
+        {
+            return self.gathered.fits;
+        }
+        let next = self.gathered.around.map(|(at, _)| at + 1);
+        let own = match next {
+            Some(at) if in_box(at) => Some(at),
+            _ => grid
+                .cell_of(q)
+                .and_then(|c| grid.find_cell(c))
+                .filter(|&at| in_box(at)),
+        };
+        match own {
+            Some(at) => {
+                self.gathered.gather(grid, at, radius_sq);
+                self.gathered.fits
+            }
+            None => false,
+        }
+    }
+}
+
+/// How many points [`Gathered`] holds: the neighbourhood of a cell at VFH's radius has
+/// about 130 (27 cells of 2–4 points, 5–6 in dense views).
+const GATHERED_POINTS: usize = 256;
+
+/// How many cells [`Gathered`] holds (27 when the radius is the cell size).
+const GATHERED_CELLS: usize = 64;
+
+/// The points of every cell that can meet the ball of radius² `around.1` around any point
+/// in the box of cell `around.0`'s points, in key order, as f32 lanes.
+#[derive(Debug)]
+struct Gathered {
+    /// The cell (index into the grid's cells) and the radius² (bits) gathered for.
+    around: Option<(usize, u32)>,
+    /// False when the neighbourhood has more cells or points than fit.
+    fits: bool,
+    /// The gathered cells in key order: index into the grid's cells, position of their
+    /// first point in the lanes, and whether some query in the box may find it whole.
+    cells: heapless::Vec<(usize, usize, bool), GATHERED_CELLS>,
+    len: usize,
+    x: [f32; GATHERED_POINTS],
+    y: [f32; GATHERED_POINTS],
+    z: [f32; GATHERED_POINTS],
+}
+
+impl Gathered {
+    const EMPTY: Gathered = Gathered {
+        around: None,
+        fits: false,
+        cells: heapless::Vec::new(),
+        len: 0,
+        x: [0.0; GATHERED_POINTS],
+        y: [0.0; GATHERED_POINTS],
+        z: [0.0; GATHERED_POINTS],
+    };
+
+    /// Gathers the cells near cell `at` of `grid` for radius² `radius_sq`: those of the
+    /// rows that [`Grid::for_each_cell_near`] searches for some point of the cell's box
+    /// (⌊·⌋ and the f32 subtraction are monotone, so the box's ends bound every query's
+    /// rows) whose box comes within the same hair over the radius of the cell's box (a
+    /// lower bound of its distance to every query in the box).
+    fn gather(&mut self, grid: &Grid<'_>, at: usize, radius_sq: f32) {
+        self.around = Some((at, radius_sq.to_bits()));
+        self.fits = false;
+        self.cells.clear();
+        self.len = 0;
+        let Some(own) = grid.cells.get(at) else {
+            return;
+        };
+        if !radius_sq.is_finite() || radius_sq <= 0.0 {
+            return;
+        }
+        let reach = libm::sqrtf(radius_sq) * 1.0001 + f32::MIN_POSITIVE;
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        for a in 0..3 {
+            let (Ok(l), Ok(h)) = (
+                axis_coord(grid.inv, own.lo[a] - reach),
+                axis_coord(grid.inv, own.hi[a] + reach),
+            ) else {
+                return;
+            };
+            lo[a] = l.max(grid.min[a]);
+            hi[a] = h.min(grid.max[a]);
+        }
+        let keys = grid.keys();
+        let near_enough = f64::from(radius_sq) * 1.0001;
+        let maybe_whole = f64::from(radius_sq) * 0.9999 * (1.0 + 1e-6);
+        for k in lo[2]..=hi[2] {
+            for j in lo[1]..=hi[1] {
+                let (Some(key_lo), Some(key_hi)) =
+                    (keys.key([lo[0], j, k]), keys.key([hi[0], j, k]))
+                else {
+                    continue;
+                };
+                let first = grid.cells.partition_point(|c| c.key < key_lo);
+                let row = grid.cells.get(first..).unwrap_or(&[]);
+                for (index, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
+                    let (near, least_far) = box_box_sq_dists(own, cell);
+                    if near > near_enough {
+                        continue;
+                    }
+                    let start = self.len;
+                    let points = grid.points_of(cell);
+                    if start + points.len() > GATHERED_POINTS
+                        || self
+                            .cells
+                            .push((index, start, least_far < maybe_whole))
+                            .is_err()
+                    {
+                        return;
+                    }
+                    for (offset, s) in points.iter().enumerate() {
+                        self.x[start + offset] = s.pos[0];
+                        self.y[start + offset] = s.pos[1];
+                        self.z[start + offset] = s.pos[2];
+                    }
+                    self.len = start + points.len();
+                }
+            }
+        }
+        self.fits = true;
+    }
+
+    /// The hits of a query from `q` (in the box gathered around): every gathered point
+    /// tested at once, then the cells in key order, whole ones as [`Hit::Cell`].
+    fn visit(
+        &self,
+        grid: &Grid<'_>,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
         mut visit: impl FnMut(Hit<'_>),
     ) {
-        let grid = self.grid;
-        grid.for_each_cell_near(q, radius_sq, &mut self.rows, |_, cell, _, far| {
-            if whole_cells && far < f64::from(radius_sq) * 0.9999 {
-                visit(Hit::Cell(cell));
-                return;
+        // One f32 lane per gathered point: a loop the compiler vectorises.
+        let mut inside = [false; GATHERED_POINTS];
+        let n = self.len.min(GATHERED_POINTS);
+        let lanes = self.x[..n].iter().zip(&self.y[..n]).zip(&self.z[..n]);
+        for (flag, ((&x, &y), &z)) in inside[..n].iter_mut().zip(lanes) {
+            *flag = sq_dist_f32(q, [x, y, z]) < radius_sq;
+        }
+        let is_inside = |k: usize| inside.get(k).copied().unwrap_or(false);
+        for &(index, start, maybe_whole) in &self.cells {
+            let Some(cell) = grid.cells.get(index) else {
+                continue;
+            };
+            if whole_cells && maybe_whole {
+                let (_, far) = box_sq_dists(q, cell.lo, cell.hi);
+                if far < f64::from(radius_sq) * 0.9999 {
+                    visit(Hit::Cell(cell));
+                    continue;
+                }
             }
-            for s in grid.points_of(cell) {
-                let sq_dist = sq_dist_f32(q, s.pos);
-                if sq_dist < radius_sq {
+            for (k, s) in (start..).zip(grid.points_of(cell)) {
+                if is_inside(k) {
                     visit(Hit::Point {
                         index: s.index,
                         pos: s.pos,
-                        sq_dist,
+                        sq_dist: sq_dist_f32(q, s.pos),
                     });
                 }
             }
-        });
+        }
     }
 }
 
@@ -604,6 +808,24 @@ fn box_sq_dists(q: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> (f64, f64) {
     (near, far)
 }
 
+/// Between the boxes of two cells' points: the smallest squared distance (f64) from a
+/// point of `a`'s box to `b`'s box, and the smallest, over the points of `a`'s box, of the
+/// largest squared distance to `b`'s box (per axis at the point nearest `b`'s middle).
+fn box_box_sq_dists(a: &Cell, b: &Cell) -> (f64, f64) {
+    let mut near = 0.0;
+    let mut least_far = 0.0;
+    for axis in 0..3 {
+        let (a_lo, a_hi) = (f64::from(a.lo[axis]), f64::from(a.hi[axis]));
+        let (b_lo, b_hi) = (f64::from(b.lo[axis]), f64::from(b.hi[axis]));
+        let gap = (b_lo - a_hi).max(a_lo - b_hi).max(0.0);
+        near += gap * gap;
+        let m = (0.5 * (b_lo + b_hi)).clamp(a_lo, a_hi);
+        let f = (m - b_lo).abs().max((b_hi - m).abs());
+        least_far += f * f;
+    }
+    (near, least_far)
+}
+
 /// The six distinct products of d·dᵀ (xx, xy, xz, yy, yz, zz), the order the moment sums
 /// of the grid cells and of normal estimation keep.
 pub(crate) fn upper_outer(d: [f64; 3]) -> [f64; 6] {
@@ -686,31 +908,56 @@ mod tests {
         hits
     }
 
+    /// Queries of one run against fresh ones, hit for hit, for `queries` at each radius.
+    fn check_run(grid: &Grid<'_>, queries: &[[f32; 3]], radii: &[f32]) -> [usize; 2] {
+        let mut kinds = [0usize; 2];
+        for &radius in radii {
+            let mut run = grid.queries();
+            for &q in queries {
+                for whole in [true, false] {
+                    let shared = hits_of(|v| run.for_each_within(q, radius * radius, whole, v));
+                    let fresh = hits_of(|v| grid.for_each_within(q, radius * radius, whole, v));
+                    assert_eq!(shared, fresh, "query {q:?} radius {radius} whole {whole}");
+                    for &(entry, _) in &shared {
+                        kinds[usize::from(entry > 300)] += 1;
+                    }
+                }
+            }
+        }
+        kinds
+    }
+
     #[test]
     fn a_run_of_queries_gives_each_query_the_hits_of_a_fresh_one() {
         let pts = lcg_points(300, 11, 0.15);
         let mut slots = [Slot::default(); 300];
         let mut cells = [Cell::default(); 300];
         let grid = Grid::build(&pts, 0.03, &mut slots, &mut cells).unwrap();
-        // Grid order (the rows are reused), then cloud order and the cell size above and
-        // below the radius (the rows mostly differ from one query to the next).
-        let in_grid_order = grid.slots().iter().map(|s| s.pos());
-        let in_cloud_order = pts.iter().map(|p| p.position());
-        for (queries, radius) in [
-            (in_grid_order.collect::<heapless::Vec<_, 300>>(), 0.03f32),
-            (in_cloud_order.clone().collect(), 0.03),
-            (in_cloud_order.clone().collect(), 0.05),
-            (in_cloud_order.collect(), 0.012),
-        ] {
-            let mut run = grid.queries();
-            for q in queries {
-                for whole in [true, false] {
-                    let shared = hits_of(|v| run.for_each_within(q, radius * radius, whole, v));
-                    let fresh = hits_of(|v| grid.for_each_within(q, radius * radius, whole, v));
-                    assert_eq!(shared, fresh, "query {q:?} radius {radius}");
-                }
-            }
+        // Grid order (gathered once per cell), cloud order (gathered again and again), and
+        // points off the grid's (outside their cell's box: the row-by-row search), with
+        // the radius at, above and below the cell size.
+        let grid_order: heapless::Vec<[f32; 3], 300> =
+            grid.slots().iter().map(|s| s.pos()).collect();
+        let cloud_order: heapless::Vec<[f32; 3], 300> = pts.iter().map(|p| p.position()).collect();
+        let off_grid: heapless::Vec<[f32; 3], 300> = cloud_order
+            .iter()
+            .map(|q| [q[0] + 0.004, q[1] - 0.011, q[2]])
+            .collect();
+        for queries in [&grid_order, &cloud_order, &off_grid] {
+            let [points, whole] = check_run(&grid, queries, &[0.03, 0.05, 0.012]);
+            assert!(points > 1000, "{points} point hits");
+            assert!(whole > 0, "{whole} whole cells");
         }
+        // A cell of more points than are gathered (identical points: one whole cell).
+        let mut dense = [Point::xyz(0.01, 0.02, 0.7); 300];
+        dense[..40].copy_from_slice(&pts[..40]);
+        let grid = Grid::build(&dense, 0.03, &mut slots, &mut cells).unwrap();
+        let queries: heapless::Vec<[f32; 3], 300> = grid.slots().iter().map(|s| s.pos()).collect();
+        let [points, whole] = check_run(&grid, &queries, &[0.03, 0.05]);
+        assert!(
+            points > 0 && whole > 0,
+            "{points} point hits, {whole} whole cells"
+        );
     }
 
     #[test]
