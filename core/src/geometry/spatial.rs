@@ -552,7 +552,7 @@ impl Queries<'_, '_> {
 const GATHERED_POINTS: usize = 256;
 
 /// How many cells [`Gathered`] holds (27 when the radius is the cell size).
-const GATHERED_CELLS: usize = 64;
+const GATHERED_CELLS: usize = 32;
 
 /// The points of every cell that can meet the ball of radius² `around.1` around any point
 /// in the box of cell `around.0`'s points, in key order, as f32 lanes.
@@ -562,13 +562,21 @@ struct Gathered {
     around: Option<(usize, u32)>,
     /// False when the neighbourhood has more cells or points than fit.
     fits: bool,
-    /// The gathered cells in key order: index into the grid's cells, position of their
-    /// first point in the lanes, and whether some query in the box may find it whole.
-    cells: heapless::Vec<(usize, usize, bool), GATHERED_CELLS>,
+    /// The gathered cells in key order.
+    cells: heapless::Vec<GatheredCell, GATHERED_CELLS>,
     len: usize,
     x: [f32; GATHERED_POINTS],
     y: [f32; GATHERED_POINTS],
     z: [f32; GATHERED_POINTS],
+}
+
+/// One cell of a [`Gathered`] neighbourhood: its index in the grid's cells, where its
+/// points begin in the lanes, and whether a query in the box may find it whole.
+#[derive(Debug, Clone, Copy)]
+struct GatheredCell {
+    index: u32,
+    start: u16,
+    maybe_whole: bool,
 }
 
 impl Gathered {
@@ -630,11 +638,15 @@ impl Gathered {
                     }
                     let start = self.len;
                     let points = grid.points_of(cell);
-                    if start + points.len() > GATHERED_POINTS
-                        || self
-                            .cells
-                            .push((index, start, least_far < maybe_whole))
-                            .is_err()
+                    let gathered = match (u32::try_from(index), u16::try_from(start)) {
+                        (Ok(index), Ok(start)) => GatheredCell {
+                            index,
+                            start,
+                            maybe_whole: least_far < maybe_whole,
+                        },
+                        _ => return,
+                    };
+                    if start + points.len() > GATHERED_POINTS || self.cells.push(gathered).is_err()
                     {
                         return;
                     }
@@ -668,18 +680,18 @@ impl Gathered {
             *flag = sq_dist_f32(q, [x, y, z]) < radius_sq;
         }
         let is_inside = |k: usize| inside.get(k).copied().unwrap_or(false);
-        for &(index, start, maybe_whole) in &self.cells {
-            let Some(cell) = grid.cells.get(index) else {
+        for gathered in &self.cells {
+            let Some(cell) = grid.cells.get(gathered.index as usize) else {
                 continue;
             };
-            if whole_cells && maybe_whole {
+            if whole_cells && gathered.maybe_whole {
                 let (_, far) = box_sq_dists(q, cell.lo, cell.hi);
                 if far < f64::from(radius_sq) * 0.9999 {
                     visit(Hit::Cell(cell));
                     continue;
                 }
             }
-            for (k, s) in (start..).zip(grid.points_of(cell)) {
+            for (k, s) in (usize::from(gathered.start)..).zip(grid.points_of(cell)) {
                 if is_inside(k) {
                     visit(Hit::Point {
                         index: s.index,
