@@ -13,7 +13,10 @@
 //!
 //! The neighbours come from a [`Grid`] with cells of side r; cells
 //! that lie wholly inside the ball contribute their precomputed moments at once, so dense
-//! clusters (many identical points) cost one step per cell rather than per point.
+//! clusters (many identical points) cost one step per cell rather than per point. The
+//! points are queried in grid order through one [`Grid::queries`] run, which gathers each
+//! cell's neighbourhood once for all the cell's points (the same neighbours in the same
+//! order as one query at a time, so the same normals to the bit).
 
 use crate::geometry::spatial::{Cell, Grid, Hit, Slot};
 use crate::{Cloud, Error};
