@@ -478,7 +478,7 @@ const NEAR_KEYS: u64 = 8;
 /// grid order ([`Grid::slots`]), as normal estimation makes them, are the cheap case:
 ///
 /// - The points of the cells that can meet the ball of any point of the query's cell are
-///   gathered once per cell into f32 lanes ([`Gathered`]); each query then tests them all
+///   gathered once per cell into f32 lanes; each query then tests them all
 ///   in one branch-free pass (the same f32 arithmetic as the point-by-point test) and
 ///   visits the hits cell by cell in key order, the order of the row-by-row search.
 /// - Otherwise (a cell whose neighbourhood does not fit, a query outside its cell's points'
