@@ -296,15 +296,29 @@ impl<'s> Grid<'s> {
 
     /// Calls `visit` for every point whose f32 squared distance to `q` is strictly below
     /// `radius_sq`. With `whole_cells`, a cell whose bounding box lies safely inside the
-    /// ball is reported once as [`Hit::Cell`] instead of point by point.
+    /// ball is reported once as [`Hit::Cell`] instead of point by point. Many queries near
+    /// each other are cheaper through one [`Grid::queries`] run (the same hits).
     pub fn for_each_within(
         &self,
         q: [f32; 3],
         radius_sq: f32,
         whole_cells: bool,
+        visit: impl FnMut(Hit<'_>),
+    ) {
+        let mut rows = [None; REMEMBERED_ROWS];
+        self.visit_cells_near(q, radius_sq, whole_cells, &mut rows, visit);
+    }
+
+    /// [`Grid::for_each_within`] cell by cell, with the row searches of `rows`.
+    fn visit_cells_near(
+        &self,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
+        rows: &mut RowStarts,
         mut visit: impl FnMut(Hit<'_>),
     ) {
-        self.for_each_cell_near(q, radius_sq, |_, cell, _, far| {
+        self.for_each_cell_near(q, radius_sq, rows, |_, cell, _, far| {
             if whole_cells && far < f64::from(radius_sq) * 0.9999 {
                 visit(Hit::Cell(cell));
                 return;
@@ -320,6 +334,16 @@ impl<'s> Grid<'s> {
                 }
             }
         });
+    }
+
+    /// A run of radius queries on this grid that shares their row searches (see
+    /// [`Queries`]).
+    pub fn queries(&self) -> Queries<'_, 's> {
+        Queries {
+            grid: self,
+            rows: [None; REMEMBERED_ROWS],
+            gathered: Gathered::EMPTY,
+        }
     }
 
     /// The point nearest to `q` among those strictly within `radius_sq` that `accept`s,
@@ -345,7 +369,8 @@ impl<'s> Grid<'s> {
         if let Some(cell) = own.and_then(|i| self.cells.get(i)) {
             scan(cell, &mut best);
         }
-        self.for_each_cell_near(q, radius_sq, |at, cell, near, _| {
+        let mut rows = [None; REMEMBERED_ROWS];
+        self.for_each_cell_near(q, radius_sq, &mut rows, |at, cell, near, _| {
             let beaten = best.is_some_and(|(d, _)| near > f64::from(d) * 1.0001);
             if Some(at) != own && !beaten {
                 scan(cell, &mut best);
@@ -356,11 +381,14 @@ impl<'s> Grid<'s> {
 
     /// Calls `visit(index, cell, near, far)` for every occupied cell whose bounding box
     /// comes within (a hair over) `radius_sq` of `q`; near and far are the smallest and
-    /// largest f64 squared distances from `q` to the box.
+    /// largest f64 squared distances from `q` to the box. The first cell of each row is
+    /// found from the t-th entry of `rows` when that row began at most [`NEAR_KEYS`] keys
+    /// before, else by a binary search, and kept there.
     fn for_each_cell_near(
         &self,
         q: [f32; 3],
         radius_sq: f32,
+        rows: &mut RowStarts,
         mut visit: impl FnMut(usize, &Cell, f64, f64),
     ) {
         if !radius_sq.is_finite() || radius_sq <= 0.0 || !q.iter().all(|v| v.is_finite()) {
@@ -384,6 +412,7 @@ impl<'s> Grid<'s> {
             }
         }
         let keys = self.keys();
+        let mut row = 0;
         for k in lo[2]..=hi[2] {
             for j in lo[1]..=hi[1] {
                 let (Some(key_lo), Some(key_hi)) =
@@ -391,7 +420,28 @@ impl<'s> Grid<'s> {
                 else {
                     continue;
                 };
-                let first = self.cells.partition_point(|c| c.key < key_lo);
+                let remembered = rows.get_mut(row);
+                row += 1;
+                let first = match remembered {
+                    // Keys are distinct and increasing, so at most `key_lo − key` cells lie
+                    // between the remembered start and this one (the next cell along x: 1).
+                    Some(Some((key, first))) if *key <= key_lo && key_lo - *key <= NEAR_KEYS => {
+                        let mut at = *first;
+                        while self.cells.get(at).is_some_and(|c| c.key < key_lo) {
+                            at += 1;
+                        }
+                        *key = key_lo;
+                        *first = at;
+                        at
+                    }
+                    entry => {
+                        let first = self.cells.partition_point(|c| c.key < key_lo);
+                        if let Some(entry) = entry {
+                            *entry = Some((key_lo, first));
+                        }
+                        first
+                    }
+                };
                 let row = self.cells.get(first..).unwrap_or(&[]);
                 for (at, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
                     let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
@@ -407,6 +457,249 @@ impl<'s> Grid<'s> {
         GridKeys {
             min: self.min,
             dims: self.dims,
+        }
+    }
+}
+
+/// How many rows of cells a [`Queries`] run remembers the start of: the 3 × 3 rows of a
+/// query whose radius is the cell size (normal estimation's grid).
+const REMEMBERED_ROWS: usize = 9;
+
+/// For the t-th row of cells a query visited: the row's lowest key and the index of the
+/// first cell at or after it in the cell order.
+type RowStarts = [Option<(u64, usize)>; REMEMBERED_ROWS];
+
+/// How far past a remembered row start (in keys) a row start is looked for by stepping
+/// through the cells rather than by a binary search.
+const NEAR_KEYS: u64 = 8;
+
+/// Radius queries on one grid that share their work. Every query gives the same hits in
+/// the same order as [`Grid::for_each_within`]; queries from the grid's own points in
+/// grid order ([`Grid::slots`]), as normal estimation makes them, are the cheap case:
+///
+/// - The points of the cells that can meet the ball of any point of the query's cell are
+///   gathered once per cell into f32 lanes; each query then tests them all
+///   in one branch-free pass (the same f32 arithmetic as the point-by-point test) and
+///   visits the hits cell by cell in key order, the order of the row-by-row search.
+/// - Otherwise (a cell whose neighbourhood does not fit, a query outside its cell's points'
+///   box) the rows of cells are searched from where the previous query's same row started
+///   when that is at most a few keys before, else by a binary search.
+///
+/// The per-query box tests and binary searches over the cells had been most of normal
+/// estimation's time at VFH's radius (2–4 points per cell, 27 cells per query).
+#[derive(Debug)]
+pub struct Queries<'g, 's> {
+    grid: &'g Grid<'s>,
+    rows: RowStarts,
+    gathered: Gathered,
+}
+
+impl Queries<'_, '_> {
+    /// [`Grid::for_each_within`], sharing the gathered points and row searches with this
+    /// run's other queries.
+    pub fn for_each_within(
+        &mut self,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
+        visit: impl FnMut(Hit<'_>),
+    ) {
+        if self.gather_around(q, radius_sq) {
+            self.gathered
+                .visit(self.grid, q, radius_sq, whole_cells, visit);
+        } else {
+            self.grid
+                .visit_cells_near(q, radius_sq, whole_cells, &mut self.rows, visit);
+        }
+    }
+
+    /// Whether the gathered points serve a query from `q`, gathering those around `q`'s
+    /// cell first when they are another cell's (the next cell is tried before a search).
+    fn gather_around(&mut self, q: [f32; 3], radius_sq: f32) -> bool {
+        let grid = self.grid;
+        let in_box = |at: usize| {
+            grid.cells
+                .get(at)
+                .is_some_and(|c| (0..3).all(|a| c.lo[a] <= q[a] && q[a] <= c.hi[a]))
+        };
+        let bits = radius_sq.to_bits();
+        if let Some((at, r)) = self.gathered.around
+            && r == bits
+            && in_box(at)
+        {
+            return self.gathered.fits;
+        }
+        let next = self.gathered.around.map(|(at, _)| at + 1);
+        let own = match next {
+            Some(at) if in_box(at) => Some(at),
+            _ => grid
+                .cell_of(q)
+                .and_then(|c| grid.find_cell(c))
+                .filter(|&at| in_box(at)),
+        };
+        match own {
+            Some(at) => {
+                self.gathered.gather(grid, at, radius_sq);
+                self.gathered.fits
+            }
+            None => false,
+        }
+    }
+}
+
+/// How many points [`Gathered`] holds: the neighbourhood of a cell at VFH's radius has
+/// about 130 (27 cells of 2–4 points, 5–6 in dense views).
+const GATHERED_POINTS: usize = 256;
+
+/// How many cells [`Gathered`] holds (27 when the radius is the cell size).
+const GATHERED_CELLS: usize = 32;
+
+/// The points of every cell that can meet the ball of radius² `around.1` around any point
+/// in the box of cell `around.0`'s points, in key order, as f32 lanes.
+#[derive(Debug)]
+struct Gathered {
+    /// The cell (index into the grid's cells) and the radius² (bits) gathered for.
+    around: Option<(usize, u32)>,
+    /// False when the neighbourhood has more cells or points than fit.
+    fits: bool,
+    /// The gathered cells in key order.
+    cells: heapless::Vec<GatheredCell, GATHERED_CELLS>,
+    len: usize,
+    x: [f32; GATHERED_POINTS],
+    y: [f32; GATHERED_POINTS],
+    z: [f32; GATHERED_POINTS],
+}
+
+/// One cell of a [`Gathered`] neighbourhood: its index in the grid's cells, where its
+/// points begin in the lanes, and whether a query in the box may find it whole.
+#[derive(Debug, Clone, Copy)]
+struct GatheredCell {
+    index: u32,
+    start: u16,
+    maybe_whole: bool,
+}
+
+impl Gathered {
+    const EMPTY: Gathered = Gathered {
+        around: None,
+        fits: false,
+        cells: heapless::Vec::new(),
+        len: 0,
+        x: [0.0; GATHERED_POINTS],
+        y: [0.0; GATHERED_POINTS],
+        z: [0.0; GATHERED_POINTS],
+    };
+
+    /// Gathers the cells near cell `at` of `grid` for radius² `radius_sq`: those of the
+    /// rows that [`Grid::for_each_cell_near`] searches for some point of the cell's box
+    /// (⌊·⌋ and the f32 subtraction are monotone, so the box's ends bound every query's
+    /// rows) whose box comes within the same hair over the radius of the cell's box (a
+    /// lower bound of its distance to every query in the box).
+    fn gather(&mut self, grid: &Grid<'_>, at: usize, radius_sq: f32) {
+        self.around = Some((at, radius_sq.to_bits()));
+        self.fits = false;
+        self.cells.clear();
+        self.len = 0;
+        let Some(own) = grid.cells.get(at) else {
+            return;
+        };
+        if !radius_sq.is_finite() || radius_sq <= 0.0 {
+            return;
+        }
+        let reach = libm::sqrtf(radius_sq) * 1.0001 + f32::MIN_POSITIVE;
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        for a in 0..3 {
+            let (Ok(l), Ok(h)) = (
+                axis_coord(grid.inv, own.lo[a] - reach),
+                axis_coord(grid.inv, own.hi[a] + reach),
+            ) else {
+                return;
+            };
+            lo[a] = l.max(grid.min[a]);
+            hi[a] = h.min(grid.max[a]);
+        }
+        let keys = grid.keys();
+        let near_enough = f64::from(radius_sq) * 1.0001;
+        let maybe_whole = f64::from(radius_sq) * 0.9999 * (1.0 + 1e-6);
+        for k in lo[2]..=hi[2] {
+            for j in lo[1]..=hi[1] {
+                let (Some(key_lo), Some(key_hi)) =
+                    (keys.key([lo[0], j, k]), keys.key([hi[0], j, k]))
+                else {
+                    continue;
+                };
+                let first = grid.cells.partition_point(|c| c.key < key_lo);
+                let row = grid.cells.get(first..).unwrap_or(&[]);
+                for (index, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
+                    let (near, least_far) = box_box_sq_dists(own, cell);
+                    if near > near_enough {
+                        continue;
+                    }
+                    let start = self.len;
+                    let points = grid.points_of(cell);
+                    let gathered = match (u32::try_from(index), u16::try_from(start)) {
+                        (Ok(index), Ok(start)) => GatheredCell {
+                            index,
+                            start,
+                            maybe_whole: least_far < maybe_whole,
+                        },
+                        _ => return,
+                    };
+                    if start + points.len() > GATHERED_POINTS || self.cells.push(gathered).is_err()
+                    {
+                        return;
+                    }
+                    for (offset, s) in points.iter().enumerate() {
+                        self.x[start + offset] = s.pos[0];
+                        self.y[start + offset] = s.pos[1];
+                        self.z[start + offset] = s.pos[2];
+                    }
+                    self.len = start + points.len();
+                }
+            }
+        }
+        self.fits = true;
+    }
+
+    /// The hits of a query from `q` (in the box gathered around): every gathered point
+    /// tested at once, then the cells in key order, whole ones as [`Hit::Cell`].
+    fn visit(
+        &self,
+        grid: &Grid<'_>,
+        q: [f32; 3],
+        radius_sq: f32,
+        whole_cells: bool,
+        mut visit: impl FnMut(Hit<'_>),
+    ) {
+        // One f32 lane per gathered point: a loop the compiler vectorises.
+        let mut inside = [false; GATHERED_POINTS];
+        let n = self.len.min(GATHERED_POINTS);
+        let lanes = self.x[..n].iter().zip(&self.y[..n]).zip(&self.z[..n]);
+        for (flag, ((&x, &y), &z)) in inside[..n].iter_mut().zip(lanes) {
+            *flag = sq_dist_f32(q, [x, y, z]) < radius_sq;
+        }
+        let is_inside = |k: usize| inside.get(k).copied().unwrap_or(false);
+        for gathered in &self.cells {
+            let Some(cell) = grid.cells.get(gathered.index as usize) else {
+                continue;
+            };
+            if whole_cells && gathered.maybe_whole {
+                let (_, far) = box_sq_dists(q, cell.lo, cell.hi);
+                if far < f64::from(radius_sq) * 0.9999 {
+                    visit(Hit::Cell(cell));
+                    continue;
+                }
+            }
+            for (k, s) in (usize::from(gathered.start)..).zip(grid.points_of(cell)) {
+                if is_inside(k) {
+                    visit(Hit::Point {
+                        index: s.index,
+                        pos: s.pos,
+                        sq_dist: sq_dist_f32(q, s.pos),
+                    });
+                }
+            }
         }
     }
 }
@@ -527,6 +820,24 @@ fn box_sq_dists(q: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> (f64, f64) {
     (near, far)
 }
 
+/// Between the boxes of two cells' points: the smallest squared distance (f64) from a
+/// point of `a`'s box to `b`'s box, and the smallest, over the points of `a`'s box, of the
+/// largest squared distance to `b`'s box (per axis at the point nearest `b`'s middle).
+fn box_box_sq_dists(a: &Cell, b: &Cell) -> (f64, f64) {
+    let mut near = 0.0;
+    let mut least_far = 0.0;
+    for axis in 0..3 {
+        let (a_lo, a_hi) = (f64::from(a.lo[axis]), f64::from(a.hi[axis]));
+        let (b_lo, b_hi) = (f64::from(b.lo[axis]), f64::from(b.hi[axis]));
+        let gap = (b_lo - a_hi).max(a_lo - b_hi).max(0.0);
+        near += gap * gap;
+        let m = (0.5 * (b_lo + b_hi)).clamp(a_lo, a_hi);
+        let f = (m - b_lo).abs().max((b_hi - m).abs());
+        least_far += f * f;
+    }
+    (near, least_far)
+}
+
 /// The six distinct products of d·dᵀ (xx, xy, xz, yy, yz, zz), the order the moment sums
 /// of the grid cells and of normal estimation keep.
 pub(crate) fn upper_outer(d: [f64; 3]) -> [f64; 6] {
@@ -594,6 +905,71 @@ mod tests {
                 assert_eq!(count, expected);
             }
         }
+    }
+
+    /// Every hit of a query, in order, as (index or cell start, squared distance bits).
+    fn hits_of(run: impl FnOnce(&mut dyn FnMut(Hit<'_>))) -> heapless::Vec<(u32, u32), 300> {
+        let mut hits = heapless::Vec::new();
+        run(&mut |hit| {
+            let entry = match hit {
+                Hit::Point { index, sq_dist, .. } => (index, sq_dist.to_bits()),
+                Hit::Cell(c) => (u32::MAX - c.start, 0),
+            };
+            hits.push(entry).expect("at most 300 hits");
+        });
+        hits
+    }
+
+    /// Queries of one run against fresh ones, hit for hit, for `queries` at each radius.
+    fn check_run(grid: &Grid<'_>, queries: &[[f32; 3]], radii: &[f32]) -> [usize; 2] {
+        let mut kinds = [0usize; 2];
+        for &radius in radii {
+            let mut run = grid.queries();
+            for &q in queries {
+                for whole in [true, false] {
+                    let shared = hits_of(|v| run.for_each_within(q, radius * radius, whole, v));
+                    let fresh = hits_of(|v| grid.for_each_within(q, radius * radius, whole, v));
+                    assert_eq!(shared, fresh, "query {q:?} radius {radius} whole {whole}");
+                    for &(entry, _) in &shared {
+                        kinds[usize::from(entry > 300)] += 1;
+                    }
+                }
+            }
+        }
+        kinds
+    }
+
+    #[test]
+    fn a_run_of_queries_gives_each_query_the_hits_of_a_fresh_one() {
+        let pts = lcg_points(300, 11, 0.15);
+        let mut slots = [Slot::default(); 300];
+        let mut cells = [Cell::default(); 300];
+        let grid = Grid::build(&pts, 0.03, &mut slots, &mut cells).unwrap();
+        // Grid order (gathered once per cell), cloud order (gathered again and again), and
+        // points off the grid's (outside their cell's box: the row-by-row search), with
+        // the radius at, above and below the cell size.
+        let grid_order: heapless::Vec<[f32; 3], 300> =
+            grid.slots().iter().map(|s| s.pos()).collect();
+        let cloud_order: heapless::Vec<[f32; 3], 300> = pts.iter().map(|p| p.position()).collect();
+        let off_grid: heapless::Vec<[f32; 3], 300> = cloud_order
+            .iter()
+            .map(|q| [q[0] + 0.004, q[1] - 0.011, q[2]])
+            .collect();
+        for queries in [&grid_order, &cloud_order, &off_grid] {
+            let [points, whole] = check_run(&grid, queries, &[0.03, 0.05, 0.012]);
+            assert!(points > 1000, "{points} point hits");
+            assert!(whole > 0, "{whole} whole cells");
+        }
+        // A cell of more points than are gathered (identical points: one whole cell).
+        let mut dense = [Point::xyz(0.01, 0.02, 0.7); 300];
+        dense[..40].copy_from_slice(&pts[..40]);
+        let grid = Grid::build(&dense, 0.03, &mut slots, &mut cells).unwrap();
+        let queries: heapless::Vec<[f32; 3], 300> = grid.slots().iter().map(|s| s.pos()).collect();
+        let [points, whole] = check_run(&grid, &queries, &[0.03, 0.05]);
+        assert!(
+            points > 0 && whole > 0,
+            "{points} point hits, {whole} whole cells"
+        );
     }
 
     #[test]
