@@ -462,7 +462,7 @@ fn canberra_term(a: f32, b: f32) -> f32 {
 /// wasm), the cases its backends use. Elsewhere (the Cortex-M4F) an `f32x4` is four `f32`s
 /// and its transpose register moves, more work than the scalar lanes, so
 /// [`Distance::between_wide`] declines there.
-const VECTOR: bool = cfg!(any(
+pub(crate) const VECTOR: bool = cfg!(any(
     target_feature = "sse",
     all(target_feature = "neon", target_arch = "aarch64"),
     target_feature = "simd128"

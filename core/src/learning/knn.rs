@@ -11,7 +11,7 @@
 
 use crate::{
     Error,
-    learning::distance::{Distance, LANES, WIDE_LANES},
+    learning::distance::{Distance, LANES, VECTOR, WIDE_LANES},
     learning::labels::CategoryId,
     learning::memory::Storage,
     learning::quantize::Features,
@@ -202,8 +202,9 @@ pub(crate) fn for_each_distance<S: Storage + ?Sized>(
 ) {
     let mut index = 0;
     // Until a block of them has no wide form (another storage, another length, or not
-    // on this target or for this function), WIDE_LANES instances at a time.
-    let mut wide = true;
+    // for this function), WIDE_LANES instances at a time; never on a target without SIMD
+    // registers, where the attempt would only cost a block's lookups.
+    let mut wide = VECTOR;
     while index < first {
         if let (true, Features::F32(q), Some(block)) =
             (wide, query, block_at::<_, WIDE_LANES>(memory, index, first))
