@@ -206,8 +206,10 @@ pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     // registers, where the attempt would only cost a block's lookups.
     let mut wide = VECTOR;
     while index < first {
-        if let (true, Features::F32(q), Some(block)) =
-            (wide, query, block_at::<_, WIDE_LANES>(memory, index, first))
+        // (`wide` first: the block's lookups are the cost of an attempt.)
+        if wide
+            && let Features::F32(q) = query
+            && let Some(block) = wide_block_at(memory, index, first)
         {
             if let Some(distances) = distance.between_wide(q, block.map(|(_, f)| f)) {
                 for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
@@ -218,7 +220,9 @@ pub(crate) fn for_each_distance<S: Storage + ?Sized>(
             }
             wide = false;
         }
-        if let (Features::F32(q), Some(block)) = (query, block_at(memory, index, first)) {
+        if let Features::F32(q) = query
+            && let Some(block) = block_at(memory, index, first)
+        {
             let distances = distance.between_lanes(q, block.map(|(_, f)| f));
             for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
                 visit(index + j, label, d);
@@ -233,20 +237,29 @@ pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     }
 }
 
-/// Instances `index .. index + N` of `memory` when all of them are below `first`.
-fn block_at<S: Storage + ?Sized, const N: usize>(
+/// Instances `index .. index + LANES` of `memory` when all of them are below `first`.
+fn block_at<S: Storage + ?Sized>(
     memory: &S,
     index: usize,
     first: usize,
-) -> Option<[(CategoryId, Features<'_>); N]> {
-    if index + N > first {
+) -> Option<[(CategoryId, Features<'_>); LANES]> {
+    if index + LANES > first {
         return None;
     }
-    let mut lanes = [(CategoryId(0), Features::F32(&[])); N];
-    for (j, lane) in lanes.iter_mut().enumerate() {
-        *lane = memory.instance(index + j)?;
-    }
-    Some(lanes)
+    let lane = |j| memory.instance(index + j);
+    Some([lane(0)?, lane(1)?, lane(2)?, lane(3)?])
+}
+
+/// Instances `index .. index + WIDE_LANES` of `memory` when all of them are below
+/// `first`: [`block_at`]'s blocks side by side.
+fn wide_block_at<S: Storage + ?Sized>(
+    memory: &S,
+    index: usize,
+    first: usize,
+) -> Option<[(CategoryId, Features<'_>); WIDE_LANES]> {
+    let block = |b: usize| block_at(memory, index + b * LANES, first);
+    let blocks: [_; WIDE_LANES / LANES] = [block(0)?, block(1)?, block(2)?, block(3)?];
+    blocks.as_flattened().try_into().ok()
 }
 
 #[cfg(test)]
