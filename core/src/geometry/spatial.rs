@@ -595,6 +595,7 @@ impl Gathered {
     /// (⌊·⌋ and the f32 subtraction are monotone, so the box's ends bound every query's
     /// rows) whose box comes within the same hair over the radius of the cell's box (a
     /// lower bound of its distance to every query in the box).
+    #[inline(never)]
     fn gather(&mut self, grid: &Grid<'_>, at: usize, radius_sq: f32) {
         self.around = Some((at, radius_sq.to_bits()));
         self.fits = false;
@@ -831,7 +832,8 @@ fn box_box_sq_dists(a: &Cell, b: &Cell) -> (f64, f64) {
         let (b_lo, b_hi) = (f64::from(b.lo[axis]), f64::from(b.hi[axis]));
         let gap = (b_lo - a_hi).max(a_lo - b_hi).max(0.0);
         near += gap * gap;
-        let m = (0.5 * (b_lo + b_hi)).clamp(a_lo, a_hi);
+        // max then min, not `clamp`, which panics on an empty range.
+        let m = (0.5 * (b_lo + b_hi)).max(a_lo).min(a_hi);
         let f = (m - b_lo).abs().max((b_hi - m).abs());
         least_far += f * f;
     }
