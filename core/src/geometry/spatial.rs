@@ -381,9 +381,8 @@ impl<'s> Grid<'s> {
 
     /// Calls `visit(index, cell, near, far)` for every occupied cell whose bounding box
     /// comes within (a hair over) `radius_sq` of `q`; near and far are the smallest and
-    /// largest f64 squared distances from `q` to the box. The first cell of each row is
-    /// found from the t-th entry of `rows` when that row began at most [`NEAR_KEYS`] keys
-    /// before, else by a binary search, and kept there.
+    /// largest f64 squared distances from `q` to the box. Each row starts at
+    /// [`Grid::row_start`] with `rows`.
     fn for_each_cell_near(
         &self,
         q: [f32; 3],
@@ -412,7 +411,6 @@ impl<'s> Grid<'s> {
             }
         }
         let keys = self.keys();
-        let mut row = 0;
         for k in lo[2]..=hi[2] {
             for j in lo[1]..=hi[1] {
                 let (Some(key_lo), Some(key_hi)) =
@@ -420,28 +418,7 @@ impl<'s> Grid<'s> {
                 else {
                     continue;
                 };
-                let remembered = rows.get_mut(row);
-                row += 1;
-                let first = match remembered {
-                    // Keys are distinct and increasing, so at most `key_lo − key` cells lie
-                    // between the remembered start and this one (the next cell along x: 1).
-                    Some(Some((key, first))) if *key <= key_lo && key_lo - *key <= NEAR_KEYS => {
-                        let mut at = *first;
-                        while self.cells.get(at).is_some_and(|c| c.key < key_lo) {
-                            at += 1;
-                        }
-                        *key = key_lo;
-                        *first = at;
-                        at
-                    }
-                    entry => {
-                        let first = self.cells.partition_point(|c| c.key < key_lo);
-                        if let Some(entry) = entry {
-                            *entry = Some((key_lo, first));
-                        }
-                        first
-                    }
-                };
+                let first = self.row_start(rows, [j, k], key_lo);
                 let row = self.cells.get(first..).unwrap_or(&[]);
                 for (at, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
                     let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
@@ -453,6 +430,26 @@ impl<'s> Grid<'s> {
         }
     }
 
+    /// The index of the first cell whose key is at least `key_lo`, the start of row (y, z)
+    /// `[j, k]` of a query: searched outwards from the start kept in the entry of `rows`
+    /// that row maps to (for neighbouring queries a few cells away, and those in cache),
+    /// else by a binary search over all cells; kept there.
+    fn row_start(&self, rows: &mut RowStarts, [j, k]: [i64; 2], key_lo: u64) -> usize {
+        let slot = (j.rem_euclid(3) + 3 * k.rem_euclid(3)) as usize;
+        let Some(entry) = rows.get_mut(slot) else {
+            return self.cells.partition_point(|c| c.key < key_lo);
+        };
+        // The kept start splits the cells at its key: all before it are below, all from it
+        // on at or above; so the new start is after it or before it.
+        let first = match *entry {
+            Some((key, first)) if key <= key_lo => first_at_least(self.cells, first, key_lo),
+            Some((_, first)) => last_run_at_least(self.cells, first, key_lo),
+            None => self.cells.partition_point(|c| c.key < key_lo),
+        };
+        *entry = Some((key_lo, first));
+        first
+    }
+
     fn keys(&self) -> GridKeys {
         GridKeys {
             min: self.min,
@@ -462,16 +459,56 @@ impl<'s> Grid<'s> {
 }
 
 /// How many rows of cells a [`Queries`] run remembers the start of: the 3 × 3 rows of a
-/// query whose radius is the cell size (normal estimation's grid).
+/// query whose radius is the cell size (normal estimation's grid), each row (y, z) in
+/// entry (y mod 3) + 3 (z mod 3), so the queries of neighbouring cells find their rows.
 const REMEMBERED_ROWS: usize = 9;
 
-/// For the t-th row of cells a query visited: the row's lowest key and the index of the
-/// first cell at or after it in the cell order.
+/// For each remembered row of cells: the lowest key a query looked for in it and the
+/// index of the first cell at or after that key in the cell order.
 type RowStarts = [Option<(u64, usize)>; REMEMBERED_ROWS];
 
-/// How far past a remembered row start (in keys) a row start is looked for by stepping
-/// through the cells rather than by a binary search.
-const NEAR_KEYS: u64 = 8;
+/// The index of the first of `cells` (in key order) whose key is at least `key`, when
+/// none before `from` is: an exponential search from `from`, its cost growing with the
+/// distance.
+fn first_at_least(cells: &[Cell], from: usize, key: u64) -> usize {
+    let mut lo = from;
+    let mut step = 1usize;
+    loop {
+        let probe = lo.saturating_add(step - 1);
+        match cells.get(probe) {
+            Some(c) if c.key < key => {
+                lo = probe + 1;
+                step = step.saturating_mul(2);
+            }
+            _ => {
+                let hi = probe.min(cells.len());
+                let window = cells.get(lo..hi).unwrap_or(&[]);
+                return lo + window.partition_point(|c| c.key < key);
+            }
+        }
+    }
+}
+
+/// [`first_at_least`] when every cell from `to` on has a key at least `key`: an
+/// exponential search down from `to`.
+fn last_run_at_least(cells: &[Cell], to: usize, key: u64) -> usize {
+    let mut hi = to.min(cells.len());
+    let mut step = 1usize;
+    while hi > 0 {
+        let probe = hi.saturating_sub(step);
+        match cells.get(probe) {
+            Some(c) if c.key >= key => {
+                hi = probe;
+                step = step.saturating_mul(2);
+            }
+            _ => {
+                let window = cells.get(probe + 1..hi).unwrap_or(&[]);
+                return probe + 1 + window.partition_point(|c| c.key < key);
+            }
+        }
+    }
+    0
+}
 
 /// Radius queries on one grid that share their work. Every query gives the same hits in
 /// the same order as [`Grid::for_each_within`]; queries from the grid's own points in
@@ -539,7 +576,7 @@ impl Queries<'_, '_> {
         };
         match own {
             Some(at) => {
-                self.gathered.gather(grid, at, radius_sq);
+                self.gathered.gather(grid, at, radius_sq, &mut self.rows);
                 self.gathered.fits
             }
             None => false,
@@ -596,7 +633,7 @@ impl Gathered {
     /// rows) whose box comes within the same hair over the radius of the cell's box (a
     /// lower bound of its distance to every query in the box).
     #[inline(never)]
-    fn gather(&mut self, grid: &Grid<'_>, at: usize, radius_sq: f32) {
+    fn gather(&mut self, grid: &Grid<'_>, at: usize, radius_sq: f32, rows: &mut RowStarts) {
         self.around = Some((at, radius_sq.to_bits()));
         self.fits = false;
         self.cells.clear();
@@ -630,7 +667,7 @@ impl Gathered {
                 else {
                     continue;
                 };
-                let first = grid.cells.partition_point(|c| c.key < key_lo);
+                let first = grid.row_start(rows, [j, k], key_lo);
                 let row = grid.cells.get(first..).unwrap_or(&[]);
                 for (index, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
                     let (near, least_far) = box_box_sq_dists(own, cell);
@@ -972,6 +1009,35 @@ mod tests {
             points > 0 && whole > 0,
             "{points} point hits, {whole} whole cells"
         );
+    }
+
+    #[test]
+    fn row_starts_searched_outwards_equal_a_binary_search() {
+        let pts = lcg_points(300, 5, 0.3);
+        let mut slots = [Slot::default(); 300];
+        let mut cells = [Cell::default(); 300];
+        let grid = Grid::build(&pts, 0.02, &mut slots, &mut cells).unwrap();
+        let cells = grid.cells();
+        assert!(cells.len() > 100, "{} cells", cells.len());
+        let last = cells.last().map_or(0, |c| c.key);
+        for key in (0..=last + 2).step_by(7) {
+            let expected = cells.partition_point(|c| c.key < key);
+            for from in 0..=cells.len() {
+                if from <= expected {
+                    assert_eq!(
+                        first_at_least(cells, from, key),
+                        expected,
+                        "{key} from {from}"
+                    );
+                } else {
+                    assert_eq!(
+                        last_run_at_least(cells, from, key),
+                        expected,
+                        "{key} to {from}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
