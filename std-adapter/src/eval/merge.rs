@@ -392,3 +392,68 @@ pub fn aggregate(header: &Header, outcomes: &Outcomes) -> Result<Report, EvalErr
         ))),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::{
+        method::Method, open_ended::OpenEndedConfig, open_set::OpenSetConfig, shard,
+    };
+
+    fn methods(names: &[&str]) -> Vec<Method> {
+        names.iter().map(|m| m.parse().unwrap()).collect()
+    }
+
+    /// The plans' `settings` in a shard's header, byte for byte as `lense eval open-ended
+    /// --shard` and `lense eval open-set --shard` wrote them when each command had a plan type
+    /// of its own: shards written then still read, and still merge with shards written now.
+    #[test]
+    fn plans_serialise_as_shards_written_before() {
+        let categories: Vec<String> = ["bottle", "bowl", "can", "mug"].map(String::from).into();
+        let open_ended = OpenEndedPlan::new(
+            OpenEndedConfig {
+                tau: 0.7,
+                lab_window: true,
+                runs: 3,
+                seed: 5,
+                ..OpenEndedConfig::default()
+            },
+            categories.clone(),
+            &methods(&["good", "ensemble:esf+good"]),
+        );
+        let open_set = OpenSetPlan::new(
+            OpenSetConfig {
+                known: 1,
+                teach_views: 2,
+                runs: 4,
+                seed: 9,
+            },
+            categories,
+            &methods(&[
+                "good:motyka:3:auto",
+                "ensemble:esf:motyka:3:auto+good:motyka:3:auto",
+            ]),
+        );
+        let open_ended_before = r#"{"config":{"tau":0.7,"window":3,"lab_window":true,"patience":100,"teach_views":3,"runs":3,"seed":5},"categories":["bottle","bowl","can","mug"],"methods":["good:motyka:3","ensemble:esf:motyka:3+good:motyka:3"]}"#;
+        let open_set_before = r#"{"config":{"known":1,"teach_views":2,"runs":4,"seed":9},"categories":["bottle","bowl","can","mug"],"methods":["good:motyka:3:auto","ensemble:esf:motyka:3:auto+good:motyka:3:auto"]}"#;
+        let text = |settings: Result<serde_json::Value, EvalError>| {
+            serde_json::to_string(&settings.unwrap()).unwrap()
+        };
+        assert_eq!(text(shard::settings(&open_ended)), open_ended_before);
+        assert_eq!(text(shard::settings(&open_set)), open_set_before);
+        let read = |text: &str| serde_json::from_str::<serde_json::Value>(text).unwrap();
+        let header = |evaluation: &str, settings: &str| Header {
+            evaluation: evaluation.into(),
+            settings: read(settings),
+            provenance: Provenance::default(),
+            plots: PlotFormat::default(),
+            units: 0,
+            shard: Shard::WHOLE,
+            seconds: 0.0,
+        };
+        let header_oe = header("open-ended", open_ended_before);
+        assert_eq!(plan::<OpenEndedPlan>(&header_oe).unwrap(), open_ended);
+        let header_os = header("open-set", open_set_before);
+        assert_eq!(plan::<OpenSetPlan>(&header_os).unwrap(), open_set);
+    }
+}
