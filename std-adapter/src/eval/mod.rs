@@ -21,6 +21,7 @@ pub mod open_set;
 pub mod plot;
 pub mod report;
 pub mod robustness;
+pub mod runs_plan;
 pub mod scenes;
 pub mod shard;
 pub mod vote_analysis;

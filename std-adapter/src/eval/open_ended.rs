@@ -11,7 +11,8 @@ use super::{
     EvalError, FeatureSet, FeatureView, Progress, build_agent,
     method::Method,
     metrics::{OpenEndedMetrics, ratio},
-    shard::{self, Outcomes, Shard},
+    runs_plan::{RunsConfig, RunsPlan},
+    shard::{Outcomes, Shard},
 };
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
@@ -327,62 +328,28 @@ impl MethodRuns {
     }
 }
 
-/// `eval open-ended` as units ([`super::shard`]): unit `m · runs + r` is run `r` of method
-/// `m`, whose log is the outcome; every run uses the seeded order [`Order::random`] gives.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct OpenEndedPlan {
-    /// The simulated user's settings, runs and seed.
-    pub config: OpenEndedConfig,
-    /// The category names of the evaluated set.
-    pub categories: Vec<String>,
-    /// The methods' canonical names, in the order given.
-    pub methods: Vec<String>,
-}
+/// `eval open-ended` as units ([`super::runs_plan`]): each unit's outcome is the [`RunLog`]
+/// of one run of the simulated user.
+pub type OpenEndedPlan = RunsPlan<OpenEndedConfig>;
 
-impl OpenEndedPlan {
-    /// The plan of `methods` with `config` on the categories `categories`.
-    pub fn new(config: OpenEndedConfig, categories: Vec<String>, methods: &[Method]) -> Self {
-        let methods = methods.iter().map(Method::name).collect();
-        OpenEndedPlan {
-            config,
-            categories,
-            methods,
-        }
+impl RunsConfig for OpenEndedConfig {
+    type Run = RunLog;
+    type Summary = MethodRuns;
+
+    fn runs(&self) -> usize {
+        self.runs
     }
 
-    /// Units of the whole evaluation: methods × runs.
-    pub fn units(&self) -> usize {
-        self.methods.len() * self.config.runs
+    fn seed(&self) -> u64 {
+        self.seed
     }
 
-    /// Runs the units of `shard` on `set` with `methods` (the plan's, as parsed).
-    pub fn compute(
-        &self,
-        set: &FeatureSet,
-        methods: &[Method],
-        shard: Shard,
-        progress: &dyn Progress,
-    ) -> Result<Vec<(usize, serde_json::Value)>, EvalError> {
-        let runs = self.config.runs;
-        let orders = Order::random(set, runs, self.config.seed);
-        shard::compute(self.units(), shard, progress, |u| {
-            simulate(set, &methods[u / runs], &orders[u % runs], &self.config)
-        })
+    fn run(&self, set: &FeatureSet, method: &Method, order: &Order) -> Result<RunLog, EvalError> {
+        simulate(set, method, order, self)
     }
 
-    /// Every method's runs from all units' `outcomes`.
-    pub fn aggregate(&self, outcomes: &Outcomes) -> Result<Vec<MethodRuns>, EvalError> {
-        let runs = self.config.runs;
-        self.methods
-            .iter()
-            .enumerate()
-            .map(|(m, name)| {
-                let logs = (0..runs)
-                    .map(|r| outcomes.get(m * runs + r))
-                    .collect::<Result<_, _>>()?;
-                Ok(MethodRuns::of(name.clone(), logs))
-            })
-            .collect()
+    fn summarise(&self, method: &str, _categories: &[String], runs: Vec<RunLog>) -> MethodRuns {
+        MethodRuns::of(method.to_string(), runs)
     }
 }
 

@@ -19,13 +19,13 @@
 //!   answered unknown (share above one half; issue 11's "most held-back categories").
 
 use super::{
-    EvalError, FeatureSet, FeatureView, Progress, build_agent,
+    EvalError, FeatureSet, FeatureView, build_agent,
     method::Method,
     metrics::ratio,
     open_ended::Order,
     plot::{self, LineChart, PlotFormat, Series},
     report::{self, Provenance},
-    shard::{self, Outcomes, Shard},
+    runs_plan::{RunsConfig, RunsPlan},
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -282,63 +282,38 @@ pub fn questions(
     Ok(out)
 }
 
-/// `eval open-set` as units ([`super::shard`]): unit `m · runs + r` is run `r` of method
-/// `m`, whose questions are the outcome.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct OpenSetPlan {
-    /// Known categories, views taught, runs and seed.
-    pub config: OpenSetConfig,
-    /// The category names of the evaluated set.
-    pub categories: Vec<String>,
-    /// The methods' canonical names, in the order given.
-    pub methods: Vec<String>,
-}
+/// `eval open-set` as units ([`super::runs_plan`]): each unit's outcome is the questions of
+/// one run; a method's figures pool the questions of all its runs.
+pub type OpenSetPlan = RunsPlan<OpenSetConfig>;
 
-impl OpenSetPlan {
-    /// The plan of `methods` with `config` on the categories `categories`.
-    pub fn new(config: OpenSetConfig, categories: Vec<String>, methods: &[Method]) -> Self {
-        let methods = methods.iter().map(Method::name).collect();
-        OpenSetPlan {
-            config,
-            categories,
-            methods,
-        }
+impl RunsConfig for OpenSetConfig {
+    type Run = Vec<Question>;
+    type Summary = OpenSetResult;
+
+    fn runs(&self) -> usize {
+        self.runs
     }
 
-    /// Units of the whole evaluation: methods × runs.
-    pub fn units(&self) -> usize {
-        self.methods.len() * self.config.runs
+    fn seed(&self) -> u64 {
+        self.seed
     }
 
-    /// Runs the units of `shard` on `set` with `methods` (the plan's, as parsed).
-    pub fn compute(
+    fn run(
         &self,
         set: &FeatureSet,
-        methods: &[Method],
-        shard: Shard,
-        progress: &dyn Progress,
-    ) -> Result<Vec<(usize, serde_json::Value)>, EvalError> {
-        let runs = self.config.runs;
-        let orders = Order::random(set, runs, self.config.seed);
-        shard::compute(self.units(), shard, progress, |u| {
-            questions(set, &methods[u / runs], &orders[u % runs], &self.config)
-        })
+        method: &Method,
+        order: &Order,
+    ) -> Result<Vec<Question>, EvalError> {
+        questions(set, method, order, self)
     }
 
-    /// Every method's figures from all units' `outcomes`, each pooled over its runs.
-    pub fn aggregate(&self, outcomes: &Outcomes) -> Result<Vec<OpenSetResult>, EvalError> {
-        let runs = self.config.runs;
-        self.methods
-            .iter()
-            .enumerate()
-            .map(|(m, name)| {
-                let mut pooled: Vec<Question> = Vec::new();
-                for r in 0..runs {
-                    pooled.extend(outcomes.get::<Vec<Question>>(m * runs + r)?);
-                }
-                Ok(summarise(name, &self.categories, &pooled))
-            })
-            .collect()
+    fn summarise(
+        &self,
+        method: &str,
+        categories: &[String],
+        runs: Vec<Vec<Question>>,
+    ) -> OpenSetResult {
+        summarise(method, categories, &runs.concat())
     }
 }
 
