@@ -12,10 +12,11 @@ use lense::{
         method::{MemberSpec, Method},
         offline::OfflineConfig,
         offline_plan::OfflinePlan,
-        open_ended::{OpenEndedConfig, OpenEndedPlan},
-        open_set::{OpenSetConfig, OpenSetPlan},
+        open_ended::OpenEndedConfig,
+        open_set::OpenSetConfig,
         report::{DatasetIdentity, Provenance},
         robustness::{self, Perturbation},
+        runs_plan::{RunsConfig, RunsPlan},
         shard::{self, Header, Partial, Shard},
     },
     representation::Context,
@@ -457,13 +458,6 @@ impl Computed<'_> {
 }
 
 fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
-    let started = Instant::now();
-    args.sharding.check(&args.data)?;
-    let loaded = load(&args.data)?;
-    if cache_only(&args.data, &args.sharding, &loaded)? {
-        return Ok(());
-    }
-    let set = clean_features(&args.data, &loaded)?.set;
     let config = OpenEndedConfig {
         tau: args.tau,
         patience: args.patience,
@@ -472,17 +466,35 @@ fn open_ended_cmd(args: OpenEndedArgs) -> anyhow::Result<()> {
         seed: args.data.seed,
         ..OpenEndedConfig::default()
     };
-    let plan = OpenEndedPlan::new(config, set.categories().to_vec(), &loaded.methods);
-    let progress = bar(0, "open-ended runs");
-    let outcomes = plan.compute(&set, &loaded.methods, args.sharding.shard(), &progress)?;
+    runs_cmd("open-ended", config, &args.data, &args.sharding)
+}
+
+/// `eval open-ended` and `eval open-set`: the seeded runs of `config` ([`RunsPlan`]) for
+/// every method on the dataset, as the shard `--shard` names.
+fn runs_cmd<C: RunsConfig>(
+    evaluation: &'static str,
+    config: C,
+    data: &DataArgs,
+    sharding: &ShardArgs,
+) -> anyhow::Result<()> {
+    let started = Instant::now();
+    sharding.check(data)?;
+    let loaded = load(data)?;
+    if cache_only(data, sharding, &loaded)? {
+        return Ok(());
+    }
+    let set = clean_features(data, &loaded)?.set;
+    let plan = RunsPlan::new(config, set.categories().to_vec(), &loaded.methods);
+    let progress = bar(0, &format!("{evaluation} runs"));
+    let outcomes = plan.compute(&set, &loaded.methods, sharding.shard(), &progress)?;
     progress.finish_and_clear();
     Computed {
-        out: args.data.out.as_deref(),
-        plots: args.data.plot_format.into(),
-        shard: args.sharding.shard(),
-        evaluation: "open-ended",
+        out: data.out.as_deref(),
+        plots: data.plot_format.into(),
+        shard: sharding.shard(),
+        evaluation,
         settings: shard::settings(&plan)?,
-        provenance: provenance(&args.data, &loaded),
+        provenance: provenance(data, &loaded),
         units: plan.units(),
         outcomes,
         started,
@@ -509,37 +521,14 @@ impl ShardArgs {
 }
 
 fn open_set_cmd(mut args: OpenSetArgs) -> anyhow::Result<()> {
-    let started = Instant::now();
     args.data.unknown.get_or_insert(UnknownThreshold::Auto);
-    args.sharding.check(&args.data)?;
-    let loaded = load(&args.data)?;
-    if cache_only(&args.data, &args.sharding, &loaded)? {
-        return Ok(());
-    }
-    let set = clean_features(&args.data, &loaded)?.set;
     let config = OpenSetConfig {
         known: args.known,
         teach_views: args.teach_views,
         runs: args.runs,
         seed: args.data.seed,
     };
-    let plan = OpenSetPlan::new(config, set.categories().to_vec(), &loaded.methods);
-    let progress = bar(0, "open-set runs");
-    let outcomes = plan.compute(&set, &loaded.methods, args.sharding.shard(), &progress)?;
-    progress.finish_and_clear();
-    Computed {
-        out: args.data.out.as_deref(),
-        plots: args.data.plot_format.into(),
-        shard: args.sharding.shard(),
-        evaluation: "open-set",
-        settings: shard::settings(&plan)?,
-        provenance: provenance(&args.data, &loaded),
-        units: plan.units(),
-        outcomes,
-        started,
-    }
-    .finish()?;
-    Ok(())
+    runs_cmd("open-set", config, &args.data, &args.sharding)
 }
 
 /// Levels in metres as the reports and the noise seeds count them: millimetres, to the µm.
