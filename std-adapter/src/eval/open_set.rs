@@ -65,10 +65,10 @@ pub struct Question {
     pub novelty: Option<f32>,
     /// True when the answer was *unknown*.
     pub said_unknown: bool,
-    /// The view's category, an index into the set's categories (0 in outcomes written
-    /// before it was recorded).
+    /// The view's category, an index into the set's categories; `None` in outcomes written
+    /// by a lense that did not record it.
     #[serde(default)]
-    pub category: usize,
+    pub category: Option<usize>,
 }
 
 /// How one held-back category's views were answered.
@@ -115,10 +115,12 @@ pub struct OpenSetResult {
     /// Known accuracy against unknown recall as the thresholds are scaled.
     pub sweep: Vec<SweepPoint>,
     /// Each category ever held back, in the set's order, with the share of its views
-    /// answered unknown.
-    pub unknown_by_category: Vec<CategoryUnknown>,
-    /// Of those, the categories with more than half of their views answered unknown.
-    pub categories_mostly_unknown: usize,
+    /// answered unknown; `None` (`null`) when some unknown question's category was not
+    /// recorded (outcomes written before categories were), rather than a wrong attribution.
+    pub unknown_by_category: Option<Vec<CategoryUnknown>>,
+    /// Of those, the categories with more than half of their views answered unknown (`None`
+    /// with `unknown_by_category`).
+    pub categories_mostly_unknown: Option<usize>,
 }
 
 /// The figures of pooled `questions` (module documentation); `categories` names the set's
@@ -162,25 +164,10 @@ pub fn summarise(method: &str, categories: &[String], questions: &[Question]) ->
             ),
         })
         .collect();
-    let held_back: std::collections::BTreeMap<usize, (usize, usize)> =
-        unknown.iter().fold(Default::default(), |mut by, q| {
-            let (asked, said) = by.entry(q.category).or_default();
-            *asked += 1;
-            *said += usize::from(q.said_unknown);
-            by
-        });
-    let unknown_by_category: Vec<CategoryUnknown> = held_back
-        .into_iter()
-        .map(|(c, (asked, said))| CategoryUnknown {
-            category: categories.get(c).cloned().unwrap_or_else(|| c.to_string()),
-            questions: asked,
-            answered_unknown: ratio(said as f64, asked as f64),
-        })
-        .collect();
+    let unknown_by_category = by_category(categories, &unknown);
     let categories_mostly_unknown = unknown_by_category
-        .iter()
-        .filter(|c| c.answered_unknown > 0.5)
-        .count();
+        .as_ref()
+        .map(|by| by.iter().filter(|c| c.answered_unknown > 0.5).count());
     OpenSetResult {
         method: method.to_string(),
         known_questions: known.len(),
@@ -200,6 +187,26 @@ pub fn summarise(method: &str, categories: &[String], questions: &[Question]) ->
         unknown_by_category,
         categories_mostly_unknown,
     }
+}
+
+/// The share of each held-back category's `unknown` questions answered unknown, in the set's
+/// order; `None` when a question's category is not recorded.
+fn by_category(categories: &[String], unknown: &[&Question]) -> Option<Vec<CategoryUnknown>> {
+    let mut held_back: std::collections::BTreeMap<usize, (usize, usize)> = Default::default();
+    for q in unknown {
+        let (asked, said) = held_back.entry(q.category?).or_default();
+        *asked += 1;
+        *said += usize::from(q.said_unknown);
+    }
+    let shares = held_back
+        .into_iter()
+        .map(|(c, (asked, said))| CategoryUnknown {
+            category: categories.get(c).cloned().unwrap_or_else(|| c.to_string()),
+            questions: asked,
+            answered_unknown: ratio(said as f64, asked as f64),
+        })
+        .collect();
+    Some(shares)
 }
 
 /// P(score of a positive > score of a negative) + ½ P(equal), over every pair (Mann–Whitney);
@@ -275,7 +282,7 @@ pub fn questions(
                 candidate_right: is_known && verdict.candidate == id_of[c],
                 novelty: verdict.novelty,
                 said_unknown: verdict.label.is_none(),
-                category: c,
+                category: Some(c),
             });
         }
     }
@@ -330,11 +337,10 @@ pub fn table(results: &[OpenSetResult]) -> String {
                 f(r.unknown_recall),
                 f(r.unknown_precision),
                 f(r.auroc),
-                format!(
-                    "{}/{}",
-                    r.categories_mostly_unknown,
-                    r.unknown_by_category.len()
-                ),
+                match (r.categories_mostly_unknown, &r.unknown_by_category) {
+                    (Some(mostly), Some(by)) => format!("{mostly}/{}", by.len()),
+                    _ => UNAVAILABLE.into(),
+                },
                 format!("{}/{}", r.known_questions, r.unknown_questions),
             ]
         })
@@ -354,12 +360,16 @@ pub fn table(results: &[OpenSetResult]) -> String {
     )
 }
 
+/// What the tables show for a method whose per-category shares are unknown.
+const UNAVAILABLE: &str = "n/a";
+
 /// The share of each held-back category's views answered unknown: one row per category, one
-/// column per method (numbered in the order of [`table`]'s rows).
+/// column per method (numbered in the order of [`table`]'s rows); a method without the shares
+/// is marked unavailable and named below the table.
 pub fn category_table(results: &[OpenSetResult]) -> String {
     let mut names: Vec<&str> = Vec::new();
     for r in results {
-        for c in &r.unknown_by_category {
+        for c in r.unknown_by_category.iter().flatten() {
             if !names.contains(&c.category.as_str()) {
                 names.push(&c.category);
             }
@@ -370,10 +380,13 @@ pub fn category_table(results: &[OpenSetResult]) -> String {
         .map(|&name| {
             let mut row = vec![name.to_string()];
             row.extend(results.iter().map(|r| {
-                r.unknown_by_category
-                    .iter()
-                    .find(|c| c.category == name)
-                    .map_or_else(|| "-".into(), |c| format!("{:.2}", c.answered_unknown))
+                match &r.unknown_by_category {
+                    None => UNAVAILABLE.into(),
+                    Some(by) => by
+                        .iter()
+                        .find(|c| c.category == name)
+                        .map_or_else(|| "-".into(), |c| format!("{:.2}", c.answered_unknown)),
+                }
             }));
             row
         })
@@ -382,7 +395,18 @@ pub fn category_table(results: &[OpenSetResult]) -> String {
         .chain((1..=results.len()).map(|i| format!("method {i}")))
         .collect();
     let heads: Vec<&str> = heads.iter().map(String::as_str).collect();
-    report::table(&heads, &rows)
+    let mut out = report::table(&heads, &rows);
+    for (i, r) in results.iter().enumerate() {
+        if r.unknown_by_category.is_none() {
+            out.push_str(&format!(
+                "method {} ({}): per-category shares unavailable, its shards were written \
+                 before lense recorded the questions' categories\n",
+                i + 1,
+                r.method
+            ));
+        }
+    }
+    out
 }
 
 /// Writes `results.json` (settings and every figure, the sweeps included) and
@@ -497,13 +521,13 @@ mod tests {
         // 2/3 > ½, one category of one mostly unknown.
         assert_eq!(
             r.unknown_by_category,
-            [CategoryUnknown {
+            Some(vec![CategoryUnknown {
                 category: "C".into(),
                 questions: 3,
                 answered_unknown: 2.0 / 3.0,
-            }]
+            }])
         );
-        assert_eq!(r.categories_mostly_unknown, 1);
+        assert_eq!(r.categories_mostly_unknown, Some(1));
         let tables = category_table(&[r]);
         assert!(tables.contains("C") && tables.contains("0.67"), "{tables}");
     }
@@ -517,7 +541,7 @@ mod tests {
             candidate_right: known,
             novelty: Some(if said_unknown { 2.0 } else { 0.5 }),
             said_unknown,
-            category,
+            category: Some(category),
         };
         let qs = [
             q(false, 0, true),
@@ -533,17 +557,59 @@ mod tests {
         let shares: Vec<(&str, usize, f64)> = r
             .unknown_by_category
             .iter()
+            .flatten()
             .map(|c| (c.category.as_str(), c.questions, c.answered_unknown))
             .collect();
         assert_eq!(shares, [("zero", 4, 0.5), ("2", 3, 2.0 / 3.0)]);
-        assert_eq!(r.categories_mostly_unknown, 1);
+        assert_eq!(r.categories_mostly_unknown, Some(1));
         assert!(table(&[r]).contains("1/2"));
-        // Outcomes saved before the category was recorded still read (category 0).
-        let old: Question = serde_json::from_str(
-            r#"{"known":false,"candidate_right":false,"novelty":1.5,"said_unknown":true}"#,
-        )
-        .unwrap();
-        assert_eq!(old.category, 0);
+    }
+
+    /// Outcomes written before the questions' categories were recorded still merge, and no
+    /// category is given their shares: the per-category figures are unavailable (`null`),
+    /// also when only some runs lack the categories.
+    #[test]
+    fn questions_without_a_category_are_attributed_to_none() {
+        let old = r#"[{"known":true,"candidate_right":true,"novelty":0.5,"said_unknown":false},
+            {"known":false,"candidate_right":false,"novelty":1.5,"said_unknown":true}]"#;
+        let new = r#"[{"known":true,"candidate_right":true,"novelty":0.5,"said_unknown":false,
+            "category":1},
+            {"known":false,"candidate_right":false,"novelty":1.5,"said_unknown":true,
+            "category":0}]"#;
+        let value = |text: &str| serde_json::from_str::<serde_json::Value>(text).unwrap();
+        let plan = |runs: usize| OpenSetPlan {
+            config: OpenSetConfig {
+                known: 1,
+                runs,
+                ..OpenSetConfig::default()
+            },
+            categories: vec!["A".into(), "B".into()],
+            methods: vec!["m".into()],
+        };
+        let aggregate = |plan: OpenSetPlan, outcomes: Vec<(usize, serde_json::Value)>| {
+            let outcomes = crate::eval::shard::Outcomes::complete(plan.units(), outcomes);
+            plan.aggregate(&outcomes.unwrap()).unwrap()
+        };
+        let old_only = aggregate(plan(1), vec![(0, value(old))]);
+        let mixed = aggregate(plan(2), vec![(0, value(new)), (1, value(old))]);
+        for results in [&old_only, &mixed] {
+            let r = &results[0];
+            assert_eq!(
+                (r.unknown_by_category.clone(), r.categories_mostly_unknown),
+                (None, None)
+            );
+            assert_eq!(r.unknown_recall, 1.0); // the other figures do not need the categories
+            let json = serde_json::to_value(r).unwrap();
+            assert!(json["unknown_by_category"].is_null(), "{json}");
+            assert!(table(results).contains("n/a"), "{}", table(results));
+            let by = category_table(results);
+            assert!(
+                !by.contains('A') && by.contains("method 1 (m): per-category shares unavailable"),
+                "{by}"
+            );
+        }
+        let recorded = aggregate(plan(1), vec![(0, value(new))]);
+        assert_eq!(recorded[0].categories_mostly_unknown, Some(1));
     }
 
     #[test]
@@ -553,7 +619,7 @@ mod tests {
             candidate_right: known,
             novelty: Some(n),
             said_unknown: false,
-            category: 0,
+            category: Some(0),
         };
         // Unknown 0.5, 2; known 0.5, 1 → pairs (0.5,0.5) ½, (0.5,1) 0, (2,0.5) 1, (2,1) 1 →
         // 2.5 / 4.
