@@ -134,33 +134,45 @@ fn walk_all<const CHECKED: bool>(grid: &Grid, lines: &[Line; 3]) -> [u32; 3] {
 
 /// A Bresenham line in (major, minor 1, minor 2) coordinates.
 struct Line {
+    /// Bit index of the start voxel.
+    bit: i32,
     start: [i32; 3],
     inc: [i32; 3],
-    /// Bit-index weight of each walk coordinate (a permutation of [`STRIDE`]).
-    stride: [i32; 3],
+    /// Bit-index step of each walk coordinate (a signed permutation of [`STRIDE`]).
+    step: [i32; 3],
     twice: [i32; 3],
     steps: i32,
 }
 
 impl Line {
+    /// Branch-free: which axis is major is a coin toss for random triangles.
     fn new(s: [i32; 3], t: [i32; 3]) -> Self {
         let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
-        let len = [d[0].abs(), d[1].abs(), d[2].abs()];
-        // The major axis and the two minor ones, in PCL's order of tests and updates.
-        let [major, m1, m2] = if len[0] >= len[1] && len[0] >= len[2] {
-            [0, 1, 2]
-        } else if len[1] >= len[0] && len[1] >= len[2] {
-            [1, 0, 2]
-        } else {
-            [2, 1, 0]
+        let len = d.map(i32::abs);
+        // The major axis and the two minor ones, in PCL's order of tests and updates: x if
+        // it is longest, else y if it is at least z (then it is also at least x), else z;
+        // the minor axes (y, z), (x, z) and (y, x).
+        let x_major = (len[0] >= len[1]) & (len[0] >= len[2]);
+        let y_major = !x_major & (len[1] >= len[2]);
+        let z_major = !x_major & !y_major;
+        // Into walk order by selects (an index into the array would go through memory).
+        let walk = |[x, y, z]: [i32; 3]| {
+            [
+                select_unpredictable(x_major, x, select_unpredictable(y_major, y, z)),
+                select_unpredictable(y_major, x, y),
+                select_unpredictable(z_major, x, z),
+            ]
         };
-        let inc = |axis: usize| if d[axis] < 0 { -1 } else { 1 };
+        let inc = d.map(|v| select_unpredictable(v < 0, -1, 1));
+        let step = [0, 1, 2].map(|k| inc[k] * STRIDE[k]);
+        let twice = walk(len.map(|l| 2 * l));
         Line {
-            start: [s[major], s[m1], s[m2]],
-            inc: [inc(major), inc(m1), inc(m2)],
-            stride: [STRIDE[major], STRIDE[m1], STRIDE[m2]],
-            twice: [2 * len[major], 2 * len[m1], 2 * len[m2]],
-            steps: len[major],
+            bit: s[0] * STRIDE[0] + s[1] * STRIDE[1] + s[2] * STRIDE[2],
+            start: walk(s),
+            inc: walk(inc),
+            step: walk(step),
+            twice,
+            steps: twice[0] / 2,
         }
     }
 }
@@ -168,58 +180,51 @@ impl Line {
 /// The running state of one Bresenham walk. `CHECKED` also tracks the coordinates and tests
 /// each voxel against the grid bounds (needed only when a vertex voxel is outside the grid).
 ///
-/// Each minor axis keeps its Bresenham error e and its bit offset in one word,
-/// `a = (e − 1)·2³² + 2³¹ + offset`, so that PCL's test e > 0 is the sign test a ≥ 0 and a step
-/// updates both with one add; the low halves' 2³¹ biases cancel modulo 2³² when the bit index
-/// is assembled. The selects are branch-free: Bresenham's error tests are unpredictable. This
-/// keeps three interleaved walks' state in registers.
+/// The whole state is one word, `a = (e₁ − 1)·2⁴⁰ + 2³⁹ + (e₂ − 1)·2²⁰ + 2¹⁹ + bit`, where
+/// e₁, e₂ are the minor axes' Bresenham errors and bit is the current voxel's bit index, so
+/// that PCL's tests e₁ > 0 and e₂ > 0 are the signs of `a` and of its low 32 bits, and a
+/// step updates errors and voxel with three adds. |e| ≤ 2·65 and bit stays within a voxel of
+/// the grid (−2¹³ < bit < 2¹⁸ + 2¹³), so the low 32 bits are (e₂ − 1)·2²⁰ + a positive
+/// number below 2²⁰ and the rest is far below 2³⁹. The biases are multiples of 2¹⁹, so the
+/// low 18 bits of `a` are the bit index of every in-grid voxel. The selects are branch-free
+/// (Bresenham's error tests are unpredictable); one word per walk keeps three interleaved
+/// walks in registers, their constants as memory operands.
 struct Walk<const CHECKED: bool> {
-    a: [i64; 2],
-    /// Start bit plus the major-axis steps so far (mod 2³²).
-    base: u32,
-    /// What a minor axis adds to its `a` with a minor step and without one.
-    with: [i64; 2],
-    without: [i64; 2],
-    /// Bit-index step of the major axis (mod 2³²).
-    major: u32,
+    a: u64,
+    /// What a step adds without a minor step: both errors' increments and the major move.
+    plain: u64,
+    /// What a minor step of axis 1 (2) adds besides: −2L to its error and its move.
+    minor: [u64; 2],
     inside: u32,
     v: [i32; 3],
     inc: [i32; 3],
 }
 
+/// Bit positions of the two error fields of [`Walk::a`].
+const E1: u32 = 40;
+const E2: u32 = 20;
+
 impl<const CHECKED: bool> Walk<CHECKED> {
     fn new(l: &Line) -> Self {
-        let [s0, s1, s2] = l.stride;
-        let [t0, t1, t2] = l.twice;
-        let pack = |e: i32, offset: i64| (i64::from(e) << 32) + offset;
-        let bias = 1i64 << 31;
+        let [s0, s1, s2] = l.step.map(i64::from);
+        let [t0, t1, t2] = l.twice.map(i64::from);
+        let steps = i64::from(l.steps);
+        let word = |e1: i64, e2: i64, offset: i64| ((e1 << E1) + (e2 << E2) + offset) as u64;
+        let bias = (1 << (E1 - 1)) + (1 << (E2 - 1));
         Walk {
-            a: [pack(t1 - l.steps - 1, bias), pack(t2 - l.steps - 1, bias)],
-            base: (l.start[0] * s0 + l.start[1] * s1 + l.start[2] * s2) as u32,
-            with: [
-                pack(t1 - t0, i64::from(l.inc[1] * s1)),
-                pack(t2 - t0, i64::from(l.inc[2] * s2)),
-            ],
-            without: [pack(t1, 0), pack(t2, 0)],
-            major: (l.inc[0] * s0) as u32,
+            a: word(t1 - steps - 1, t2 - steps - 1, bias + i64::from(l.bit)),
+            plain: word(t1, t2, s0),
+            minor: [word(-t0, 0, s1), word(0, -t0, s2)],
             inside: 0,
             v: l.start,
             inc: l.inc,
         }
     }
 
-    /// The bit index of the current voxel (meaningful when it is in the grid).
-    #[inline(always)]
-    fn bit(&self) -> u32 {
-        self.base
-            .wrapping_add(self.a[0] as u32)
-            .wrapping_add(self.a[1] as u32)
-    }
-
     #[inline(always)]
     fn look(&self, grid: &Grid) -> u32 {
         if !CHECKED || in_grid(self.v) {
-            bit_at(grid, self.bit())
+            bit_at(grid, self.a as u32)
         } else {
             0
         }
@@ -228,10 +233,12 @@ impl<const CHECKED: bool> Walk<CHECKED> {
     #[inline(always)]
     fn step(&mut self, grid: &Grid) {
         self.inside += self.look(grid);
-        let up = [self.a[0] >= 0, self.a[1] >= 0];
-        self.a[0] += select_unpredictable(up[0], self.with[0], self.without[0]);
-        self.a[1] += select_unpredictable(up[1], self.with[1], self.without[1]);
-        self.base = self.base.wrapping_add(self.major);
+        let up = [self.a as i64 >= 0, self.a as i32 >= 0];
+        self.a = self
+            .a
+            .wrapping_add(self.plain)
+            .wrapping_add(select_unpredictable(up[0], self.minor[0], 0))
+            .wrapping_add(select_unpredictable(up[1], self.minor[1], 0));
         if CHECKED {
             self.v[0] += self.inc[0];
             self.v[1] += select_unpredictable(up[0], self.inc[1], 0);
