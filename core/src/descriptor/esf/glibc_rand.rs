@@ -18,23 +18,28 @@ const SEPARATION: usize = 3;
 /// Outputs glibc throws away after seeding (10 × degree).
 const DISCARD: usize = 310;
 
-/// glibc's `rand()` state after `srand(seed)`. Deterministic, `Copy`, 128 bytes.
+/// glibc's `rand()` state after `srand(seed)`. Deterministic, `Copy`, 136 bytes.
+///
+/// The values are made a round of 31 at a time (slots 0..31 in order, each from the slot
+/// three before it, which in slots 0..3 is of the same round): the same sequence as one at a
+/// time, with no `mod 31` per value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GlibcRand {
-    /// The last 31 values of the recurrence, as a ring indexed by `i mod 31`.
-    ring: [u32; DEGREE],
-    /// `i mod 31` for the next value rᵢ to produce.
-    next_slot: usize,
+    /// The last 31 values of the recurrence in slots 0..31, rᵢ in slot `i mod 31`; slot 31
+    /// is unused (it lets the cursor be masked into the ring).
+    ring: [u32; DEGREE + 1],
+    /// The slot of the next value to hand out; 31 when the round is used up.
+    cursor: usize,
 }
 
 impl GlibcRand {
     /// The generator after `srand(seed)`; its first [`rand`](Self::rand) equals glibc's first
     /// `rand()`.
     pub fn new(seed: u32) -> Self {
-        let mut ring = [0u32; DEGREE];
+        let mut ring = [0u32; DEGREE + 1];
         // glibc stores the seed in a signed 32-bit word and runs Schrage's method on it.
         let mut word: i64 = if seed == 0 { 1 } else { i64::from(seed as i32) };
-        let mut slots = ring.iter_mut();
+        let mut slots = ring.iter_mut().take(DEGREE);
         if let Some(first) = slots.next() {
             *first = word as u32;
         }
@@ -48,25 +53,35 @@ impl GlibcRand {
             *slot = word as u32;
         }
         // r₃₁..r₃₃ = r₀..r₂ occupy the ring slots 0..2 unchanged, so the recurrence resumes at
-        // i = 34, slot 3.
-        let mut rng = GlibcRand {
-            ring,
-            next_slot: SEPARATION,
-        };
-        for _ in 0..DISCARD {
-            rng.step();
+        // i = 34, slot 3. The 310 discarded values are the rest of that round and `rest` more:
+        // whole rounds, then the first slots of the round whose later slots come out first.
+        let mut rng = GlibcRand { ring, cursor: 0 };
+        rng.produce(SEPARATION);
+        let rest = DISCARD - (DEGREE - SEPARATION);
+        for _ in 0..=rest / DEGREE {
+            rng.produce(0);
         }
+        rng.cursor = rest % DEGREE;
         rng
     }
 
-    /// Produces rᵢ = rᵢ₋₃₁ + rᵢ₋₃ and advances.
+    /// Produces the values of slots `from..31` of a round, rᵢ = rᵢ₋₃₁ + rᵢ₋₃, and hands
+    /// them out next.
+    fn produce(&mut self, from: usize) {
+        for slot in from..DEGREE {
+            let tap = (slot + DEGREE - SEPARATION) % DEGREE;
+            self.ring[slot] = self.ring[slot].wrapping_add(self.ring[tap]);
+        }
+        self.cursor = from;
+    }
+
+    /// The next value of the recurrence.
     fn step(&mut self) -> u32 {
-        // Both indices are reduced mod 31, so they are always inside the 31-word ring.
-        let slot = self.next_slot % DEGREE;
-        let tap = (slot + DEGREE - SEPARATION) % DEGREE;
-        let value = self.ring[slot].wrapping_add(self.ring[tap]);
-        self.ring[slot] = value;
-        self.next_slot = (slot + 1) % DEGREE;
+        if self.cursor >= DEGREE {
+            self.produce(0);
+        }
+        let value = self.ring[self.cursor & DEGREE];
+        self.cursor += 1;
         value
     }
 

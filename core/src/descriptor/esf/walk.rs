@@ -183,7 +183,7 @@ impl Line {
 /// The whole state is one word, `a = (e₁ − 1)·2⁴⁰ + 2³⁹ + (e₂ − 1)·2²⁰ + 2¹⁹ + bit`, where
 /// e₁, e₂ are the minor axes' Bresenham errors and bit is the current voxel's bit index, so
 /// that PCL's tests e₁ > 0 and e₂ > 0 are the signs of `a` and of its low 32 bits, and a
-/// step updates errors and voxel with three adds. |e| ≤ 2·65 and bit stays within a voxel of
+/// step updates errors and voxel with two adds. |e| ≤ 2·65 and bit stays within a voxel of
 /// the grid (−2¹³ < bit < 2¹⁸ + 2¹³), so the low 32 bits are (e₂ − 1)·2²⁰ + a positive
 /// number below 2²⁰ and the rest is far below 2³⁹. The biases are multiples of 2¹⁹, so the
 /// low 18 bits of `a` are the bit index of every in-grid voxel. The selects are branch-free
@@ -191,10 +191,11 @@ impl Line {
 /// walks in registers, their constants as memory operands.
 struct Walk<const CHECKED: bool> {
     a: u64,
-    /// What a step adds without a minor step: both errors' increments and the major move.
-    plain: u64,
-    /// What a minor step of axis 1 (2) adds besides: −2L to its error and its move.
-    minor: [u64; 2],
+    /// What a step adds without and with a minor step of axis 1: both errors' increments
+    /// and the major move, then also −2L to e₁ and axis 1's move.
+    first: [u64; 2],
+    /// What a minor step of axis 2 adds besides: −2L to e₂ and its move.
+    second: u64,
     inside: u32,
     v: [i32; 3],
     inc: [i32; 3],
@@ -213,8 +214,8 @@ impl<const CHECKED: bool> Walk<CHECKED> {
         let bias = (1 << (E1 - 1)) + (1 << (E2 - 1));
         Walk {
             a: word(t1 - steps - 1, t2 - steps - 1, bias + i64::from(l.bit)),
-            plain: word(t1, t2, s0),
-            minor: [word(-t0, 0, s1), word(0, -t0, s2)],
+            first: [word(t1, t2, s0), word(t1 - t0, t2, s0 + s1)],
+            second: word(0, -t0, s2),
             inside: 0,
             v: l.start,
             inc: l.inc,
@@ -236,9 +237,8 @@ impl<const CHECKED: bool> Walk<CHECKED> {
         let up = [self.a as i64 >= 0, self.a as i32 >= 0];
         self.a = self
             .a
-            .wrapping_add(self.plain)
-            .wrapping_add(select_unpredictable(up[0], self.minor[0], 0))
-            .wrapping_add(select_unpredictable(up[1], self.minor[1], 0));
+            .wrapping_add(select_unpredictable(up[0], self.first[1], self.first[0]))
+            .wrapping_add(select_unpredictable(up[1], self.second, 0));
         if CHECKED {
             self.v[0] += self.inc[0];
             self.v[1] += select_unpredictable(up[0], self.inc[1], 0);
