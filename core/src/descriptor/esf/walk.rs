@@ -78,19 +78,14 @@ impl Class {
 /// giving (class, occupied voxels, visited voxels). The three walks are interleaved so that
 /// their dependency chains overlap; this loop is most of ESF's cost.
 pub(super) fn trace_sides(grid: &Grid, vox: [[i32; 3]; 3]) -> [(Class, u32, u32); 3] {
-    let lines = [
-        Line::new(vox[0], vox[1]),
-        Line::new(vox[0], vox[2]),
-        Line::new(vox[1], vox[2]),
-    ];
     // All vertex voxels in the grid ⇒ every walked voxel is (a walk stays in its ends' box).
-    let inside = if vox.iter().all(|&v| in_grid(v)) {
-        walk_all::<false>(grid, &lines)
+    let (inside, steps) = if vox.iter().all(|&v| in_grid(v)) {
+        walk_all::<false>(grid, vox)
     } else {
-        walk_all::<true>(grid, &lines)
+        walk_all::<true>(grid, vox)
     };
     let side = |k: usize| {
-        let visited = lines[k].steps.max(1) as u32;
+        let visited = steps[k].max(1) as u32;
         (classify(inside[k], visited), inside[k], visited)
     };
     [side(0), side(1), side(2)]
@@ -107,74 +102,34 @@ fn classify(inside: u32, visited: u32) -> Class {
     }
 }
 
-/// Occupied-voxel counts of three walks, stepped in lockstep while all are running.
-fn walk_all<const CHECKED: bool>(grid: &Grid, lines: &[Line; 3]) -> [u32; 3] {
-    let mut w = [
-        Walk::<CHECKED>::new(&lines[0]),
-        Walk::new(&lines[1]),
-        Walk::new(&lines[2]),
-    ];
-    // Each walk looks at `steps − 1` voxels in its loop and one more at the end.
-    let common = lines.iter().map(|l| l.steps).min().unwrap_or(0) - 1;
-    let [a, b, c] = &mut w;
+/// Occupied-voxel counts and major-axis lengths L of the three sides' walks, stepped in
+/// lockstep while all are running.
+fn walk_all<const CHECKED: bool>(grid: &Grid, vox: [[i32; 3]; 3]) -> ([u32; 3], [i32; 3]) {
+    let bit = |v: [i32; 3]| v[0] * STRIDE[0] + v[1] * STRIDE[1] + v[2] * STRIDE[2];
+    let (b0, b1) = (bit(vox[0]), bit(vox[1]));
+    let (mut a, la) = Walk::<CHECKED>::new(vox[0], b0, vox[1]);
+    let (mut b, lb) = Walk::new(vox[0], b0, vox[2]);
+    let (mut c, lc) = Walk::new(vox[1], b1, vox[2]);
+    let steps = [la, lb, lc];
+    // Each walk looks at L − 1 voxels in its loop and one more at the end.
+    let common = la.min(lb).min(lc) - 1;
     for _ in 0..common.max(0) {
         a.step(grid);
         b.step(grid);
         c.step(grid);
     }
     let mut inside = [0u32; 3];
-    for ((walk, line), out) in w.iter_mut().zip(lines.iter()).zip(inside.iter_mut()) {
-        for _ in common.max(0)..line.steps - 1 {
+    for ((walk, &n), out) in [a, b, c]
+        .iter_mut()
+        .zip(steps.iter())
+        .zip(inside.iter_mut())
+    {
+        for _ in common.max(0)..n - 1 {
             walk.step(grid);
         }
         *out = walk.finish(grid);
     }
-    inside
-}
-
-/// A Bresenham line in (major, minor 1, minor 2) coordinates.
-struct Line {
-    /// Bit index of the start voxel.
-    bit: i32,
-    start: [i32; 3],
-    inc: [i32; 3],
-    /// Bit-index step of each walk coordinate (a signed permutation of [`STRIDE`]).
-    step: [i32; 3],
-    twice: [i32; 3],
-    steps: i32,
-}
-
-impl Line {
-    /// Branch-free: which axis is major is a coin toss for random triangles.
-    fn new(s: [i32; 3], t: [i32; 3]) -> Self {
-        let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
-        let len = d.map(i32::abs);
-        // The major axis and the two minor ones, in PCL's order of tests and updates: x if
-        // it is longest, else y if it is at least z (then it is also at least x), else z;
-        // the minor axes (y, z), (x, z) and (y, x).
-        let x_major = (len[0] >= len[1]) & (len[0] >= len[2]);
-        let y_major = !x_major & (len[1] >= len[2]);
-        let z_major = !x_major & !y_major;
-        // Into walk order by selects (an index into the array would go through memory).
-        let walk = |[x, y, z]: [i32; 3]| {
-            [
-                select_unpredictable(x_major, x, select_unpredictable(y_major, y, z)),
-                select_unpredictable(y_major, x, y),
-                select_unpredictable(z_major, x, z),
-            ]
-        };
-        let inc = d.map(|v| select_unpredictable(v < 0, -1, 1));
-        let step = [0, 1, 2].map(|k| inc[k] * STRIDE[k]);
-        let twice = walk(len.map(|l| 2 * l));
-        Line {
-            bit: s[0] * STRIDE[0] + s[1] * STRIDE[1] + s[2] * STRIDE[2],
-            start: walk(s),
-            inc: walk(inc),
-            step: walk(step),
-            twice,
-            steps: twice[0] / 2,
-        }
-    }
+    (inside, steps)
 }
 
 /// The running state of one Bresenham walk. `CHECKED` also tracks the coordinates and tests
@@ -206,20 +161,41 @@ const E1: u32 = 40;
 const E2: u32 = 20;
 
 impl<const CHECKED: bool> Walk<CHECKED> {
-    fn new(l: &Line) -> Self {
-        let [s0, s1, s2] = l.step.map(i64::from);
-        let [t0, t1, t2] = l.twice.map(i64::from);
-        let steps = i64::from(l.steps);
+    /// The walk from voxel `s` (bit index `bit`) towards `t`, and its major-axis length L.
+    /// Branch-free: which axis is major is a coin toss for random triangles.
+    #[inline(always)]
+    fn new(s: [i32; 3], bit: i32, t: [i32; 3]) -> (Self, i32) {
+        let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
+        let len = d.map(i32::abs);
+        // The major axis and the two minor ones, in PCL's order of tests and updates: x if
+        // it is longest, else y if it is at least z (then it is also at least x), else z;
+        // the minor axes (y, z), (x, z) and (y, x).
+        let x_major = (len[0] >= len[1]) & (len[0] >= len[2]);
+        let y_major = !x_major & (len[1] >= len[2]);
+        let z_major = !x_major & !y_major;
+        // Into walk order by selects (an index into the array would go through memory).
+        let walk = |[x, y, z]: [i32; 3]| {
+            [
+                select_unpredictable(x_major, x, select_unpredictable(y_major, y, z)),
+                select_unpredictable(y_major, x, y),
+                select_unpredictable(z_major, x, z),
+            ]
+        };
+        let inc = d.map(|v| select_unpredictable(v < 0, -1, 1));
+        let [l0, l1, l2] = walk(len).map(i64::from);
+        let [s0, s1, s2] = walk([0, 1, 2].map(|k| inc[k] * STRIDE[k])).map(i64::from);
+        let (t0, t1, t2) = (2 * l0, 2 * l1, 2 * l2);
         let word = |e1: i64, e2: i64, offset: i64| ((e1 << E1) + (e2 << E2) + offset) as u64;
         let bias = (1 << (E1 - 1)) + (1 << (E2 - 1));
-        Walk {
-            a: word(t1 - steps - 1, t2 - steps - 1, bias + i64::from(l.bit)),
+        let walk_state = Walk {
+            a: word(t1 - l0 - 1, t2 - l0 - 1, bias + i64::from(bit)),
             first: [word(t1, t2, s0), word(t1 - t0, t2, s0 + s1)],
             second: word(0, -t0, s2),
             inside: 0,
-            v: l.start,
-            inc: l.inc,
-        }
+            v: if CHECKED { walk(s) } else { [0; 3] },
+            inc: if CHECKED { walk(inc) } else { [0; 3] },
+        };
+        (walk_state, l0 as i32)
     }
 
     #[inline(always)]
