@@ -15,6 +15,7 @@
 //! less than the squared radius, so neighbour sets equal PCL's kd-tree radius search.
 
 use crate::{Error, Point};
+use core::ops::ControlFlow;
 
 /// One point in grid order: its cell key, position and index in the original cloud.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -390,24 +391,49 @@ impl<'s> Grid<'s> {
         rows: &mut RowStarts,
         mut visit: impl FnMut(usize, &Cell, f64, f64),
     ) {
-        if !radius_sq.is_finite() || radius_sq <= 0.0 || !q.iter().all(|v| v.is_finite()) {
+        if !q.iter().all(|v| v.is_finite()) {
             return;
         }
-        // Widen the searched box slightly so f32 rounding can never hide a neighbour.
+        self.for_each_cell_in_reach([q, q], radius_sq, rows, |at, cell| {
+            let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
+            if near <= f64::from(radius_sq) * 1.0001 {
+                visit(at, cell, near, far);
+            }
+            ControlFlow::Continue(())
+        });
+    }
+
+    /// Calls `visit(index, cell)`, in key order row by row, for every occupied cell of the
+    /// rows (y, z) and x range that the box `[lo, hi]` widened by the radius (and slightly
+    /// more, so that f32 rounding can never hide a neighbour) covers, until `visit` breaks.
+    /// Each row starts at [`Grid::row_start`] with `rows`. Returns whether every such cell
+    /// was visited: false after a break, and when the widened box's cell coordinates
+    /// overflow (nothing visited). Nothing is visited, and true returned, for a non-finite or
+    /// non-positive radius or a box that does not meet the grid.
+    fn for_each_cell_in_reach(
+        &self,
+        [lo_p, hi_p]: [[f32; 3]; 2],
+        radius_sq: f32,
+        rows: &mut RowStarts,
+        mut visit: impl FnMut(usize, &Cell) -> ControlFlow<()>,
+    ) -> bool {
+        if !radius_sq.is_finite() || radius_sq <= 0.0 {
+            return true;
+        }
         let reach = libm::sqrtf(radius_sq) * 1.0001 + f32::MIN_POSITIVE;
         let mut lo = [0i64; 3];
         let mut hi = [0i64; 3];
         for a in 0..3 {
             let (Ok(l), Ok(h)) = (
-                axis_coord(self.inv, q[a] - reach),
-                axis_coord(self.inv, q[a] + reach),
+                axis_coord(self.inv, lo_p[a] - reach),
+                axis_coord(self.inv, hi_p[a] + reach),
             ) else {
-                return;
+                return false;
             };
             lo[a] = l.max(self.min[a]);
             hi[a] = h.min(self.max[a]);
             if lo[a] > hi[a] {
-                return;
+                return true;
             }
         }
         let keys = self.keys();
@@ -421,13 +447,13 @@ impl<'s> Grid<'s> {
                 let first = self.row_start(rows, [j, k], key_lo);
                 let row = self.cells.get(first..).unwrap_or(&[]);
                 for (at, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
-                    let (near, far) = box_sq_dists(q, cell.lo, cell.hi);
-                    if near <= f64::from(radius_sq) * 1.0001 {
-                        visit(at, cell, near, far);
+                    if visit(at, cell).is_break() {
+                        return false;
                     }
                 }
             }
         }
+        true
     }
 
     /// The index of the first cell whose key is at least `key_lo`, the start of row (y, z)
@@ -629,6 +655,7 @@ impl Gathered {
 
     /// Gathers the cells near cell `at` of `grid` for radius² `radius_sq`: those of the
     /// rows that [`Grid::for_each_cell_near`] searches for some point of the cell's box
+    /// ([`Grid::for_each_cell_in_reach`] of the box)
     /// (⌊·⌋ and the f32 subtraction are monotone, so the box's ends bound every query's
     /// rows) whose box comes within the same hair over the radius of the cell's box (a
     /// lower bound of its distance to every query in the box).
@@ -644,60 +671,35 @@ impl Gathered {
         if !radius_sq.is_finite() || radius_sq <= 0.0 {
             return;
         }
-        let reach = libm::sqrtf(radius_sq) * 1.0001 + f32::MIN_POSITIVE;
-        let mut lo = [0i64; 3];
-        let mut hi = [0i64; 3];
-        for a in 0..3 {
-            let (Ok(l), Ok(h)) = (
-                axis_coord(grid.inv, own.lo[a] - reach),
-                axis_coord(grid.inv, own.hi[a] + reach),
-            ) else {
-                return;
-            };
-            lo[a] = l.max(grid.min[a]);
-            hi[a] = h.min(grid.max[a]);
-        }
-        let keys = grid.keys();
         let near_enough = f64::from(radius_sq) * 1.0001;
         let maybe_whole = f64::from(radius_sq) * 0.9999 * (1.0 + 1e-6);
-        for k in lo[2]..=hi[2] {
-            for j in lo[1]..=hi[1] {
-                let (Some(key_lo), Some(key_hi)) =
-                    (keys.key([lo[0], j, k]), keys.key([hi[0], j, k]))
-                else {
-                    continue;
-                };
-                let first = grid.row_start(rows, [j, k], key_lo);
-                let row = grid.cells.get(first..).unwrap_or(&[]);
-                for (index, cell) in (first..).zip(row.iter().take_while(|c| c.key <= key_hi)) {
-                    let (near, least_far) = box_box_sq_dists(own, cell);
-                    if near > near_enough {
-                        continue;
-                    }
-                    let start = self.len;
-                    let points = grid.points_of(cell);
-                    let gathered = match (u32::try_from(index), u16::try_from(start)) {
-                        (Ok(index), Ok(start)) => GatheredCell {
-                            index,
-                            start,
-                            maybe_whole: least_far < maybe_whole,
-                        },
-                        _ => return,
-                    };
-                    if start + points.len() > GATHERED_POINTS || self.cells.push(gathered).is_err()
-                    {
-                        return;
-                    }
-                    for (offset, s) in points.iter().enumerate() {
-                        self.x[start + offset] = s.pos[0];
-                        self.y[start + offset] = s.pos[1];
-                        self.z[start + offset] = s.pos[2];
-                    }
-                    self.len = start + points.len();
+        self.fits =
+            grid.for_each_cell_in_reach([own.lo, own.hi], radius_sq, rows, |index, cell| {
+                let (near, least_far) = box_box_sq_dists(own, cell);
+                if near > near_enough {
+                    return ControlFlow::Continue(());
                 }
-            }
-        }
-        self.fits = true;
+                let start = self.len;
+                let points = grid.points_of(cell);
+                let (Ok(index), Ok(start16)) = (u32::try_from(index), u16::try_from(start)) else {
+                    return ControlFlow::Break(());
+                };
+                let gathered = GatheredCell {
+                    index,
+                    start: start16,
+                    maybe_whole: least_far < maybe_whole,
+                };
+                if start + points.len() > GATHERED_POINTS || self.cells.push(gathered).is_err() {
+                    return ControlFlow::Break(());
+                }
+                for (offset, s) in points.iter().enumerate() {
+                    self.x[start + offset] = s.pos[0];
+                    self.y[start + offset] = s.pos[1];
+                    self.z[start + offset] = s.pos[2];
+                }
+                self.len = start + points.len();
+                ControlFlow::Continue(())
+            });
     }
 
     /// The hits of a query from `q` (in the box gathered around): every gathered point
