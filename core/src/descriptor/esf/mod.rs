@@ -36,6 +36,7 @@ use crate::representation::Representation;
 use crate::{Cloud, Error, Point};
 use glibc_rand::{GlibcRand, Modulus};
 use walk::{Class, Grid, dilate, trace_sides};
+use wide::{bytemuck::cast, f32x4, i32x4};
 
 /// Length of the descriptor: 10 blocks × 64 bins.
 pub const LEN: usize = 640;
@@ -380,24 +381,21 @@ impl UnitSphere {
 /// coordinates (~4·10⁻⁶ voxel) and far below any real object's thickness.
 const COLLINEAR_VOXELS: f32 = 1e-4;
 
-/// PCL's voxel index of a scaled point: ⌊v⌋ + 32 below zero, ⌈v⌉ + 31 otherwise (for the
-/// |v| ≲ 32 of a scaled cloud this integer form is exact; `as` saturates for anything else).
+/// PCL's voxel index of a scaled point: ⌊v⌋ + 32 below zero, ⌈v⌉ + 31 otherwise, per
+/// coordinate in one f32x4 (the sign of v is a coin toss: branch-free). With t = trunc(v)
+/// and f = [v ∉ ℤ], ⌊v⌋ + 32 = t − f + 32 below zero and ⌈v⌉ + 31 = t + f + 31 otherwise:
+/// exact for the |v| ≲ 32 of a scaled cloud (the truncation saturates as `as` does, and the
+/// sums wrap only beyond ±2³¹ − 32, far outside the grid either way).
 fn voxel_of(q: [f32; 3]) -> [i32; 3] {
-    [voxel_index(q[0]), voxel_index(q[1]), voxel_index(q[2])]
-}
-
-fn voxel_index(v: f32) -> i32 {
-    // Branch-free (the sign of v is a coin toss): with t = trunc(v) and f = [v ∉ ℤ],
-    // ⌊v⌋ + 32 = t − f + 32 below zero and ⌈v⌉ + 31 = t + f + 31 otherwise.
-    let t = v as i32;
-    let fractional = i32::from(t as f32 != v);
-    let negative = v < 0.0;
-    let (offset, sign) = if negative {
-        (GRID_HALF, -1)
-    } else {
-        (GRID_HALF - 1, 1)
-    };
-    t.saturating_add(offset + sign * fractional)
+    let v = f32x4::from([q[0], q[1], q[2], 0.0]);
+    let t = v.trunc_int();
+    // −1 in the lanes where v is not an integer, 0 elsewhere.
+    let fractional: i32x4 = cast(t.round_float().simd_ne(v));
+    let negative: i32x4 = cast(v.simd_lt(f32x4::ZERO));
+    let below = t + fractional + i32x4::splat(GRID_HALF);
+    let above = t - fractional + i32x4::splat(GRID_HALF - 1);
+    let [x, y, z, _] = negative.select(below, above).to_array();
+    [x, y, z]
 }
 
 fn sub3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -703,6 +701,38 @@ impl Histograms {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// ⌊v⌋ + 32 below zero and ⌈v⌉ + 31 otherwise, as PCL writes it, for every coordinate of
+    /// a sweep over the scaled range: integers, ±0, their f32 neighbours and values between.
+    #[test]
+    fn voxel_indexing_equals_floor_and_ceil() {
+        let pcl = |v: f32| {
+            if v < 0.0 {
+                libm::floorf(v) as i32 + GRID_HALF
+            } else {
+                libm::ceilf(v) as i32 + GRID_HALF - 1
+            }
+        };
+        let mut values = [0.0f32, -0.0].to_vec();
+        for k in -34i32..=34 {
+            let i = k as f32;
+            values.extend([
+                i,
+                i.next_up(),
+                i.next_down(),
+                i + 0.5,
+                i + 0.25,
+                i + 0.999_9,
+            ]);
+        }
+        for (n, chunk) in values.chunks(3).enumerate() {
+            let mut q = [0.0f32; 3];
+            for (slot, &v) in q.iter_mut().zip(chunk.iter().cycle().skip(n % 3)) {
+                *slot = v;
+            }
+            assert_eq!(voxel_of(q), q.map(pcl), "{q:?}");
+        }
+    }
 
     #[test]
     fn voxel_indexing_matches_pcl() {
