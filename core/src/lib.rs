@@ -73,6 +73,17 @@ extern crate std;
 
 pub mod descriptor;
 pub mod error;
+
+/// Whether wide has SIMD registers on this target (SSE on x86, NEON on AArch64, simd128 on
+/// wasm), the cases its backends use. Elsewhere (the Cortex-M4F) an `f32x4` is four `f32`s
+/// and its lane moves, more work than scalar code, so the k-NN scan's wide distances
+/// ([`learning::distance::Distance::between_wide`]) and ESF's voxel indexing take scalar
+/// paths there.
+pub(crate) const VECTOR: bool = cfg!(any(
+    target_feature = "sse",
+    all(target_feature = "neon", target_arch = "aarch64"),
+    target_feature = "simd128"
+));
 pub mod geometry;
 pub mod learning;
 pub mod representation;

@@ -6,6 +6,7 @@
 //! never NaN, and nothing panics. Vectors of different lengths are compared over the
 //! shorter prefix; the instance memory guarantees equal dimensions before calling.
 
+use crate::VECTOR;
 use crate::learning::quantize::{Affine, Features};
 use core::ops::{Add, Mul, Sub};
 use serde::{Deserialize, Serialize};
@@ -458,16 +459,6 @@ fn canberra_term(a: f32, b: f32) -> f32 {
     if den > 0.0 { (a - b).abs() / den } else { 0.0 }
 }
 
-/// Whether wide has SIMD registers on this target (SSE on x86, NEON on AArch64, simd128 on
-/// wasm), the cases its backends use. Elsewhere (the Cortex-M4F) an `f32x4` is four `f32`s
-/// and its transpose register moves, more work than the scalar lanes, so
-/// [`Distance::between_wide`] declines there.
-pub(crate) const VECTOR: bool = cfg!(any(
-    target_feature = "sse",
-    all(target_feature = "neon", target_arch = "aarch64"),
-    target_feature = "simd128"
-));
-
 /// The start of every sum [`Iterator::sum`] makes, which [`sum`] and [`lane_sum`] keep.
 fn sum_start() -> f32 {
     core::iter::empty::<f32>().sum()
@@ -872,7 +863,8 @@ mod tests {
     /// [`Distance::between`] to the bit. The wide walk declines a short or quantised lane.
     #[test]
     fn lanes_of_every_length_equal_one_vector_distances_bit_for_bit() {
-        use super::{LANES, VECTOR, WIDE_LANES};
+        use super::{LANES, WIDE_LANES};
+        use crate::VECTOR;
         use crate::learning::quantize::{
             Affine, Code,
             Features::{self, F32, U8, U16},

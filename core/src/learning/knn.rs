@@ -10,8 +10,8 @@
 //! self-supervised mode is then recognised again from that view.
 
 use crate::{
-    Error,
-    learning::distance::{Distance, LANES, VECTOR, WIDE_LANES},
+    Error, VECTOR,
+    learning::distance::{Distance, LANES, WIDE_LANES},
     learning::labels::CategoryId,
     learning::memory::Storage,
     learning::quantize::Features,

@@ -381,12 +381,22 @@ impl UnitSphere {
 /// coordinates (~4·10⁻⁶ voxel) and far below any real object's thickness.
 const COLLINEAR_VOXELS: f32 = 1e-4;
 
-/// PCL's voxel index of a scaled point: ⌊v⌋ + 32 below zero, ⌈v⌉ + 31 otherwise, per
-/// coordinate in one f32x4 (the sign of v is a coin toss: branch-free). With t = trunc(v)
-/// and f = [v ∉ ℤ], ⌊v⌋ + 32 = t − f + 32 below zero and ⌈v⌉ + 31 = t + f + 31 otherwise:
-/// exact for the |v| ≲ 32 of a scaled cloud (the truncation saturates as `as` does, and the
-/// sums wrap only beyond ±2³¹ − 32, far outside the grid either way).
+/// PCL's voxel index of a scaled point: ⌊v⌋ + 32 below zero, ⌈v⌉ + 31 otherwise. With
+/// t = trunc(v) and f = [v ∉ ℤ], ⌊v⌋ + 32 = t − f + 32 below zero and ⌈v⌉ + 31 = t + f + 31
+/// otherwise: exact for the |v| ≲ 32 of a scaled cloud (the truncation saturates as `as`
+/// does, and the sums go wrong only beyond ±2³¹ − 32, far outside the grid either way).
+/// Branch-free (the sign of v is a coin toss): one f32x4 for the point where wide has SIMD
+/// registers ([`crate::VECTOR`]), three scalar conversions elsewhere.
 fn voxel_of(q: [f32; 3]) -> [i32; 3] {
+    if crate::VECTOR {
+        voxel_lanes(q)
+    } else {
+        q.map(voxel_index)
+    }
+}
+
+/// [`voxel_of`] in one f32x4.
+fn voxel_lanes(q: [f32; 3]) -> [i32; 3] {
     let v = f32x4::from([q[0], q[1], q[2], 0.0]);
     let t = v.trunc_int();
     // −1 in the lanes where v is not an integer, 0 elsewhere.
@@ -396,6 +406,18 @@ fn voxel_of(q: [f32; 3]) -> [i32; 3] {
     let above = t - fractional + i32x4::splat(GRID_HALF - 1);
     let [x, y, z, _] = negative.select(below, above).to_array();
     [x, y, z]
+}
+
+/// [`voxel_of`] of one coordinate.
+fn voxel_index(v: f32) -> i32 {
+    let t = v as i32;
+    let fractional = i32::from(t as f32 != v);
+    let (offset, sign) = if v < 0.0 {
+        (GRID_HALF, -1)
+    } else {
+        (GRID_HALF - 1, 1)
+    };
+    t.saturating_add(offset + sign * fractional)
 }
 
 fn sub3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -703,7 +725,8 @@ mod tests {
     use super::*;
 
     /// ⌊v⌋ + 32 below zero and ⌈v⌉ + 31 otherwise, as PCL writes it, for every coordinate of
-    /// a sweep over the scaled range: integers, ±0, their f32 neighbours and values between.
+    /// a sweep over the scaled range (integers, ±0, their f32 neighbours and values between),
+    /// by the lanes and by the scalar path.
     #[test]
     fn voxel_indexing_equals_floor_and_ceil() {
         let pcl = |v: f32| {
@@ -730,7 +753,8 @@ mod tests {
             for (slot, &v) in q.iter_mut().zip(chunk.iter().cycle().skip(n % 3)) {
                 *slot = v;
             }
-            assert_eq!(voxel_of(q), q.map(pcl), "{q:?}");
+            assert_eq!(voxel_lanes(q), q.map(pcl), "{q:?}");
+            assert_eq!(q.map(voxel_index), q.map(pcl), "{q:?}");
         }
     }
 
