@@ -73,6 +73,9 @@ extern crate std;
 
 pub mod descriptor;
 pub mod error;
+pub mod geometry;
+pub mod learning;
+pub mod representation;
 
 /// Whether wide has SIMD registers on this target (SSE on x86, NEON on AArch64, simd128 on
 /// wasm), the cases its backends use. Elsewhere (the Cortex-M4F) an `f32x4` is four `f32`s
@@ -84,9 +87,6 @@ pub(crate) const VECTOR: bool = cfg!(any(
     all(target_feature = "neon", target_arch = "aarch64"),
     target_feature = "simd128"
 ));
-pub mod geometry;
-pub mod learning;
-pub mod representation;
 
 pub use descriptor::{
     Esf, Good, Grsd, SurfaceScratch, Vfh, esf::EsfParams, good::GoodParams, grsd::GrsdParams,

@@ -653,11 +653,11 @@ impl Gathered {
         z: [0.0; GATHERED_POINTS],
     };
 
-    /// Gathers the cells near cell `at` of `grid` for radius² `radius_sq`: those of the
-    /// rows that [`Grid::for_each_cell_near`] searches for some point of the cell's box
-    /// ([`Grid::for_each_cell_in_reach`] of the box)
-    /// (⌊·⌋ and the f32 subtraction are monotone, so the box's ends bound every query's
-    /// rows) whose box comes within the same hair over the radius of the cell's box (a
+    /// Gathers the cells near cell `at` of `grid` for radius² `radius_sq`: those that
+    /// [`Grid::for_each_cell_in_reach`] visits for the cell's box, which cover the rows
+    /// [`Grid::for_each_cell_near`] searches for any point of the box (⌊·⌋ and the f32
+    /// subtraction are monotone, so the box's ends bound every query's rows), and whose box
+    /// comes within the same hair over the radius of the cell's box (a
     /// lower bound of its distance to every query in the box).
     #[inline(never)]
     fn gather(&mut self, grid: &Grid<'_>, at: usize, radius_sq: f32, rows: &mut RowStarts) {
