@@ -11,11 +11,6 @@ pub(super) type Grid = [u32; SCRATCH_LEN];
 /// Bit-index strides of x, y, z in the grid: bit = x·4096 + y·64 + z.
 const STRIDE: [i32; 3] = [GRID * GRID, GRID, 1];
 
-/// The bit index of voxel `v` (meaningful when it is in the grid).
-fn bit_index(v: [i32; 3]) -> i32 {
-    v[0] * STRIDE[0] + v[1] * STRIDE[1] + v[2] * STRIDE[2]
-}
-
 /// Whether voxel `v` lies in the 64³ grid (one test: negative numbers have high bits set).
 fn in_grid(v: [i32; 3]) -> bool {
     ((v[0] | v[1] | v[2]) as u32) < GRID as u32
@@ -111,7 +106,8 @@ fn classify(inside: u32, visited: u32) -> Class {
 /// Occupied-voxel counts and major-axis lengths L of the three sides' walks, stepped in
 /// lockstep while all are running.
 fn walk_all<const CHECKED: bool>(grid: &Grid, vox: [[i32; 3]; 3]) -> ([u32; 3], [i32; 3]) {
-    let (b0, b1) = (bit_index(vox[0]), bit_index(vox[1]));
+    let bit = |v: [i32; 3]| v[0] * STRIDE[0] + v[1] * STRIDE[1] + v[2] * STRIDE[2];
+    let (b0, b1) = (bit(vox[0]), bit(vox[1]));
     let (mut a, la) = Walk::<CHECKED>::new(vox[0], b0, vox[1]);
     let (mut b, lb) = Walk::new(vox[0], b0, vox[2]);
     let (mut c, lc) = Walk::new(vox[1], b1, vox[2]);
@@ -240,7 +236,10 @@ mod tests {
     /// 1 if voxel `v` is occupied, 0 if not or outside the grid.
     fn occupancy(grid: &Grid, v: [i32; 3]) -> u32 {
         if in_grid(v) {
-            bit_at(grid, bit_index(v) as u32)
+            bit_at(
+                grid,
+                (v[0] * STRIDE[0] + v[1] * STRIDE[1] + v[2] * STRIDE[2]) as u32,
+            )
         } else {
             0
         }
