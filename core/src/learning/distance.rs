@@ -6,7 +6,6 @@
 //! never NaN, and nothing panics. Vectors of different lengths are compared over the
 //! shorter prefix; the instance memory guarantees equal dimensions before calling.
 
-use crate::VECTOR;
 use crate::learning::quantize::{Affine, Features};
 use core::ops::{Add, Mul, Sub};
 use serde::{Deserialize, Serialize};
@@ -139,94 +138,75 @@ impl Distance {
     /// [`Distance::between`] of full-precision query `p` and [`LANES`] stored vectors at
     /// once, each result bit for bit the one [`Distance::between`] gives: every lane adds its
     /// terms in the same order from the same start, the lanes only run side by side, so the
-    /// k-NN scan's additions no longer wait on one dependency chain. Lanes stored in
-    /// different forms or of another length than `p`, and the functions that need more than
-    /// one pass (cosine's norms, the KL divergences' masses), are evaluated one by one.
+    /// k-NN scan's additions no longer wait on one dependency chain. The functions whose sums
+    /// are split into [`BLOCK`] partials (Motyka, Dice, Sorensen, Euclidean, Manhattan,
+    /// Gower) read each stored vector four bins at a time into one `f32x4` of partials; the
+    /// others add bin by bin across the lanes. Lanes stored in different forms or of another
+    /// length than `p`, and the functions that need more than one pass (cosine's norms, the KL
+    /// divergences' masses), are evaluated one by one.
     pub fn between_lanes(self, p: &[f32], qs: [Features<'_>; LANES]) -> [f32; LANES] {
         use Features::{F32, U8, U16};
-        if let Some(qs) = every_lane(qs, |q| if let F32(q) = q { Some(q) } else { None }) {
-            return self.of_lanes(p, qs.map(|q| q.iter().copied()));
-        }
-        if let Some(qs) = every_lane(qs, |q| if let U8(c, s) = q { Some((c, s)) } else { None }) {
-            return self.of_lanes(p, qs.map(|(c, s)| decoded(c, s)));
-        }
-        if let Some(qs) = every_lane(qs, |q| {
-            if let U16(c, s) = q {
-                Some((c, s))
-            } else {
-                None
+        let fit = |lens: [usize; LANES]| lens.iter().all(|&len| len == p.len());
+        match qs {
+            [F32(q0), F32(q1), F32(q2), F32(q3)]
+                if fit([q0.len(), q1.len(), q2.len(), q3.len()]) =>
+            {
+                self.of_lanes(p, [q0, q1, q2, q3])
             }
-        }) {
-            return self.of_lanes(p, qs.map(|(c, s)| decoded(c, s)));
+            [U8(c0, s0), U8(c1, s1), U8(c2, s2), U8(c3, s3)]
+                if fit([c0.len(), c1.len(), c2.len(), c3.len()]) =>
+            {
+                self.of_lanes(
+                    p,
+                    [Codes(c0, s0), Codes(c1, s1), Codes(c2, s2), Codes(c3, s3)],
+                )
+            }
+            [U16(c0, s0), U16(c1, s1), U16(c2, s2), U16(c3, s3)]
+                if fit([c0.len(), c1.len(), c2.len(), c3.len()]) =>
+            {
+                self.of_lanes(
+                    p,
+                    [Codes(c0, s0), Codes(c1, s1), Codes(c2, s2), Codes(c3, s3)],
+                )
+            }
+            _ => qs.map(|q| self.between(F32(p), q)),
         }
-        qs.map(|q| self.between(F32(p), q))
     }
 
-    fn of_lanes<Q: Bins>(self, p: &[f32], qs: [Q; LANES]) -> [f32; LANES] {
-        let one_by_one = |qs: [Q; LANES]| qs.map(|q| self.of_bins(p.iter().copied(), q));
-        if qs.iter().any(|q| q.len() != p.len()) {
-            return one_by_one(qs);
+    /// [`Distance::between_lanes`] of stored vectors of `p`'s length, all in one form.
+    fn of_lanes<Q: Stored>(self, p: &[f32], qs: [Q; LANES]) -> [f32; LANES] {
+        if let Some(values) = self.of_partials(p.len(), LaneSums { p, qs }) {
+            return values.map(finite);
         }
+        let bins = qs.map(Stored::bins);
         let values = match self {
-            Distance::Motyka => lane_sums(p, qs, MotykaTerms).map(motyka),
-            Distance::Dice => lane_sums(p, qs, DiceTerms).map(dice),
-            Distance::Sorensen => lane_sums(p, qs, SorensenTerms).map(sorensen),
-            Distance::Euclidean => lane_sum(p, qs, single(SquaredDifference)).map(libm::sqrtf),
-            Distance::Manhattan => lane_sum(p, qs, single(AbsoluteDifference)),
-            Distance::Gower => {
-                lane_sum(p, qs, single(AbsoluteDifference)).map(|s| gower(s, p.len()))
-            }
-            Distance::PearsonChi2 => lane_sum(p, qs, pearson_term),
-            Distance::NeymanChi2 => lane_sum(p, qs, neyman_term),
-            Distance::Bhattacharyya => lane_sum(p, qs, bhattacharyya_term).map(bhattacharyya),
-            Distance::ChiSquared => lane_sum(p, qs, chi_squared_term),
-            Distance::Canberra => lane_sum(p, qs, canberra_term),
-            Distance::Cosine | Distance::KlDivergence | Distance::SymmetricKl => {
-                return one_by_one(qs);
-            }
+            Distance::PearsonChi2 => lane_sum(p, bins, pearson_term),
+            Distance::NeymanChi2 => lane_sum(p, bins, neyman_term),
+            Distance::Bhattacharyya => lane_sum(p, bins, bhattacharyya_term).map(bhattacharyya),
+            Distance::ChiSquared => lane_sum(p, bins, chi_squared_term),
+            Distance::Canberra => lane_sum(p, bins, canberra_term),
+            _ => return bins.map(|q| self.of_bins(p.iter().copied(), q)),
         };
         values.map(finite)
     }
 
-    /// [`Distance::between_lanes`] of [`WIDE_LANES`] stored vectors in f32x4 lanes
-    /// ([`vertical`]), each result again bit for bit [`Distance::between`]'s. `None` unless
-    /// the target has SIMD registers ([`VECTOR`]), every lane is full precision and of
-    /// `p`'s length, and the function's terms are [`Terms`] (Motyka, Dice, Sorensen,
-    /// Euclidean, Manhattan, Gower); the caller then goes on with [`Distance::between_lanes`].
-    pub fn between_wide(
+    /// The value of a function whose sums are [`Terms`] split into [`BLOCK`] partials, from
+    /// the sums `partials` computes for each of its `N` vectors of `bins` bins; `None` for
+    /// the other functions. One list of those functions for the one-vector and lane paths.
+    fn of_partials<const N: usize>(
         self,
-        p: &[f32],
-        qs: [Features<'_>; WIDE_LANES],
-    ) -> Option<[f32; WIDE_LANES]> {
-        if !VECTOR {
-            return None;
-        }
-        let qs = every_lane(qs, |q| {
-            if let Features::F32(q) = q {
-                Some(q)
-            } else {
-                None
-            }
-        })?;
-        if qs.iter().any(|q| q.len() != p.len()) {
-            return None;
-        }
-        let values = match self {
-            Distance::Motyka => vertical(p, qs, MotykaTerms, 0.0).map(|[x, y]| motyka((x, y))),
-            Distance::Dice => vertical(p, qs, DiceTerms, 0.0).map(|[x, y]| dice((x, y))),
-            Distance::Sorensen => {
-                vertical(p, qs, SorensenTerms, 0.0).map(|[x, y]| sorensen((x, y)))
-            }
-            Distance::Euclidean => {
-                vertical(p, qs, SquaredDifference, sum_start()).map(|[s]| libm::sqrtf(s))
-            }
-            Distance::Manhattan => vertical(p, qs, AbsoluteDifference, sum_start()).map(|[s]| s),
-            Distance::Gower => {
-                vertical(p, qs, AbsoluteDifference, sum_start()).map(|[s]| gower(s, p.len()))
-            }
+        bins: usize,
+        partials: impl Partials<N>,
+    ) -> Option<[f32; N]> {
+        Some(match self {
+            Distance::Motyka => ratio(partials, MotykaTerms, motyka),
+            Distance::Dice => ratio(partials, DiceTerms, dice),
+            Distance::Sorensen => ratio(partials, SorensenTerms, sorensen),
+            Distance::Euclidean => single(partials, SquaredDifference).map(libm::sqrtf),
+            Distance::Manhattan => single(partials, AbsoluteDifference),
+            Distance::Gower => single(partials, AbsoluteDifference).map(|s| gower(s, bins)),
             _ => return None,
-        };
-        Some(values.map(finite))
+        })
     }
 
     fn of_bins<P, Q>(self, p: P, q: Q) -> f32
@@ -236,14 +216,6 @@ impl Distance {
     {
         let value = match self {
             Distance::Cosine => cosine(p, q),
-            Distance::Gower => {
-                let d = p.len().min(q.len());
-                gower(sum(p, q, single(AbsoluteDifference)), d)
-            }
-            Distance::Motyka => motyka(sums(p, q, MotykaTerms)),
-            Distance::Euclidean => libm::sqrtf(sum(p, q, single(SquaredDifference))),
-            Distance::Dice => dice(sums(p, q, DiceTerms)),
-            Distance::Sorensen => sorensen(sums(p, q, SorensenTerms)),
             Distance::PearsonChi2 => sum(p, q, pearson_term),
             Distance::NeymanChi2 => sum(p, q, neyman_term),
             Distance::Bhattacharyya => bhattacharyya(sum(p, q, bhattacharyya_term)),
@@ -254,48 +226,40 @@ impl Distance {
                     0.0
                 }
             }),
-            Distance::Manhattan => sum(p, q, single(AbsoluteDifference)),
             Distance::ChiSquared => sum(p, q, chi_squared_term),
             Distance::Canberra => sum(p, q, canberra_term),
             Distance::SymmetricKl => kl(p, q, |a, b| {
                 0.5 * (a - b) * libm::logf(a.max(KL_EPSILON) / b.max(KL_EPSILON))
             }),
+            // Motyka, Dice, Sorensen, Euclidean, Manhattan, Gower (the arms above are every
+            // other function, so `of_partials` always has the value).
+            _ => {
+                let bins = p.len().min(q.len());
+                let [value] = self
+                    .of_partials(bins, OneVector { p, q })
+                    .unwrap_or([f32::NAN]);
+                value
+            }
         };
         finite(value)
     }
 }
 
 /// How many stored vectors [`Distance::between_lanes`] compares with the query at once:
-/// four lanes of two sums keep eight additions in flight, enough to hide the latency of
-/// each. (Eight lanes read memory with more parallelism in a separate loop, but in the
-/// scan the compiler stopped inlining the zipped iterators and it ran 2–3× slower.) On x86
-/// LLVM already does a bin of the four lanes in one SSE operation per term (`maxps`,
-/// `addps`), so four lanes in explicit f32x4 vectors were no faster (GOOD 114 ns against 83
-/// per instance): that leaves only two chains of vector additions in flight.
+/// with two sums of [`BLOCK`] partials each, eight chains of vector additions in flight,
+/// enough to hide the latency of each.
 pub const LANES: usize = 4;
 
-/// How many stored vectors [`Distance::between_wide`] compares with the query at once:
-/// four f32x4 vectors per sum, eight chains of vector additions in flight.
-pub const WIDE_LANES: usize = 16;
-
-/// The lanes of an `f32x4`, and so the stored vectors per vector in [`vertical`]; also the
-/// bins it reads of each lane at a time, since its transpose is square.
-const WIDTH: usize = 4;
-
-/// The `f32x4`s that hold one sum of all [`WIDE_LANES`] lanes in [`vertical`].
-const GROUPS: usize = WIDE_LANES / WIDTH;
-
-/// `qs` as `T`s when `part` finds one in every lane.
-fn every_lane<'a, T: Default, const N: usize>(
-    qs: [Features<'a>; N],
-    part: impl Fn(Features<'a>) -> Option<T>,
-) -> Option<[T; N]> {
-    let parts = qs.map(part);
-    parts
-        .iter()
-        .all(Option::is_some)
-        .then(|| parts.map(Option::unwrap_or_default))
-}
+/// How the functions summed over [`Terms`] order their additions: bin `j` goes to partial
+/// sum `j mod BLOCK`, each partial adds its bins in bin order from the sum's start, and the
+/// sum is `(s₀ + s₁) + (s₂ + s₃)`. One `f32x4` holds the four partials of one vector, so the
+/// k-NN scan reads four consecutive bins of a stored vector into one vector register and
+/// adds them with one operation per term, with no rearranging of the stored layout; the
+/// one-vector walk ([`OneVector`]) adds in the same order, so both give the same bits.
+/// (Summing in plain bin order needs the lanes to be stored vectors instead, hence a 4 × 4
+/// transpose per four bins: GOOD's and VFH's scans were bound by those shuffles.) Either
+/// order is exact arithmetic's rounded; the two differ in the last bits only.
+const BLOCK: usize = 4;
 
 /// A distance as returned: NaN becomes `f32::MAX`, infinities the largest finite values.
 fn finite(value: f32) -> f32 {
@@ -344,22 +308,33 @@ impl Arith for f32x4 {
 }
 
 /// A distance's per-bin terms, `K` of them, each summed over the bins on its own: one
-/// definition for the one-vector and four-lane walks (`f32`) and [`vertical`] (`f32x4`).
+/// definition for the one-vector walk (`f32`) and the lanes (`f32x4`).
 trait Terms<const K: usize>: Copy {
+    /// Whether a term of the query's bins alone ([`Terms::query`]) is summed too.
+    const QUERY: bool = false;
+    /// The terms of query bin `a` and stored bin `b`.
     fn of<T: Arith>(self, a: T, b: T) -> [T; K];
+    /// The term of query bin `a` alone, where [`Terms::QUERY`]: the Σ p (or Σ p²) of a
+    /// denominator Σ p + Σ q, summed once for all the lanes where Σ (p + q) would cost an
+    /// addition per lane and bin (the scan is bound by its additions).
+    fn query<T: Arith>(self, a: T) -> T {
+        a
+    }
 }
 
-/// Motyka's terms: the larger bin, and the bins' sum. Any [`Arith::larger`] gives the same
-/// distance to the bit, as `f32::max` would: a NaN bin makes Σ (p + q) NaN whichever bin is
-/// kept, and the distance of a NaN denominator is 0.5 whatever the numerator; and two bins
+/// Motyka's terms: the larger bin and the stored bin, with the query's bin alone (the
+/// denominator is Σ p + Σ q). Any [`Arith::larger`] gives the same distance to the bit, as
+/// `f32::max` would: a NaN bin makes Σ p or Σ q NaN whichever bin is kept, and the
+/// distance of a NaN denominator is 0.5 whatever the numerator; and two bins
 /// that compare equal without being the same are ±0 and ∓0, and Σ max starts at +0, so it
 /// is never −0, and adding either zero to a sum that is not −0 leaves its bits as they are.
 #[derive(Clone, Copy)]
 struct MotykaTerms;
 
 impl Terms<2> for MotykaTerms {
+    const QUERY: bool = true;
     fn of<T: Arith>(self, a: T, b: T) -> [T; 2] {
-        [a.larger(b), a + b]
+        [b.larger(a), b]
     }
 }
 
@@ -370,9 +345,15 @@ fn motyka((num, den): (f32, f32)) -> f32 {
 #[derive(Clone, Copy)]
 struct DiceTerms;
 
+/// Dice's terms: the squared difference and the stored bin squared, with the query's bin
+/// squared alone (the denominator is Σ p² + Σ q²).
 impl Terms<2> for DiceTerms {
+    const QUERY: bool = true;
     fn of<T: Arith>(self, a: T, b: T) -> [T; 2] {
-        [(a - b) * (a - b), a * a + b * b]
+        [(a - b) * (a - b), b * b]
+    }
+    fn query<T: Arith>(self, a: T) -> T {
+        a * a
     }
 }
 
@@ -383,9 +364,12 @@ fn dice((num, den): (f32, f32)) -> f32 {
 #[derive(Clone, Copy)]
 struct SorensenTerms;
 
+/// Sorensen's terms: the absolute difference and the stored bin, with the query's bin
+/// alone (the denominator is Σ p + Σ q).
 impl Terms<2> for SorensenTerms {
+    const QUERY: bool = true;
     fn of<T: Arith>(self, a: T, b: T) -> [T; 2] {
-        [(a - b).abs(), a + b]
+        [(a - b).abs(), b]
     }
 }
 
@@ -425,11 +409,6 @@ impl Terms<1> for AbsoluteDifference {
     }
 }
 
-/// A single term as the closure [`sum`] and [`lane_sum`] take.
-fn single(term: impl Terms<1>) -> impl Fn(f32, f32) -> f32 {
-    move |a, b| term.of(a, b)[0]
-}
-
 fn pearson_term(a: f32, b: f32) -> f32 {
     if b != 0.0 { (a - b) * (a - b) / b } else { 0.0 }
 }
@@ -464,64 +443,170 @@ fn sum_start() -> f32 {
     core::iter::empty::<f32>().sum()
 }
 
-/// Four values of lanes `WIDTH·g ..`, `read(lane)` of each.
-#[inline(always)]
-fn group<T>(g: usize, read: impl Fn(usize) -> T) -> [T; WIDTH] {
-    let lane = |i: usize| read(WIDTH * g + i);
-    [lane(0), lane(1), lane(2), lane(3)]
+/// Computes a [`Terms`] distance's sums, split into [`BLOCK`] partials, for `N` vectors.
+trait Partials<const N: usize> {
+    /// The sum of the query's terms (0 unless [`Terms::QUERY`]), and the `K` sums of
+    /// `terms` of each vector; every partial from `start`.
+    fn sums<const K: usize, T: Terms<K>>(self, terms: T, start: f32) -> (f32, [[f32; K]; N]);
 }
 
-/// The sums of `terms` of `p` against each of `qs` (all of `p`'s length), each from
-/// `start`: lane i of the g-th `f32x4` of a sum is stored vector `WIDTH·g + i`, so one vector
-/// operation does a bin's arithmetic for four of them, and each lane adds its terms in bin
-/// order exactly as the one-vector walk does (bins in blocks of [`WIDTH`], each block's
-/// four bins of four lanes read as four vectors and transposed, then the rest one by one).
-fn vertical<const K: usize>(
-    p: &[f32],
-    qs: [&[f32]; WIDE_LANES],
-    terms: impl Terms<K>,
-    start: f32,
-) -> [[f32; K]; WIDE_LANES] {
-    let mut acc = [[f32x4::splat(start); GROUPS]; K];
-    let mut add = |g: usize, a: f32, b: f32x4| {
-        for (s, t) in acc.iter_mut().zip(terms.of(f32x4::splat(a), b)) {
-            s[g] += t;
+/// The values of a function that divides a sum over the pairs of bins by Σ p + Σ q (Σ p²
+/// + Σ q² for Dice): `value((numerator, denominator))` of each vector.
+fn ratio<const N: usize>(
+    partials: impl Partials<N>,
+    terms: impl Terms<2>,
+    value: fn((f32, f32)) -> f32,
+) -> [f32; N] {
+    let (p, sums) = partials.sums(terms, 0.0);
+    sums.map(|[num, q]| value((num, p + q)))
+}
+
+/// The sum of a function's one term, from the start of [`Iterator::sum`].
+fn single<const N: usize>(partials: impl Partials<N>, terms: impl Terms<1>) -> [f32; N] {
+    partials.sums(terms, sum_start()).1.map(|[s]| s)
+}
+
+/// One pair of vectors, bin by bin: the definition of the [`BLOCK`] order.
+struct OneVector<P, Q> {
+    p: P,
+    q: Q,
+}
+
+impl<P: Bins, Q: Bins> Partials<1> for OneVector<P, Q> {
+    fn sums<const K: usize, T: Terms<K>>(self, terms: T, start: f32) -> (f32, [[f32; K]; 1]) {
+        let mut query = [[start; BLOCK]];
+        let mut partials = [[start; BLOCK]; K];
+        for (j, (a, b)) in self.p.zip(self.q).enumerate() {
+            if T::QUERY {
+                add_bin(&mut query, j, [terms.query(a)]);
+            }
+            add_bin(&mut partials, j, terms.of(a, b));
         }
-    };
-    let (blocks, rest) = p.as_chunks::<WIDTH>();
-    for (k, a) in blocks.iter().enumerate() {
-        for g in 0..GROUPS {
-            let bins = group(g, |lane| {
-                f32x4::from_array(qs[lane].as_chunks::<WIDTH>().0[k])
-            });
-            for (&a, b) in a.iter().zip(f32x4::transpose(bins)) {
-                add(g, a, b);
+        let [query] = query.map(combine);
+        (if T::QUERY { query } else { 0.0 }, [partials.map(combine)])
+    }
+}
+
+/// Query `p` against [`LANES`] stored vectors of its length: a block of four bins of each
+/// in one `f32x4` of partials, the remaining bins (fewer than four) one by one.
+struct LaneSums<'a, Q> {
+    p: &'a [f32],
+    qs: [Q; LANES],
+}
+
+impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
+    fn sums<const K: usize, T: Terms<K>>(self, terms: T, start: f32) -> (f32, [[f32; K]; LANES]) {
+        let (blocks, rest) = self.p.as_chunks::<BLOCK>();
+        let [q0, q1, q2, q3] = self.qs.map(Stored::blocks);
+        let mut query = f32x4::splat(start);
+        let mut acc = [[f32x4::splat(start); K]; LANES];
+        for ((((&a, b0), b1), b2), b3) in blocks.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
+            let a = f32x4::from(a);
+            if T::QUERY {
+                query += terms.query(a);
+            }
+            for (acc, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
+                for (s, t) in acc.iter_mut().zip(terms.of(a, b)) {
+                    *s += t;
+                }
             }
         }
-    }
-    for (j, &a) in (blocks.len() * WIDTH..).zip(rest) {
-        for g in 0..GROUPS {
-            add(g, a, f32x4::from_array(group(g, |lane| qs[lane][j])));
+        if !rest.is_empty() {
+            // The last bins in the first lanes of a block, the other partials kept as
+            // they are (a select, so whatever the padding's terms are).
+            let done = blocks.len() * BLOCK;
+            let lane = f32x4::from([0.0, 1.0, 2.0, 3.0]);
+            let real = lane.simd_lt(f32x4::splat(rest.len() as f32));
+            let a = padded(rest);
+            if T::QUERY {
+                query = real.select(query + terms.query(a), query);
+            }
+            for (acc, q) in acc.iter_mut().zip(self.qs) {
+                for (s, t) in acc.iter_mut().zip(terms.of(a, q.tail(done))) {
+                    *s = real.select(*s + t, *s);
+                }
+            }
         }
+        let query = if T::QUERY {
+            combine(query.to_array())
+        } else {
+            0.0
+        };
+        (query, acc.map(|sums| sums.map(|s| combine(s.to_array()))))
     }
-    let sums = acc.map(|s| s.map(f32x4::to_array));
-    core::array::from_fn(|lane| sums.map(|s| s[lane / WIDTH][lane % WIDTH]))
 }
 
-/// [`sums`] of `p` against each of `qs` (all of `p`'s length), bin by bin across the lanes.
-fn lane_sums<Q: Bins>(
-    p: &[f32],
-    [q0, q1, q2, q3]: [Q; LANES],
-    terms: impl Terms<2>,
-) -> [(f32, f32); LANES] {
-    let mut acc = [(0.0f32, 0.0f32); LANES];
-    for ((((&a, b0), b1), b2), b3) in p.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
-        for (lane, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
-            let [dx, dy] = terms.of(a, b);
-            *lane = (lane.0 + dx, lane.1 + dy);
-        }
+/// The bins of `rest` (at most [`BLOCK`]) in the first lanes of a block, zeros after them.
+fn padded(rest: &[f32]) -> f32x4 {
+    f32x4::from(core::array::from_fn(|i| {
+        rest.get(i).copied().unwrap_or(0.0)
+    }))
+}
+
+/// Adds bin `j`'s terms to their partials.
+#[inline(always)]
+fn add_bin<const K: usize>(partials: &mut [[f32; BLOCK]; K], j: usize, terms: [f32; K]) {
+    for (s, t) in partials.iter_mut().zip(terms) {
+        s[j % BLOCK] += t;
     }
-    acc
+}
+
+/// A sum from its [`BLOCK`] partials.
+fn combine([s0, s1, s2, s3]: [f32; BLOCK]) -> f32 {
+    (s0 + s1) + (s2 + s3)
+}
+
+/// A stored vector as [`LaneSums`] reads it: full precision or quantised codes.
+trait Stored: Copy {
+    /// The whole blocks of [`BLOCK`] bins, in order.
+    fn blocks(self) -> impl Iterator<Item = f32x4>;
+    /// The bins from `done` on (fewer than [`BLOCK`]) in the first lanes of a block.
+    fn tail(self, done: usize) -> f32x4;
+    /// Every bin, in order.
+    fn bins(self) -> impl Bins;
+}
+
+impl Stored for &[f32] {
+    fn blocks(self) -> impl Iterator<Item = f32x4> {
+        self.as_chunks::<BLOCK>()
+            .0
+            .iter()
+            .map(|&block| f32x4::from(block))
+    }
+    fn tail(self, done: usize) -> f32x4 {
+        padded(self.get(done..).unwrap_or_default())
+    }
+    fn bins(self) -> impl Bins {
+        self.iter().copied()
+    }
+}
+
+/// Quantised codes with their scale, read as their values.
+#[derive(Clone, Copy)]
+struct Codes<'a, C>(&'a [C], Affine);
+
+impl<C: Copy> Stored for Codes<'_, C>
+where
+    f32: From<C>,
+{
+    /// The codes converted four at a time and scaled in the lanes, each value
+    /// [`Affine::value`]'s (`min + step · code`, no fused multiply-add in either).
+    fn blocks(self) -> impl Iterator<Item = f32x4> {
+        let (min, step) = (f32x4::splat(self.1.min), f32x4::splat(self.1.step));
+        let codes = self.0.as_chunks::<BLOCK>().0.iter();
+        codes.map(move |&block| min + step * f32x4::from(block.map(f32::from)))
+    }
+    fn tail(self, done: usize) -> f32x4 {
+        let value = |i| {
+            self.0
+                .get(done + i)
+                .map_or(0.0, |&c| self.1.value(f32::from(c)))
+        };
+        f32x4::from(core::array::from_fn(value))
+    }
+    fn bins(self) -> impl Bins {
+        decoded(self.0, self.1)
+    }
 }
 
 /// [`sum`] of `p` against each of `qs` (all of `p`'s length), from the same start as
@@ -554,13 +639,6 @@ impl<I: ExactSizeIterator<Item = f32> + Clone> Bins for I {}
 
 fn sum(p: impl Bins, q: impl Bins, term: impl Fn(f32, f32) -> f32) -> f32 {
     p.zip(q).map(|(a, b)| term(a, b)).sum()
-}
-
-fn sums(p: impl Bins, q: impl Bins, terms: impl Terms<2>) -> (f32, f32) {
-    p.zip(q).fold((0.0, 0.0), |(x, y), (a, b)| {
-        let [dx, dy] = terms.of(a, b);
-        (x + dx, y + dy)
-    })
 }
 
 /// Sums `term` over the bins of p and q normalised to distributions (negative entries as
@@ -833,17 +911,27 @@ mod tests {
                 }
             }
         }
-        // Motyka's select is `f32::max` to the bit, NaN and signed zeros included.
+        // Motyka's select is `f32::max` to the bit, NaN and signed zeros included, in the
+        // block order written out: bin j to partial j mod 4, (s₀ + s₁) + (s₂ + s₃), and the
+        // denominator Σ p + Σ q.
         let mut signed = p;
         signed[0] = -0.0;
         signed[1] = f32::NAN;
+        let blocked = |terms: &mut dyn Iterator<Item = f32>| {
+            let mut s = [0.0f32; 4];
+            for (j, t) in terms.enumerate() {
+                s[j % 4] += t;
+            }
+            (s[0] + s[1]) + (s[2] + s[3])
+        };
         for q in qs.iter().chain([&signed, &p]) {
             for (a, b) in [(&p, q), (q, &p), (&signed, q), (q, &signed)] {
-                let (num, den) = a.iter().zip(b).fold((0.0f32, 0.0f32), |(x, y), (&a, &b)| {
-                    (x + a.max(b), y + (a + b))
-                });
+                let num = blocked(&mut a.iter().zip(b).map(|(&a, &b)| a.max(b)));
+                let den = blocked(&mut a.iter().copied()) + blocked(&mut b.iter().copied());
                 let expected = super::finite(if den > 0.0 { num / den } else { 0.5 });
                 assert_eq!(Motyka.eval(a, b).to_bits(), expected.to_bits());
+                let lanes = Motyka.between_lanes(a, [F32(b); LANES]);
+                assert!(lanes.iter().all(|d| d.to_bits() == expected.to_bits()));
             }
         }
         // Empty vectors too (the sums' start values).
@@ -857,14 +945,13 @@ mod tests {
         }
     }
 
-    /// Every length from 0 to 13 runs the wide walk's blocks of four bins, its remainder,
-    /// or both; on random bins with ±0 and NaN every lane of [`Distance::between_wide`] and
+    /// Every length from 0 to 13 runs the lanes' blocks of four bins, the last bins of a
+    /// block, or both; on random bins with ±0 and NaN every lane of
     /// [`Distance::between_lanes`] (full precision, u8 and u16 codes) is still
-    /// [`Distance::between`] to the bit. The wide walk declines a short or quantised lane.
+    /// [`Distance::between`] to the bit.
     #[test]
     fn lanes_of_every_length_equal_one_vector_distances_bit_for_bit() {
-        use super::{LANES, WIDE_LANES};
-        use crate::VECTOR;
+        use super::LANES;
         use crate::learning::quantize::{
             Affine, Code,
             Features::{self, F32, U8, U16},
@@ -884,11 +971,10 @@ mod tests {
             3 => -((next() % 1000) as f32) / 997.0,
             _ => (next() % 100_000) as f32 / 9973.0,
         };
-        let wide_terms = [Motyka, Dice, Sorensen, Euclidean, Manhattan, Gower];
         for len in 0..=N {
             for _ in 0..20 {
                 let p: [f32; N] = core::array::from_fn(|_| bin());
-                let mut qs = [[0.0f32; N]; WIDE_LANES];
+                let mut qs = [[0.0f32; N]; LANES];
                 qs.iter_mut().flatten().for_each(|x| *x = bin());
                 let (mut c8, mut c16) = ([[0u8; N]; LANES], [[0u16; N]; LANES]);
                 let mut s8 = [Affine::default(); LANES];
@@ -897,8 +983,7 @@ mod tests {
                     s8[j] = u8::encode(&qs[j][..len], &mut c8[j][..len]);
                     s16[j] = u16::encode(&qs[j][..len], &mut c16[j][..len]);
                 }
-                let wide: [Features<'_>; WIDE_LANES] = core::array::from_fn(|j| F32(&qs[j][..len]));
-                let f32s: [Features<'_>; LANES] = core::array::from_fn(|j| wide[j]);
+                let f32s: [Features<'_>; LANES] = core::array::from_fn(|j| F32(&qs[j][..len]));
                 let u8s = core::array::from_fn(|j| U8(&c8[j][..len], s8[j]));
                 let u16s = core::array::from_fn(|j| U16(&c16[j][..len], s16[j]));
                 let p = &p[..len];
@@ -910,22 +995,35 @@ mod tests {
                             assert_eq!(g.to_bits(), expected.to_bits(), "{d:?} {len} {q:?}");
                         }
                     }
-                    let got = d.between_wide(p, wide);
-                    assert_eq!(got.is_some(), VECTOR && wide_terms.contains(&d), "{d:?}");
-                    for (g, q) in got.iter().flatten().zip(wide) {
-                        let expected = d.between(F32(p), q);
-                        assert_eq!(g.to_bits(), expected.to_bits(), "{d:?} {len} {q:?}");
-                    }
-                    let mut other = wide;
-                    other[7] = u8s[0];
-                    assert_eq!(d.between_wide(p, other), None);
-                    if len > 0 {
-                        other[7] = F32(&qs[7][..len - 1]);
-                        assert_eq!(d.between_wide(p, other), None);
-                    }
                 }
             }
         }
+    }
+
+    /// The functions summed over terms add bin j to partial sum j mod 4 and return
+    /// (s₀ + s₁) + (s₂ + s₃), on every path: 2²⁴ and four ones sum to 2²⁴ in bin order
+    /// (each 1 is lost against 2²⁴), but to 2²⁴ + 2 in blocks (s₀ = 2²⁴ + 1 rounds to 2²⁴,
+    /// so does s₀ + s₁, and s₂ + s₃ = 2 is kept).
+    #[test]
+    fn sums_follow_the_block_order() {
+        use super::LANES;
+        use crate::learning::quantize::Features::F32;
+        let big = 16_777_216.0f32; // 2²⁴
+        let p = [big, 1.0, 1.0, 1.0, 1.0];
+        let zero = [0.0f32; 5];
+        let in_bin_order = p.iter().fold(0.0f32, |s, &x| s + x);
+        assert_eq!(in_bin_order, big);
+        // s₀ = 2²⁴ + 1 = 2²⁴, s₁ = s₂ = s₃ = 1: (2²⁴ + 1) + 2 = 2²⁴ + 2.
+        let blocked = big + 2.0;
+        assert_eq!(Manhattan.eval(&p, &zero), blocked);
+        assert_eq!(
+            Manhattan.between_lanes(&p, [F32(&zero); LANES]),
+            [blocked; LANES]
+        );
+        // Motyka's denominator Σ p + Σ q, each in blocks: (2²⁴ + 2) + 0.
+        assert_eq!(Motyka.eval(&p, &zero), 1.0);
+        assert_eq!(Motyka.eval(&zero, &p), 1.0);
+        assert_eq!(Sorensen.eval(&p, &zero), 1.0);
     }
 
     #[test]

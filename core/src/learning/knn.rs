@@ -10,8 +10,8 @@
 //! self-supervised mode is then recognised again from that view.
 
 use crate::{
-    Error, VECTOR,
-    learning::distance::{Distance, LANES, WIDE_LANES},
+    Error,
+    learning::distance::{Distance, LANES},
     learning::labels::CategoryId,
     learning::memory::Storage,
     learning::quantize::Features,
@@ -128,10 +128,12 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     }
     let first = first.min(memory.len());
     let mut neighbours: heapless::Vec<Neighbour, MAX_K> = heapless::Vec::new();
+    // Nearest first; of equal distances the later instance first (the scan's order is not
+    // the memory's).
     let mut offer = |label, distance, index| {
         let at = neighbours
             .iter()
-            .position(|n| n.distance >= distance)
+            .position(|n| n.distance > distance || (n.distance == distance && n.index < index))
             .unwrap_or(neighbours.len());
         if at >= params.k {
             return;
@@ -161,9 +163,13 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     let Some(nearest) = neighbours.first().copied() else {
         return Ok(Answer::unknown());
     };
-    let young = (0..first)
-        .filter(|&i| matches!(memory.instance(i), Some((l, _)) if l == nearest.label))
-        .count();
+    let young = if first == memory.len() {
+        memory.count(nearest.label)
+    } else {
+        (0..first)
+            .filter(|&i| matches!(memory.instance(i), Some((l, _)) if l == nearest.label))
+            .count()
+    };
     let counted = neighbours
         .get(..young.clamp(1, neighbours.len()))
         .unwrap_or_default();
@@ -188,11 +194,14 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     })
 }
 
-/// Calls `visit(index, label, distance)` for the instances `0..first` of `memory`, in index
-/// order, with their distance from `query`. A full-precision query meets [`WIDE_LANES`]
-/// instances at a time ([`Distance::between_wide`]) or else [`LANES`]
-/// ([`Distance::between_lanes`]): the same distances to the bit, computed side by side.
-/// The k-NN scan and the calibration's leave-one-out pass both walk a memory so.
+/// Calls `visit(index, label, distance)` once for each of the instances `0..first` of
+/// `memory`, with its distance from `query`, in no fixed order. A full-precision query meets
+/// [`LANES`] instances at a time ([`Distance::between_lanes`], the same distances to the bit
+/// as one by one), one from each quarter of the range, so every lane reads on through
+/// consecutive instances: four long streams of memory, where four neighbours at a time
+/// would start four new ones every few kilobytes (ESF's scan of 10 000 instances, out of
+/// cache, ran a quarter slower so). The last instances (fewer than [`LANES`]) come one by
+/// one. The k-NN scan and the calibration's leave-one-out pass both walk a memory so.
 pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     memory: &S,
     first: usize,
@@ -200,66 +209,29 @@ pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     distance: Distance,
     mut visit: impl FnMut(usize, CategoryId, f32),
 ) {
-    let mut index = 0;
-    // Until a block of them has no wide form (another storage, another length, or not
-    // for this function), WIDE_LANES instances at a time; never on a target without SIMD
-    // registers, where the attempt would only cost a block's lookups.
-    let mut wide = VECTOR;
-    while index < first {
-        // (`wide` first: the block's lookups are the cost of an attempt.)
-        if wide
-            && let Features::F32(q) = query
-            && let Some(block) = wide_block_at(memory, index, first)
-        {
-            if let Some(distances) = distance.between_wide(q, block.map(|(_, f)| f)) {
-                for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
-                    visit(index + j, label, d);
-                }
-                index += WIDE_LANES;
-                continue;
-            }
-            wide = false;
-        }
-        if let Features::F32(q) = query
-            && let Some(block) = block_at(memory, index, first)
-        {
-            let distances = distance.between_lanes(q, block.map(|(_, f)| f));
-            for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
-                visit(index + j, label, d);
-            }
-            index += LANES;
-            continue;
-        }
+    // One instance alone (a quantised query, or the last few).
+    let one = |index: usize, visit: &mut dyn FnMut(usize, CategoryId, f32)| {
         if let Some((label, features)) = memory.instance(index) {
             visit(index, label, distance.between(query, features));
         }
-        index += 1;
+    };
+    let Features::F32(q) = query else {
+        (0..first).for_each(|index| one(index, &mut visit));
+        return;
+    };
+    let quarter = first / LANES;
+    for i in 0..quarter {
+        let lane = |j: usize| i + j * quarter;
+        let Some(block) = memory.lanes(i, quarter) else {
+            (0..LANES).for_each(|j| one(lane(j), &mut visit));
+            continue;
+        };
+        let distances = distance.between_lanes(q, block.map(|(_, f)| f));
+        for (j, ((label, _), d)) in block.into_iter().zip(distances).enumerate() {
+            visit(lane(j), label, d);
+        }
     }
-}
-
-/// Instances `index .. index + LANES` of `memory` when all of them are below `first`.
-fn block_at<S: Storage + ?Sized>(
-    memory: &S,
-    index: usize,
-    first: usize,
-) -> Option<[(CategoryId, Features<'_>); LANES]> {
-    if index + LANES > first {
-        return None;
-    }
-    let lane = |j| memory.instance(index + j);
-    Some([lane(0)?, lane(1)?, lane(2)?, lane(3)?])
-}
-
-/// Instances `index .. index + WIDE_LANES` of `memory` when all of them are below
-/// `first`: [`block_at`]'s blocks side by side.
-fn wide_block_at<S: Storage + ?Sized>(
-    memory: &S,
-    index: usize,
-    first: usize,
-) -> Option<[(CategoryId, Features<'_>); WIDE_LANES]> {
-    let block = |b: usize| block_at(memory, index + b * LANES, first);
-    let blocks: [_; WIDE_LANES / LANES] = [block(0)?, block(1)?, block(2)?, block(3)?];
-    blocks.as_flattened().try_into().ok()
+    (quarter * LANES..first).for_each(|index| one(index, &mut visit));
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 use crate::{
     Error,
     learning::{
+        distance::LANES,
         labels::CategoryId,
         quantize::{Code, Features, Quantization, decode_record},
     },
@@ -33,6 +34,14 @@ pub trait Storage {
     fn capacity(&self) -> Option<usize>;
     /// The instance at `index` (insertion order), as stored.
     fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)>;
+    /// Instances `index`, `index + stride`, `index + 2·stride` and `index + 3·stride` as
+    /// stored, when all of them exist: each one's [`Storage::instance`], which is what this
+    /// default returns. The k-NN scan reads a memory so, [`LANES`] quarters side by side;
+    /// a memory can override it to cut the four out with fewer checks.
+    fn lanes(&self, index: usize, stride: usize) -> Option<[(CategoryId, Features<'_>); LANES]> {
+        let lane = |j: usize| self.instance(index.checked_add(stride.checked_mul(j)?)?);
+        Some([lane(0)?, lane(1)?, lane(2)?, lane(3)?])
+    }
     /// Appends an instance, quantised as the memory stores it. Fails, changing nothing, with
     /// [`Error::DimensionMismatch`] on a wrong length or [`Error::CapacityExceeded`] when
     /// full.

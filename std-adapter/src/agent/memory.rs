@@ -5,6 +5,7 @@
 use lense_core::{
     Error,
     learning::agent::Members,
+    learning::distance::LANES,
     learning::labels::CategoryId,
     learning::learner::{Learner, Member},
     learning::memory::Storage,
@@ -77,6 +78,12 @@ impl Storage for VecMemory {
     fn instance(&self, index: usize) -> Option<(CategoryId, Features<'_>)> {
         self.store().instance(index)
     }
+    fn lanes(&self, index: usize, stride: usize) -> Option<[(CategoryId, Features<'_>); LANES]> {
+        self.store().lanes(index, stride)
+    }
+    fn count(&self, label: CategoryId) -> usize {
+        self.store().count(label)
+    }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         self.store_mut().push(label, features)
     }
@@ -139,6 +146,23 @@ impl<C: Code> Storage for VecStore<C> {
         let start = index.checked_mul(self.dim)?;
         let codes = self.codes.get(start..start + self.dim)?;
         Some((label, C::features(codes, *self.scales.get(index)?)))
+    }
+    fn count(&self, label: CategoryId) -> usize {
+        self.labels.iter().filter(|&&l| l == label).count()
+    }
+    /// The [`LANES`] vectors with one check of the whole range (the last lane's end).
+    fn lanes(&self, index: usize, stride: usize) -> Option<[(CategoryId, Features<'_>); LANES]> {
+        let last = index.checked_add(stride.checked_mul(LANES - 1)?)?;
+        if last >= self.labels.len() || last >= self.scales.len() {
+            return None;
+        }
+        let codes = self.codes.get(..(last + 1).checked_mul(self.dim)?)?;
+        let lane = |j: usize| {
+            let i = index + j * stride;
+            let row = codes.get(i * self.dim..(i + 1) * self.dim)?;
+            Some((*self.labels.get(i)?, C::features(row, *self.scales.get(i)?)))
+        };
+        Some([lane(0)?, lane(1)?, lane(2)?, lane(3)?])
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         if features.len() != self.dim {
@@ -235,6 +259,37 @@ mod tests {
 
     const A: CategoryId = CategoryId(0);
     const B: CategoryId = CategoryId(1);
+
+    /// The four lanes a k-NN scan reads are the four instances `index + j·stride` (or none
+    /// when one is missing), and each label's count is the instances of it, in every
+    /// quantisation, as the trait's defaults over `instance` give them.
+    #[test]
+    fn lanes_and_counts_are_those_of_the_instances() {
+        for quantization in [Quantization::Off, Quantization::U16, Quantization::U8] {
+            let mut v = VecMemory::quantized(3, quantization);
+            let mut f: FixedMemory<16, 3> = FixedMemory::new();
+            for i in 0..11u8 {
+                let label = if i % 3 == 0 { A } else { B };
+                let x = [f32::from(i), 1.0 - f32::from(i), 0.5];
+                v.push(label, &x).unwrap();
+                f.push(label, &x).unwrap();
+            }
+            for stride in 0..5 {
+                for index in 0..12 {
+                    let expected = (0..LANES)
+                        .map(|j| v.instance(index + j * stride))
+                        .collect::<Option<Vec<_>>>();
+                    let got = v.lanes(index, stride).map(|lanes| lanes.to_vec());
+                    assert_eq!(got, expected, "{quantization:?} {index} {stride}");
+                    let fixed = f.lanes(index, stride).map(|lanes| lanes.map(|(l, _)| l));
+                    let labels = got.map(|g| g.iter().map(|(l, _)| *l).collect::<Vec<_>>());
+                    assert_eq!(fixed.map(|l| l.to_vec()), labels);
+                }
+            }
+            assert_eq!((v.count(A), v.count(B)), (4, 7));
+            assert_eq!((f.count(A), f.count(B)), (4, 7));
+        }
+    }
 
     /// VecMemory must behave exactly like the firmware's FixedMemory.
     #[test]

@@ -48,8 +48,19 @@ struct Row {
     bytes: usize,
     describe: Duration,
     knn: Duration,
-    /// Median time to stream `bytes` from memory once (the bandwidth peer).
-    stream: Duration,
+    /// Median times to stream `bytes` from memory once (the bandwidth peers).
+    stream: Stream,
+}
+
+/// The bandwidth peers' times to read a buffer once ([`stream_time`]).
+#[derive(Debug, Clone, Copy)]
+struct Stream {
+    /// As one stream, summed with eight independent accumulators (so the loop is bound by
+    /// memory, not by the latency of one sum).
+    one: Duration,
+    /// As four quarters side by side, the k-NN scan's own pattern: four streams read main
+    /// memory, and hide the latency of a cache, better than one.
+    quarters: Duration,
 }
 
 /// Runs `lense bench-recognition`.
@@ -156,13 +167,10 @@ fn time_describe(
     Ok(start.elapsed())
 }
 
-/// Median over `reps` of the time to read `bytes` of f32 once, summed with eight
-/// independent accumulators (so the loop is bound by memory, not by the latency of one sum).
-fn stream_time(bytes: usize, reps: usize) -> Duration {
+/// Medians over `reps` of the time to read `bytes` of f32 once, both ways of [`Stream`].
+fn stream_time(bytes: usize, reps: usize) -> Stream {
     let buffer = vec![1.0f32; bytes / 4];
-    let mut times = Vec::with_capacity(reps);
-    for _ in 0..reps.max(1) {
-        let start = Instant::now();
+    let one_stream = |buffer: &[f32]| {
         let mut lanes = [0.0f32; 8];
         let chunks = buffer.chunks_exact(8);
         let rest: f32 = chunks.remainder().iter().sum();
@@ -171,10 +179,35 @@ fn stream_time(bytes: usize, reps: usize) -> Duration {
                 *lane += x;
             }
         }
-        std::hint::black_box(lanes.iter().sum::<f32>() + rest);
-        times.push(start.elapsed());
+        lanes.iter().sum::<f32>() + rest
+    };
+    let quarters = |buffer: &[f32]| {
+        let quarter = buffer.len() / 4 / 8 * 8;
+        let (a, rest) = buffer.split_at(quarter);
+        let (b, rest) = rest.split_at(quarter);
+        let (c, rest) = rest.split_at(quarter);
+        let (d, rest) = rest.split_at(quarter);
+        let mut lanes = [0.0f32; 8];
+        let streams = a.chunks_exact(8).zip(b.chunks_exact(8));
+        for ((a, b), (c, d)) in streams.zip(c.chunks_exact(8).zip(d.chunks_exact(8))) {
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                *lane += (a[i] + b[i]) + (c[i] + d[i]);
+            }
+        }
+        lanes.iter().sum::<f32>() + one_stream(rest)
+    };
+    let time = |read: &dyn Fn(&[f32]) -> f32| {
+        let times = (0..reps.max(1)).map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(read(std::hint::black_box(&buffer)));
+            start.elapsed()
+        });
+        median(times.collect())
+    };
+    Stream {
+        one: time(&one_stream),
+        quarters: time(&quarters),
     }
-    median(times)
 }
 
 fn median(mut times: Vec<Duration>) -> Duration {
@@ -184,15 +217,17 @@ fn median(mut times: Vec<Duration>) -> Duration {
 
 /// The Markdown table of `rows`; the ratio is against the first method at the same size.
 /// The scan columns: ns per stored instance per member, GB/s of stored instances read, the
-/// streaming bandwidth of the same bytes, and the scan's share of it.
+/// streaming bandwidth of the same bytes read as one stream and as four, and the scan's
+/// share of each.
 fn render(rows: &[Row], queries: usize) -> String {
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     let gb_per_s = |bytes: usize, d: Duration| bytes as f64 / d.as_secs_f64().max(1e-12) / 1e9;
     let mut out = format!(
         "medians over {queries} queries, one thread\n\n\
          | method | memory | descriptors (ms) | k-NN + vote (ms) | total (ms) | total vs first \
-         | ns per instance per member | scan GB/s | stream GB/s | scan / stream |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+         | ns per instance per member | scan GB/s | one stream GB/s | four streams GB/s \
+         | scan / one stream | scan / four streams |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     for row in rows {
         let total = ms(row.describe + row.knn);
@@ -202,12 +237,12 @@ fn render(rows: &[Row], queries: usize) -> String {
             .map_or(total, |p| ms(p.describe + p.knn));
         let per_instance =
             row.knn.as_secs_f64() * 1e9 / (row.memory * row.members.max(1)).max(1) as f64;
-        let (scan, stream) = (
-            gb_per_s(row.bytes, row.knn),
-            gb_per_s(row.bytes, row.stream),
-        );
+        let scan = gb_per_s(row.bytes, row.knn);
+        let one = gb_per_s(row.bytes, row.stream.one);
+        let four = gb_per_s(row.bytes, row.stream.quarters);
         out.push_str(&format!(
-            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.1} | {:.2} | {:.2} | {:.2} |\n",
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} \
+             | {:.2} |\n",
             row.method,
             row.memory,
             ms(row.describe),
@@ -216,8 +251,10 @@ fn render(rows: &[Row], queries: usize) -> String {
             total / peer,
             per_instance,
             scan,
-            stream,
-            scan / stream
+            one,
+            four,
+            scan / one,
+            scan / four
         ));
     }
     out
@@ -238,7 +275,10 @@ mod tests {
             bytes: memory * members * 1000,
             describe: ms(d),
             knn: ms(k),
-            stream: ms(1),
+            stream: Stream {
+                one: ms(1),
+                quarters: Duration::from_micros(500),
+            },
         };
         let rows = [
             row("good", 100, 1, 1, 1),
@@ -249,25 +289,20 @@ mod tests {
         let table = render(&rows, 5);
         assert!(table.starts_with("medians over 5 queries"));
         // 4 ms over 100 × 2 instances: 20 000 ns each; 200 000 bytes in 4 ms: 0.05 GB/s,
-        // streamed in 1 ms: 0.20 GB/s.
-        assert!(
-            table.contains(
-                "| ens | 100 | 4.000 | 4.000 | 8.000 | 4.00 | 20000.0 | 0.05 | 0.20 | 0.25 |"
-            ),
-            "{table}"
+        // streamed in 1 ms (one stream): 0.20 GB/s, in 0.5 ms (four): 0.40 GB/s.
+        let line = |cells: &str| {
+            assert!(table.contains(cells), "{cells} not in\n{table}");
+        };
+        line(
+            "| ens | 100 | 4.000 | 4.000 | 8.000 | 4.00 | 20000.0 | 0.05 | 0.20 | 0.40 | 0.25 | 0.12 |",
         );
-        assert!(
-            table.contains(
-                "| ens | 1000 | 4.000 | 12.000 | 16.000 | 4.00 | 6000.0 | 0.17 | 2.00 | 0.08 |"
-            ),
-            "{table}"
+        line(
+            "| ens | 1000 | 4.000 | 12.000 | 16.000 | 4.00 | 6000.0 | 0.17 | 2.00 | 4.00 | 0.08 | 0.04 |",
         );
-        assert!(
-            table.contains(
-                "| good | 1000 | 1.000 | 3.000 | 4.000 | 1.00 | 3000.0 | 0.33 | 1.00 | 0.33 |"
-            ),
-            "{table}"
+        line(
+            "| good | 1000 | 1.000 | 3.000 | 4.000 | 1.00 | 3000.0 | 0.33 | 1.00 | 2.00 | 0.33 | 0.17 |",
         );
+        assert!(table.contains("| scan / one stream | scan / four streams |\n|---|"));
     }
 
     #[test]
