@@ -79,9 +79,10 @@ pub mod representation;
 
 /// Whether wide has SIMD registers on this target (SSE on x86, NEON on AArch64, simd128 on
 /// wasm), the cases its backends use. Elsewhere (the Cortex-M4F) an `f32x4` is four `f32`s
-/// and its lane moves, more work than scalar code, so the k-NN scan's wide distances
-/// ([`learning::distance::Distance::between_wide`]) and ESF's voxel indexing take scalar
-/// paths there.
+/// and its lane moves, more work than scalar code where the lanes are shuffled, so ESF's
+/// voxel indexing takes a scalar path there. (The k-NN scan's lanes,
+/// [`learning::distance::Distance::between_lanes`], only add lane to lane, four `f32`
+/// operations there as they would be written by hand.)
 pub(crate) const VECTOR: bool = cfg!(any(
     target_feature = "sse",
     all(target_feature = "neon", target_arch = "aarch64"),
