@@ -6,6 +6,7 @@
 //! never NaN, and nothing panics. Vectors of different lengths are compared over the
 //! shorter prefix; the instance memory guarantees equal dimensions before calling.
 
+use crate::VECTOR;
 use crate::learning::quantize::{Affine, Features};
 use core::ops::{Add, Mul, Sub};
 use serde::{Deserialize, Serialize};
@@ -498,17 +499,32 @@ struct LaneSums<'a, Q> {
 impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
     fn sums<const K: usize, T: Terms<K>>(self, terms: T, start: f32) -> (f32, [[f32; K]; LANES]) {
         let (blocks, rest) = self.p.as_chunks::<BLOCK>();
-        let [q0, q1, q2, q3] = self.qs.map(Stored::blocks);
         let mut query = f32x4::splat(start);
         let mut acc = [[f32x4::splat(start); K]; LANES];
-        for ((((&a, b0), b1), b2), b3) in blocks.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
-            let a = f32x4::from(a);
-            if T::QUERY {
-                query += terms.query(a);
+        if VECTOR {
+            // The four lanes in step, one query block for all of them.
+            let [q0, q1, q2, q3] = self.qs.map(Stored::blocks);
+            for ((((&a, b0), b1), b2), b3) in blocks.iter().zip(q0).zip(q1).zip(q2).zip(q3) {
+                let a = f32x4::from(a);
+                if T::QUERY {
+                    query += terms.query(a);
+                }
+                for (acc, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
+                    add_terms(acc, terms.of(a, b));
+                }
             }
-            for (acc, b) in acc.iter_mut().zip([b0, b1, b2, b3]) {
-                for (s, t) in acc.iter_mut().zip(terms.of(a, b)) {
-                    *s += t;
+        } else {
+            // Without SIMD registers an f32x4 is four f32s: the four lanes in step would
+            // need 36 accumulators, past a scalar FPU's registers (32 on the Cortex-M4F),
+            // so the lanes come one after the other, the same additions in the same order.
+            if T::QUERY {
+                for &a in blocks {
+                    query += terms.query(f32x4::from(a));
+                }
+            }
+            for (acc, q) in acc.iter_mut().zip(self.qs) {
+                for (&a, b) in blocks.iter().zip(q.blocks()) {
+                    add_terms(acc, terms.of(f32x4::from(a), b));
                 }
             }
         }
@@ -534,6 +550,14 @@ impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
             0.0
         };
         (query, acc.map(|sums| sums.map(|s| combine(s.to_array()))))
+    }
+}
+
+/// Adds one block's terms to a lane's sums.
+#[inline(always)]
+fn add_terms<const K: usize>(sums: &mut [f32x4; K], terms: [f32x4; K]) {
+    for (s, t) in sums.iter_mut().zip(terms) {
+        *s += t;
     }
 }
 
