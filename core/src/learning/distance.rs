@@ -258,8 +258,8 @@ pub const LANES: usize = 4;
 /// adds them with one operation per term, with no rearranging of the stored layout; the
 /// one-vector walk ([`OneVector`]) adds in the same order, so both give the same bits.
 /// (Summing in plain bin order needs the lanes to be stored vectors instead, hence a 4 × 4
-/// transpose of every four bins of four vectors: 893 instructions per stored GOOD vector in
-/// the k-NN scan, 534 in blocks.) Either order is exact arithmetic's rounded; the two
+/// transpose of every four bins of four vectors: the k-NN scan ran 893 instructions per
+/// stored GOOD vector so, 522 in blocks.) Either order is exact arithmetic's rounded; the two
 /// differ in the last bits only.
 const BLOCK: usize = 4;
 

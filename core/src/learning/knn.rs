@@ -200,7 +200,7 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
 /// as one by one), one from each quarter of the range, so every lane reads on through
 /// consecutive instances: four long streams of memory, where four neighbours at a time
 /// would start four new ones every few kilobytes (ESF's scan of 10 000 instances, out of
-/// cache, ran a quarter slower so). The last instances (fewer than [`LANES`]) come one by
+/// cache, took 2.5 times as long so). The last instances (fewer than [`LANES`]) come one by
 /// one. The k-NN scan and the calibration's leave-one-out pass both walk a memory so.
 pub(crate) fn for_each_distance<S: Storage + ?Sized>(
     memory: &S,
