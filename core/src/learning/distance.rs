@@ -523,9 +523,12 @@ impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
                 }
             }
             for (acc, q) in acc.iter_mut().zip(self.qs) {
+                // (A local copy, so the lane's sums stay in registers through the loop.)
+                let mut sums = *acc;
                 for (&a, b) in blocks.iter().zip(q.blocks()) {
-                    add_terms(acc, terms.of(f32x4::from(a), b));
+                    add_terms(&mut sums, terms.of(f32x4::from(a), b));
                 }
+                *acc = sums;
             }
         }
         if !rest.is_empty() {
@@ -556,8 +559,9 @@ impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
 /// Adds one block's terms to a lane's sums.
 #[inline(always)]
 fn add_terms<const K: usize>(sums: &mut [f32x4; K], terms: [f32x4; K]) {
-    for (s, t) in sums.iter_mut().zip(terms) {
-        *s += t;
+    // (An index loop: the firmware's opt-level "s" unrolls it, a zip of arrays it kept.)
+    for k in 0..K {
+        sums[k] += terms[k];
     }
 }
 
@@ -619,7 +623,12 @@ where
     fn blocks(self) -> impl Iterator<Item = f32x4> {
         let (min, step) = (f32x4::splat(self.1.min), f32x4::splat(self.1.step));
         let codes = self.0.as_chunks::<BLOCK>().0.iter();
-        codes.map(move |&block| min + step * f32x4::from(block.map(f32::from)))
+        // (Each lane written out: at the firmware's opt-level "s" an array `map` stays a
+        // loop through memory.)
+        codes.map(move |&[c0, c1, c2, c3]| {
+            let codes = [f32::from(c0), f32::from(c1), f32::from(c2), f32::from(c3)];
+            min + step * f32x4::from(codes)
+        })
     }
     fn tail(self, done: usize) -> f32x4 {
         let value = |i| {
