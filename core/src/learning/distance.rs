@@ -274,8 +274,8 @@ fn finite(value: f32) -> f32 {
 
 // The per-bin terms and the final formulas, shared by the one-vector and the lane paths.
 
-/// The arithmetic of the [`Terms`], on one bin (`f32`) or on one bin of four lanes
-/// (`f32x4`, in [`vertical`]). Each lane of an `f32x4` addition, subtraction and product is
+/// The arithmetic of the [`Terms`], on one bin (`f32`) or on a block of four bins
+/// (`f32x4`, in [`LaneSums`]). Each lane of an `f32x4` addition, subtraction and product is
 /// the IEEE single-precision operation `f32` does (wide's `_mm_*_ps` on x86, the `f32`
 /// operators in its fallback), and Rust contracts no `a * b + c` into a fused multiply-add in
 /// either, so a term written once over `Arith` has the same bits in both.
