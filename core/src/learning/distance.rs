@@ -523,12 +523,7 @@ impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
                 }
             }
             for (acc, q) in acc.iter_mut().zip(self.qs) {
-                // (A local copy, so the lane's sums stay in registers through the loop.)
-                let mut sums = *acc;
-                for (&a, b) in blocks.iter().zip(q.blocks()) {
-                    add_terms(&mut sums, terms.of(f32x4::from(a), b));
-                }
-                *acc = sums;
+                *acc = one_lane(blocks, q, terms, start);
             }
         }
         if !rest.is_empty() {
@@ -554,6 +549,23 @@ impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
         };
         (query, acc.map(|sums| sums.map(|s| combine(s.to_array()))))
     }
+}
+
+/// One lane's sums over the whole `blocks` of the query, for targets without SIMD
+/// registers. Never inlined: the four calls would be four copies of the loop, and the C
+/// firmware's flash (the C ABI built at opt-level 3) has no room for them.
+#[inline(never)]
+fn one_lane<const K: usize, Q: Stored, T: Terms<K>>(
+    blocks: &[[f32; BLOCK]],
+    q: Q,
+    terms: T,
+    start: f32,
+) -> [f32x4; K] {
+    let mut sums = [f32x4::splat(start); K];
+    for (&a, b) in blocks.iter().zip(q.blocks()) {
+        add_terms(&mut sums, terms.of(f32x4::from(a), b));
+    }
+    sums
 }
 
 /// Adds one block's terms to a lane's sums.
