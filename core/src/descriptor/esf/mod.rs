@@ -20,9 +20,11 @@
 //! * [`SCRATCH_LEN`] words (32 KiB), the bit-packed grid alone. PCL keeps all 60 000 side
 //!   lengths to scale the D2/D3 histograms by their maxima; this size instead replays the same
 //!   random sequence twice (maxima first, histograms second) and needs no per-sample memory.
-//! * [`FAST_SCRATCH_LEN`] words (≈ 423 KiB), the grid plus a record per triangle (its three
-//!   side lengths, √area and classes, [`RECORD`] words): one pass draws, traces and bins
-//!   everything but D2/D3, and a short second loop over the records bins those.
+//! * [`FAST_SCRATCH_LEN`] words (≈ 579 KiB), the grid plus a record per triangle (its side
+//!   lengths, √area, angle bins and its sides' voxel counts, [`RECORD`] words): one pass draws
+//!   the triangles and queues their sides by length, walked four at a time in the lanes of
+//!   an `i32x4` (`walk::LaneWalks`), and a second loop over the records bins everything once
+//!   the counts and the maxima are in.
 //!
 //! Clouds on which PCL would loop forever or keep only rounding artefacts (fewer than 3
 //! distinct points, all collinear) are refused up front, and any cloud that still yields too
@@ -35,8 +37,9 @@ mod walk;
 use crate::representation::Representation;
 use crate::{Cloud, Error, Point};
 use glibc_rand::{GlibcRand, Modulus};
-use walk::{Class, Grid, dilate, trace_sides};
-use wide::{bytemuck::cast, f32x4, i32x4};
+use walk::{Class, Grid, LaneWalks, Traced, dilate, trace_sides};
+use wide::bytemuck::{cast, cast_slice_mut};
+use wide::{f32x4, i32x4};
 
 /// Length of the descriptor: 10 blocks × 64 bins.
 pub const LEN: usize = 640;
@@ -52,10 +55,10 @@ const GRID_HALF: i32 = 32;
 /// (32 KiB).
 pub const SCRATCH_LEN: usize = (GRID * GRID * GRID / 32) as usize;
 /// u32 words per triangle record of the single-pass path: side lengths 1–2, 1–3, 2–3 and √area
-/// (f32 bits), then the packed classes of its three lines and of the triangle.
-pub const RECORD: usize = 5;
+/// (f32 bits), then the A3 bins of its angles and its sides' voxel counts, packed.
+pub const RECORD: usize = 7;
 /// u32 words of scratch with which [`describe`] takes the single-pass path: the grid plus
-/// [`SAMPLES`] records (108 192 words, ≈ 423 KiB).
+/// [`SAMPLES`] records (148 192 words, ≈ 579 KiB).
 pub const FAST_SCRATCH_LEN: usize = SCRATCH_LEN + RECORD * SAMPLES;
 /// Draws (accepted or rejected) after which [`describe`] gives up with
 /// [`Error::DegenerateCloud`]: 50 per sample, far more than any cloud with area needs (a
@@ -148,13 +151,12 @@ pub fn describe(
     out: &mut [f32; LEN],
 ) -> Result<(), Error> {
     let got = scratch.len();
-    let (grid, records) =
-        scratch
-            .split_at_mut_checked(SCRATCH_LEN)
-            .ok_or(Error::BufferTooSmall {
-                needed: SCRATCH_LEN,
-                got,
-            })?;
+    let (grid, rest) = scratch
+        .split_at_mut_checked(SCRATCH_LEN)
+        .ok_or(Error::BufferTooSmall {
+            needed: SCRATCH_LEN,
+            got,
+        })?;
     let grid: &mut Grid = grid.try_into().map_err(|_| Error::BufferTooSmall {
         needed: SCRATCH_LEN,
         got,
@@ -176,27 +178,53 @@ pub fn describe(
     }
     let mut h = Histograms::default();
     let mut max = Maxima::default();
-    match records.get_mut(..RECORD * SAMPLES) {
+    match rest.get_mut(..RECORD * SAMPLES) {
         Some(records) => {
-            // One pass: everything but D2/D3, whose bins need the maxima, and a record for them.
-            let mut slots = records.chunks_exact_mut(RECORD);
+            // One pass draws and records every triangle, its sides queued by length for the
+            // lane walks (traced at once where a vertex voxel is off the grid, and on targets
+            // without SIMD registers, whose flash keeps one walk); once all counts and the
+            // maxima are in, the records are binned.
+            let mut lanes = LaneWalks::default();
+            let mut triangle = 0u32;
             each_triangle(points, &unit, seed, |t| {
-                let shape = h.add_shape(grid, t);
                 max.add(t);
-                if let Some(r) = slots.next() {
-                    Record::of(t, shape).store(r);
+                let mut r = Record::of(t);
+                let vox = t.voxels();
+                let first = 4 * triangle;
+                let inside = |slot, n| Record::set_inside(records, slot, n);
+                let queued = crate::VECTOR
+                    .then(|| lanes.push_sides(grid, vox, first, inside))
+                    .flatten();
+                match queued {
+                    Some(visited) => {
+                        for (line, v) in r.lines.iter_mut().zip(visited) {
+                            line.visited = v;
+                        }
+                    }
+                    None => {
+                        r.lines = trace_sides(grid, vox);
+                        for (slot, line) in (first..).zip(r.lines) {
+                            Record::set_inside(records, slot, line.inside);
+                        }
+                    }
                 }
+                if let Some(words) = records.get_mut(RECORD * triangle as usize..) {
+                    r.store(words);
+                }
+                triangle += 1;
             })?;
+            lanes.flush(grid, |slot, n| Record::set_inside(records, slot, n));
             for r in records.chunks_exact(RECORD) {
-                h.add_scaled(&Record::load(r), &max);
+                h.add(&Record::load(r), &max);
             }
         }
         None => {
             // Pass 1: the maxima; pass 2: replay the same triangles against the grid.
             each_triangle(points, &unit, seed, |t| max.add(t))?;
             each_triangle(points, &unit, seed, |t| {
-                let shape = h.add_shape(grid, t);
-                h.add_scaled(&Record::of(t, shape), &max);
+                let mut r = Record::of(t);
+                r.lines = trace_sides(grid, t.voxels());
+                h.add(&r, &max);
             })?;
         }
     }
@@ -244,45 +272,56 @@ impl Maxima {
     }
 }
 
-/// The classes of a triangle's three lines (1→2, 1→3, 2→3) and of the triangle itself.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-struct Shape {
-    lines: [Class; 3],
-    triangle: Class,
-}
-
-/// What the D2/D3 histograms need of a triangle once the maxima are known.
+/// What the histograms need of a triangle: its side lengths and √area (D2, D3), the A3 bins
+/// of its angles, and its sides' voxel counts (the classes).
 #[derive(Clone, Copy, PartialEq, Debug)]
 struct Record {
     sides: [f32; 3],
     d3: f32,
-    shape: Shape,
+    angles: [Option<usize>; 3],
+    lines: [Traced; 3],
 }
 
+/// The byte that stands for an angle outside the A3 bins in a stored record.
+const NO_BIN: u32 = 0xff;
+
 impl Record {
-    fn of(t: &Triangle, shape: Shape) -> Self {
+    /// The record of `t`, its sides not traced yet (zero counts).
+    fn of(t: &Triangle) -> Self {
+        let cos = t.edges.abs_cos();
         Record {
             sides: t.sides,
             d3: t.d3,
-            shape,
+            angles: cos.map(angle::bin),
+            lines: [Traced::default(); 3],
         }
     }
 
-    /// Into `RECORD` words: four f32 bit patterns, then the classes two bits each.
+    /// Into the first `RECORD - 1` words of `r`: four f32 bit patterns, then the angle bins
+    /// and the sides' visited voxels a byte each (a count is at most 65, the longest walk).
+    /// The occupied counts go to the last word, a byte per side, by
+    /// [`set_inside`](Self::set_inside).
     fn store(&self, r: &mut [u32]) {
         let [a, b, c] = self.sides;
-        let classes = self.shape.lines.iter().chain([&self.shape.triangle]);
-        let packed = classes
-            .enumerate()
-            .fold(0u32, |acc, (k, &c)| acc | (c.slot() as u32) << (2 * k));
-        for (w, v) in r.iter_mut().zip([
+        let bytes = |v: [u32; 3]| v[0] | v[1] << 8 | v[2] << 16;
+        let words = [
             a.to_bits(),
             b.to_bits(),
             c.to_bits(),
             self.d3.to_bits(),
-            packed,
-        ]) {
+            bytes(self.angles.map(|bin| bin.map_or(NO_BIN, |b| b as u32))),
+            bytes(self.lines.map(|l| l.visited)),
+        ];
+        for (w, v) in r.iter_mut().zip(words) {
             *w = v;
+        }
+    }
+
+    /// Sets the occupied voxels of side `slot % 4` of the stored record `slot / 4`.
+    fn set_inside(records: &mut [u32], slot: u32, inside: u32) {
+        let byte = 4 * (RECORD * (slot / 4) as usize + RECORD - 1) + (slot % 4) as usize;
+        if let Some(b) = cast_slice_mut::<u32, u8>(records).get_mut(byte) {
+            *b = inside as u8;
         }
     }
 
@@ -290,14 +329,21 @@ impl Record {
     fn load(r: &[u32]) -> Self {
         let w = |k: usize| r.get(k).copied().unwrap_or(0);
         let f = |k: usize| f32::from_bits(w(k));
-        let class = |k: u32| Class::from_slot(((w(4) >> (2 * k)) & 3) as usize);
+        let byte = |word: u32, k: usize| (word >> (8 * k)) & 0xff;
+        let angle = |k: usize| {
+            Some(byte(w(4), k))
+                .filter(|&b| b != NO_BIN)
+                .map(|b| b as usize)
+        };
+        let line = |k: usize| Traced {
+            inside: byte(w(6), k),
+            visited: byte(w(5), k),
+        };
         Record {
             sides: [f(0), f(1), f(2)],
             d3: f(3),
-            shape: Shape {
-                lines: [class(0), class(1), class(2)],
-                triangle: class(3),
-            },
+            angles: [angle(0), angle(1), angle(2)],
+            lines: [line(0), line(1), line(2)],
         }
     }
 }
@@ -501,6 +547,13 @@ struct Triangle {
     edges: Edges,
 }
 
+impl Triangle {
+    /// The voxels of the vertices (spec §2.3).
+    fn voxels(&self) -> [[i32; 3]; 3] {
+        self.p.map(voxel_of)
+    }
+}
+
 /// The random triangle stream of PCL's sampling loop.
 struct Sampler<'a> {
     points: &'a [Point],
@@ -635,25 +688,20 @@ fn bump(h: &mut [u32; BINS], bin: Option<usize>, by: u32) {
 impl Histograms {
     /// Traces `t` through the grid and adds what does not depend on the D2/D3 maxima: its
     /// three angles (A3) and its MIXED lines' occupancy ratios. Returns its classes.
-    fn add_shape(&mut self, grid: &Grid, t: &Triangle) -> Shape {
+    /// Bins triangle `r` (spec §2.3): its lines' classes and, for MIXED lines, their
+    /// occupancy ratios; the triangle's class from the sums over its sides; A3 weighted by
+    /// the visited voxels of the side opposite each angle; D2 and D3 scaled by the maxima.
+    fn add(&mut self, r: &Record, max: &Maxima) {
         let top = (BINS - 1) as f32;
-        let cos = t.edges.abs_cos();
-        let th = [angle::bin(cos[0]), angle::bin(cos[1]), angle::bin(cos[2])];
-        let vox = [voxel_of(t.p[0]), voxel_of(t.p[1]), voxel_of(t.p[2])];
-        // Sides 1→2, 1→3, 2→3, as PCL traces them.
-        let lines = trace_sides(grid, vox);
         let mut in_sum = 0u32;
         let mut count_sum = 0u32;
-        for &(class, inside, visited) in &lines {
-            if class == Class::Mixed {
-                bump(
-                    &mut self.ratio,
-                    bin_of(inside as f32 / visited as f32 * top),
-                    1,
-                );
+        for line in &r.lines {
+            if line.class() == Class::Mixed {
+                let ratio = line.inside as f32 / line.visited as f32;
+                bump(&mut self.ratio, bin_of(ratio * top), 1);
             }
-            in_sum += inside;
-            count_sum += visited;
+            in_sum += line.inside;
+            count_sum += line.visited;
         }
         let triangle = if in_sum <= 21 {
             Class::Out
@@ -662,35 +710,24 @@ impl Histograms {
         } else {
             Class::Mixed
         };
-        // Each angle is weighted by the voxel length of its opposite side: th1 (at p1) by
-        // line 2→3, th2 (at p3) by line 1→2, th3 (at p2) by line 1→3.
         let a3 = &mut self.a3[triangle.slot()];
-        bump(a3, th[0], lines[2].2);
-        bump(a3, th[1], lines[0].2);
-        bump(a3, th[2], lines[1].2);
-        Shape {
-            lines: lines.map(|l| l.0),
-            triangle,
-        }
-    }
-
-    /// Adds a triangle's side lengths (D2, by line class) and √area (D3, by triangle class),
-    /// binned relative to the maxima over all samples.
-    fn add_scaled(&mut self, r: &Record, max: &Maxima) {
-        let top = (BINS - 1) as f32;
-        for (&class, &d) in r.shape.lines.iter().zip(r.sides.iter()) {
-            bump(&mut self.d2[class.slot()], bin_of(d / max.d2 * top), 1);
+        bump(a3, r.angles[0], r.lines[2].visited);
+        bump(a3, r.angles[1], r.lines[0].visited);
+        bump(a3, r.angles[2], r.lines[1].visited);
+        for (line, &d) in r.lines.iter().zip(r.sides.iter()) {
+            bump(
+                &mut self.d2[line.class().slot()],
+                bin_of(d / max.d2 * top),
+                1,
+            );
         }
         bump(
-            &mut self.d3[r.shape.triangle.slot()],
+            &mut self.d3[triangle.slot()],
             bin_of(r.d3 / max.d3 * top),
             1,
         );
     }
 
-    /// Weights, concatenation and normalisation to sum 1 (PCL's order of summation). The
-    /// weights are PCL's (§2.4); for A3 they include the 1/32 of its units. Every product is
-    /// a power-of-two scaling, exact in f32.
     fn write(&self, out: &mut [f32; LEN]) {
         let a3 = 0.5 / 32.0;
         let blocks: [(&[u32; BINS], f32); 10] = [
@@ -832,25 +869,34 @@ mod tests {
             assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
             assert_eq!(a.map(f32::to_bits), c.map(f32::to_bits));
             // The records were written: the last triangle's √area is a positive float.
-            assert!(f32::from_bits(fast[SCRATCH_LEN + RECORD * SAMPLES - 2]) > 0.0);
+            assert!(f32::from_bits(fast[SCRATCH_LEN + RECORD * (SAMPLES - 1) + 3]) > 0.0);
         }
     }
 
     #[test]
     fn records_round_trip() {
-        let classes = [Class::In, Class::Out, Class::Mixed];
-        for (k, &triangle) in classes.iter().enumerate() {
+        for k in 0..3u32 {
+            let line = |j: u32| Traced {
+                inside: (k + j * 20) % 66,
+                visited: 65 - j - k,
+            };
             let r = Record {
                 sides: [1.5, 30.25, f32::MIN_POSITIVE],
                 d3: 7.0 + k as f32,
-                shape: Shape {
-                    lines: [classes[(k + 1) % 3], classes[(k + 2) % 3], triangle],
-                    triangle,
-                },
+                angles: [Some(0), None, Some(63 - k as usize)],
+                lines: [line(0), line(1), line(2)],
             };
-            let mut words = [0u32; RECORD];
-            r.store(&mut words);
-            assert_eq!(Record::load(&words), r);
+            // Two records, the counts set out of order, as the lane walks deliver them.
+            let mut words = [u32::MAX; 2 * RECORD];
+            for t in 0..2 {
+                r.store(&mut words[RECORD * t..]);
+            }
+            for (t, side) in [(1, 2), (0, 1), (1, 0), (0, 2), (1, 1), (0, 0)] {
+                Record::set_inside(&mut words, 4 * t + side, r.lines[side as usize].inside);
+            }
+            for t in 0..2 {
+                assert_eq!(Record::load(&words[RECORD * t..]), r);
+            }
         }
     }
 

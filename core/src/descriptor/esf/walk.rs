@@ -4,6 +4,7 @@
 
 use super::{GRID, SCRATCH_LEN};
 use core::hint::select_unpredictable;
+use wide::i32x4;
 
 /// The bit-packed 64³ occupancy grid.
 pub(super) type Grid = [u32; SCRATCH_LEN];
@@ -61,56 +62,258 @@ impl Class {
             Class::Mixed => 2,
         }
     }
-
-    /// The class at [`slot`](Self::slot) `k` (MIXED for anything above 1).
-    pub(super) fn from_slot(k: usize) -> Self {
-        match k {
-            0 => Class::In,
-            1 => Class::Out,
-            _ => Class::Mixed,
-        }
-    }
 }
 
 /// PCL's `lci` for the three sides 1→2, 1→3, 2→3 of a triangle with vertex voxels `vox`:
 /// each side is walked with 3-D Bresenham from its first voxel towards its second (the start
 /// voxel and L − 1 more, where L is the largest |Δ|; the end voxel itself is not visited),
-/// giving (class, occupied voxels, visited voxels). The three walks are interleaved so that
-/// their dependency chains overlap; these walks are the largest part of ESF's cost (2.0 of
-/// 4.6 ms per call on the build machine, BENCHMARKS.md).
-pub(super) fn trace_sides(grid: &Grid, vox: [[i32; 3]; 3]) -> [(Class, u32, u32); 3] {
+/// giving its occupied and visited voxels. The three walks are interleaved so that their
+/// dependency chains overlap; [`LaneWalks`] walks the sides of in-grid triangles faster,
+/// when their counts can wait.
+pub(super) fn trace_sides(grid: &Grid, vox: [[i32; 3]; 3]) -> [Traced; 3] {
     // All vertex voxels in the grid ⇒ every walked voxel is (a walk stays in its ends' box).
-    let (inside, steps) = if vox.iter().all(|&v| in_grid(v)) {
+    let (inside, steps) = if all_in_grid(vox) {
         walk_all::<false>(grid, vox)
     } else {
         walk_all::<true>(grid, vox)
     };
-    let side = |k: usize| {
-        let visited = steps[k].max(1) as u32;
-        (classify(inside[k], visited), inside[k], visited)
+    let side = |k: usize| Traced {
+        inside: inside[k],
+        visited: steps[k].max(1) as u32,
     };
     [side(0), side(1), side(2)]
 }
 
-/// PCL's line class from occupied and visited voxel counts.
-fn classify(inside: u32, visited: u32) -> Class {
-    if inside + 1 >= visited {
-        Class::In
-    } else if inside <= 7 {
-        Class::Out
-    } else {
-        Class::Mixed
+/// Whether all three vertex voxels lie in the grid, and with them every voxel of the walks
+/// between them.
+fn all_in_grid(vox: [[i32; 3]; 3]) -> bool {
+    vox.iter().all(|&v| in_grid(v))
+}
+
+/// What a traced line is: its occupied and visited voxel counts.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
+pub(super) struct Traced {
+    pub(super) inside: u32,
+    pub(super) visited: u32,
+}
+
+impl Traced {
+    /// PCL's line class from the counts.
+    pub(super) fn class(&self) -> Class {
+        if self.inside + 1 >= self.visited {
+            Class::In
+        } else if self.inside <= 7 {
+            Class::Out
+        } else {
+            Class::Mixed
+        }
+    }
+}
+
+/// PCL's 3-D Bresenham set-up of the line from voxel `start` towards `end` (spec §2.3), in
+/// walk order: the major axis first, then the two minor ones.
+struct Line {
+    /// L, the major axis's |Δ|: the walk looks at the start voxel and L − 1 more, at least
+    /// the start.
+    len: i32,
+    /// The minor axes' errors at the start, 2·|Δ minor| − L (PCL's e₁, e₂).
+    error: [i32; 2],
+    /// What every step adds to the errors, 2·|Δ minor|.
+    grow: [i32; 2],
+    /// Bit-index moves of a step along the major axis and of a minor step of each minor axis.
+    moves: [i32; 3],
+    /// Bit index of the start voxel.
+    bit: i32,
+    /// The start voxel and the unit steps in walk order (for the bounds-checked walk).
+    start: [i32; 3],
+    inc: [i32; 3],
+}
+
+impl Line {
+    /// Branch-free: which axis is major is a coin toss for random triangles.
+    #[inline(always)]
+    fn new(start: [i32; 3], end: [i32; 3]) -> Self {
+        let d = [end[0] - start[0], end[1] - start[1], end[2] - start[2]];
+        let len = d.map(i32::abs);
+        // The major axis and the two minor ones, in PCL's order of tests and updates: x if
+        // it is longest, else y if it is at least z (then it is also at least x), else z;
+        // the minor axes (y, z), (x, z) and (y, x).
+        let x_major = (len[0] >= len[1]) & (len[0] >= len[2]);
+        let y_major = !x_major & (len[1] >= len[2]);
+        let z_major = !x_major & !y_major;
+        // Into walk order by selects (an index into the array would go through memory).
+        let walk = |[x, y, z]: [i32; 3]| {
+            [
+                select_unpredictable(x_major, x, select_unpredictable(y_major, y, z)),
+                select_unpredictable(y_major, x, y),
+                select_unpredictable(z_major, x, z),
+            ]
+        };
+        let inc = d.map(|v| select_unpredictable(v < 0, -1, 1));
+        let [l0, l1, l2] = walk(len);
+        Line {
+            len: l0,
+            error: [2 * l1 - l0, 2 * l2 - l0],
+            grow: [2 * l1, 2 * l2],
+            moves: walk([0, 1, 2].map(|k| inc[k] * STRIDE[k])),
+            bit: start[0] * STRIDE[0] + start[1] * STRIDE[1] + start[2] * STRIDE[2],
+            start: walk(start),
+            inc: walk(inc),
+        }
+    }
+}
+
+/// The longest line between in-grid voxels (coordinates 0..64 differ by at most 63).
+const MAX_LEN: usize = (GRID - 1) as usize;
+
+/// Lines walked side by side in [`LaneWalks`].
+const LANES: usize = 4;
+
+/// Lines gathered by their length L and walked [`LANES`] at a time, one per lane of an
+/// `i32x4` (e₁, e₂ and the bit index; the grid reads stay scalar). Lines of
+/// one length look at the same number of voxels, so the lanes start and end together: no tail
+/// in which one walk's dependency chain sets the pace, and no loop exit per line. A line's
+/// count arrives when its length has gathered [`LANES`] lines, or at [`flush`](Self::flush).
+pub(super) struct LaneWalks {
+    by_len: [Gathered; MAX_LEN + 1],
+}
+
+impl Default for LaneWalks {
+    fn default() -> Self {
+        LaneWalks {
+            by_len: [Gathered::default(); MAX_LEN + 1],
+        }
+    }
+}
+
+/// Up to [`LANES`] lines of one length, each as two vectors `[e₁, e₂, 2·l₁, 2·l₂]` and
+/// `[major move, minor move 1, minor move 2, bit]`, with the slot each count goes to.
+#[derive(Clone, Copy, Default)]
+struct Gathered {
+    count: usize,
+    lines: [[i32x4; 2]; LANES],
+    slot: [u32; LANES],
+}
+
+impl LaneWalks {
+    /// Queues the sides 1→2, 1→3, 2→3 of the triangle with vertex voxels `vox`, as slots
+    /// `first`, `first + 1`, `first + 2`, if all three voxels lie in the grid (and with them
+    /// every voxel of the walks), and returns their visited voxels; returns `None` and queues
+    /// nothing otherwise. `done(slot, inside)` gets each side's occupied voxels, now or later.
+    ///
+    /// The three set-ups are [`Line::new`]'s, computed side by side in the lanes of `i32x4`s
+    /// (lane k: side k; lane 3 repeats side 0 and is dropped).
+    pub(super) fn push_sides(
+        &mut self,
+        grid: &Grid,
+        vox: [[i32; 3]; 3],
+        first: u32,
+        mut done: impl FnMut(u32, u32),
+    ) -> Option<[u32; 3]> {
+        if !all_in_grid(vox) {
+            return None;
+        }
+        let [a, b, c] = vox;
+        let axis = |k: usize| {
+            let start = i32x4::from([a[k], a[k], b[k], a[k]]);
+            (start, i32x4::from([b[k], c[k], c[k], b[k]]) - start)
+        };
+        let [(sx, dx), (sy, dy), (sz, dz)] = [axis(0), axis(1), axis(2)];
+        let (lx, ly, lz) = (dx.abs(), dy.abs(), dz.abs());
+        // Line::new's major axis: x if longest, else y if at least z, else z.
+        let x_major = !(ly.simd_gt(lx) | lz.simd_gt(lx));
+        let y_major = !x_major & !lz.simd_gt(ly);
+        let z_major = !(x_major | y_major);
+        let walk = |x: i32x4, y: i32x4, z: i32x4| {
+            [
+                x_major.select(x, y_major.select(y, z)),
+                y_major.select(x, y),
+                z_major.select(x, z),
+            ]
+        };
+        let [l0, l1, l2] = walk(lx, ly, lz);
+        let moves = |d: i32x4, stride: i32| {
+            d.simd_lt(i32x4::ZERO)
+                .select(i32x4::splat(-stride), i32x4::splat(stride))
+        };
+        let [m0, m1, m2] = walk(
+            moves(dx, STRIDE[0]),
+            moves(dy, STRIDE[1]),
+            moves(dz, STRIDE[2]),
+        );
+        let (g1, g2) = (l1 + l1, l2 + l2);
+        let stride = |k: usize| i32x4::splat(STRIDE[k]);
+        let bit = sx * stride(0) + sy * stride(1) + sz * stride(2);
+        let counters = i32x4::transpose([g1 - l0, g2 - l0, g1, g2]);
+        let walkers = i32x4::transpose([m0, m1, m2, bit]);
+        let len = l0.to_array();
+        for k in 0..3 {
+            // Always some: an in-grid line is at most MAX_LEN long.
+            if let Some(gathered) = self.by_len.get_mut(len[k] as usize) {
+                gathered.push([counters[k], walkers[k]], first + k as u32);
+                if gathered.count == LANES {
+                    gathered.walk(grid, len[k], &mut done);
+                    gathered.count = 0;
+                }
+            }
+        }
+        Some([0, 1, 2].map(|k| len[k].max(1) as u32))
+    }
+
+    /// Walks the lines still waiting (their empty lanes repeat the first line) and empties
+    /// the queue.
+    pub(super) fn flush(&mut self, grid: &Grid, mut done: impl FnMut(u32, u32)) {
+        for (len, gathered) in (0i32..).zip(self.by_len.iter_mut()) {
+            if gathered.count > 0 {
+                gathered.walk(grid, len, &mut done);
+                gathered.count = 0;
+            }
+        }
+    }
+}
+
+impl Gathered {
+    /// Puts `line` in the next free lane.
+    fn push(&mut self, line: [i32x4; 2], slot: u32) {
+        let k = self.count % LANES;
+        self.lines[k] = line;
+        self.slot[k] = slot;
+        self.count = k + 1;
+    }
+
+    /// Walks the first `count` lanes (all of them if full), all of length `len`, and reports
+    /// each to `done`.
+    fn walk(&mut self, grid: &Grid, len: i32, done: &mut impl FnMut(u32, u32)) {
+        let real = self.count;
+        for k in real..LANES {
+            self.lines[k] = self.lines[0];
+        }
+        let [mut e1, mut e2, g1, g2] = i32x4::transpose(self.lines.map(|l| l[0]));
+        let [m0, m1, m2, mut bit] = i32x4::transpose(self.lines.map(|l| l[1]));
+        let drop = i32x4::splat(-2 * len);
+        let mut inside = [0u32; LANES];
+        for _ in 0..len.max(1) {
+            for (n, b) in inside.iter_mut().zip(bit.to_array()) {
+                *n += bit_at(grid, b as u32);
+            }
+            let up1 = e1.simd_gt(i32x4::ZERO);
+            let up2 = e2.simd_gt(i32x4::ZERO);
+            bit = bit + m0 + (up1 & m1) + (up2 & m2);
+            e1 = e1 + g1 + (up1 & drop);
+            e2 = e2 + g2 + (up2 & drop);
+        }
+        for (&slot, &inside) in self.slot.iter().zip(inside.iter()).take(real) {
+            done(slot, inside);
+        }
     }
 }
 
 /// Occupied-voxel counts and major-axis lengths L of the three sides' walks, stepped in
 /// lockstep while all are running.
 fn walk_all<const CHECKED: bool>(grid: &Grid, vox: [[i32; 3]; 3]) -> ([u32; 3], [i32; 3]) {
-    let bit = |v: [i32; 3]| v[0] * STRIDE[0] + v[1] * STRIDE[1] + v[2] * STRIDE[2];
-    let (b0, b1) = (bit(vox[0]), bit(vox[1]));
-    let (mut a, la) = Walk::<CHECKED>::new(vox[0], b0, vox[1]);
-    let (mut b, lb) = Walk::new(vox[0], b0, vox[2]);
-    let (mut c, lc) = Walk::new(vox[1], b1, vox[2]);
+    let (mut a, la) = Walk::<CHECKED>::new(&Line::new(vox[0], vox[1]));
+    let (mut b, lb) = Walk::new(&Line::new(vox[0], vox[2]));
+    let (mut c, lc) = Walk::new(&Line::new(vox[1], vox[2]));
     let steps = [la, lb, lc];
     // Each walk looks at L − 1 voxels in its loop and one more at the end.
     let common = la.min(lb).min(lc) - 1;
@@ -162,41 +365,24 @@ const E1: u32 = 40;
 const E2: u32 = 20;
 
 impl<const CHECKED: bool> Walk<CHECKED> {
-    /// The walk from voxel `s` (bit index `bit`) towards `t`, and its major-axis length L.
-    /// Branch-free: which axis is major is a coin toss for random triangles.
+    /// The walk along `line`, and its major-axis length L.
     #[inline(always)]
-    fn new(s: [i32; 3], bit: i32, t: [i32; 3]) -> (Self, i32) {
-        let d = [t[0] - s[0], t[1] - s[1], t[2] - s[2]];
-        let len = d.map(i32::abs);
-        // The major axis and the two minor ones, in PCL's order of tests and updates: x if
-        // it is longest, else y if it is at least z (then it is also at least x), else z;
-        // the minor axes (y, z), (x, z) and (y, x).
-        let x_major = (len[0] >= len[1]) & (len[0] >= len[2]);
-        let y_major = !x_major & (len[1] >= len[2]);
-        let z_major = !x_major & !y_major;
-        // Into walk order by selects (an index into the array would go through memory).
-        let walk = |[x, y, z]: [i32; 3]| {
-            [
-                select_unpredictable(x_major, x, select_unpredictable(y_major, y, z)),
-                select_unpredictable(y_major, x, y),
-                select_unpredictable(z_major, x, z),
-            ]
-        };
-        let inc = d.map(|v| select_unpredictable(v < 0, -1, 1));
-        let [l0, l1, l2] = walk(len).map(i64::from);
-        let [s0, s1, s2] = walk([0, 1, 2].map(|k| inc[k] * STRIDE[k])).map(i64::from);
-        let (t0, t1, t2) = (2 * l0, 2 * l1, 2 * l2);
+    fn new(line: &Line) -> (Self, i32) {
+        let [l0, t1, t2] = [line.len, line.grow[0], line.grow[1]].map(i64::from);
+        let [s0, s1, s2] = line.moves.map(i64::from);
+        let t0 = 2 * l0;
         let word = |e1: i64, e2: i64, offset: i64| ((e1 << E1) + (e2 << E2) + offset) as u64;
         let bias = (1 << (E1 - 1)) + (1 << (E2 - 1));
+        let [e1, e2] = line.error.map(i64::from);
         let walk_state = Walk {
-            a: word(t1 - l0 - 1, t2 - l0 - 1, bias + i64::from(bit)),
+            a: word(e1 - 1, e2 - 1, bias + i64::from(line.bit)),
             first: [word(t1, t2, s0), word(t1 - t0, t2, s0 + s1)],
             second: word(0, -t0, s2),
             inside: 0,
-            v: if CHECKED { walk(s) } else { [0; 3] },
-            inc: if CHECKED { walk(inc) } else { [0; 3] },
+            v: if CHECKED { line.start } else { [0; 3] },
+            inc: if CHECKED { line.inc } else { [0; 3] },
         };
-        (walk_state, l0 as i32)
+        (walk_state, line.len)
     }
 
     #[inline(always)]
@@ -261,9 +447,10 @@ mod tests {
         assert!(occupied(10, 10, 30) && occupied(10, 10, 32));
     }
 
-    /// One side: the first of the three sides of the triangle (s, t, t).
+    /// One side: the first of the three sides of the triangle (s, t, t), its class and counts.
     fn trace(grid: &Grid, s: [i32; 3], t: [i32; 3]) -> (Class, u32, u32) {
-        trace_sides(grid, [s, t, t])[0]
+        let line = trace_sides(grid, [s, t, t])[0];
+        (line.class(), line.inside, line.visited)
     }
 
     /// PCL's `lci` written plainly (branches, per-voxel bounds checks), to check the
@@ -301,28 +488,87 @@ mod tests {
         (visited + 1, inside + occupancy(grid, v))
     }
 
-    #[test]
-    fn interleaved_walks_equal_plain_lci() {
+    /// A grid with 400 random dilated voxels and a source of coordinates in `lo..=hi`.
+    fn random_grid() -> (Grid, GlibcRand) {
         let mut grid = [0u32; SCRATCH_LEN];
         let mut rng = GlibcRand::new(11);
-        let mut coord = |lo: i32, hi: i32| lo + (rng.rand() % (hi - lo + 1) as u32) as i32;
         for _ in 0..400 {
-            let v = [coord(0, 63), coord(0, 63), coord(0, 63)];
+            let v = core::array::from_fn(|_| coord(&mut rng, 0, 63));
             dilate(&mut grid, v);
         }
+        (grid, rng)
+    }
+
+    fn coord(rng: &mut GlibcRand, lo: i32, hi: i32) -> i32 {
+        lo + (rng.rand() % (hi - lo + 1) as u32) as i32
+    }
+
+    /// Vertex voxels, mostly in the grid, some one voxel outside.
+    fn random_triangle(rng: &mut GlibcRand) -> [[i32; 3]; 3] {
+        core::array::from_fn(|_| core::array::from_fn(|_| coord(rng, -1, 64)))
+    }
+
+    /// The sides' counts as plain `lci` gives them.
+    fn plain_sides(grid: &Grid, vox: [[i32; 3]; 3]) -> [Traced; 3] {
+        [(0, 1), (0, 2), (1, 2)].map(|(i, j)| {
+            let (visited, inside) = lci_plain(grid, vox[i], vox[j]);
+            Traced { inside, visited }
+        })
+    }
+
+    #[test]
+    fn interleaved_walks_equal_plain_lci() {
+        let (grid, mut rng) = random_grid();
         for _ in 0..3000 {
-            // Mostly in-grid vertices, some one voxel outside (the unchecked and checked paths).
-            let vox: [[i32; 3]; 3] =
-                core::array::from_fn(|_| core::array::from_fn(|_| coord(-1, 64)));
-            let got = trace_sides(&grid, vox);
-            for (k, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
-                let (visited, inside) = lci_plain(&grid, vox[i], vox[j]);
-                assert!(
-                    got[k] == (classify(inside, visited), inside, visited),
-                    "{vox:?} side {k}"
-                );
-            }
+            // In-grid vertices take the unchecked walks, the others the checked ones.
+            let vox = random_triangle(&mut rng);
+            assert_eq!(trace_sides(&grid, vox), plain_sides(&grid, vox), "{vox:?}");
         }
+    }
+
+    #[test]
+    fn lane_walks_equal_plain_lci() {
+        let (grid, mut rng) = random_grid();
+        let mut lanes = LaneWalks::default();
+        let triangles: [[[i32; 3]; 3]; 3000] = core::array::from_fn(|_| random_triangle(&mut rng));
+        // Short lines too: triangles inside one small box, down to a single voxel.
+        let small: [[[i32; 3]; 3]; 300] = core::array::from_fn(|_| {
+            core::array::from_fn(|_| core::array::from_fn(|_| coord(&mut rng, 30, 32)))
+        });
+        let all = triangles.iter().chain(small.iter());
+        // What arrives per slot (4 per triangle): occupied voxels, and how often.
+        let mut got = [(0u32, 0u32); 4 * 3300];
+        let mut visited = [None; 3300];
+        let mut record = |slot: u32, inside: u32| {
+            let cell = &mut got[slot as usize];
+            *cell = (inside, cell.1 + 1);
+        };
+        for (t, &vox) in all.clone().enumerate() {
+            visited[t] = lanes.push_sides(&grid, vox, 4 * t as u32, &mut record);
+        }
+        lanes.flush(&grid, &mut record);
+        let mut queued = 0;
+        for (t, &vox) in all.enumerate() {
+            let want = plain_sides(&grid, vox);
+            match visited[t] {
+                None => {
+                    // Refused exactly when a vertex voxel is off the grid; nothing arrives.
+                    assert!(!all_in_grid(vox), "{vox:?}");
+                    assert!((0..3).all(|k| got[4 * t + k].1 == 0));
+                }
+                Some(v) => {
+                    queued += 1;
+                    for k in 0..3 {
+                        assert_eq!(v[k], want[k].visited, "{vox:?} side {k}");
+                        assert_eq!(got[4 * t + k], (want[k].inside, 1), "{vox:?} side {k}");
+                    }
+                }
+            }
+            assert_eq!(got[4 * t + 3].1, 0);
+        }
+        // Both kinds were met, and the flush left nothing queued.
+        assert!(queued > 1000 && queued < 3300);
+        lanes.flush(&grid, |_, _| panic!("flushed twice"));
     }
 
     #[test]
