@@ -157,18 +157,12 @@ impl Distance {
             [U8(c0, s0), U8(c1, s1), U8(c2, s2), U8(c3, s3)]
                 if fit([c0.len(), c1.len(), c2.len(), c3.len()]) =>
             {
-                self.of_lanes(
-                    p,
-                    [Codes(c0, s0), Codes(c1, s1), Codes(c2, s2), Codes(c3, s3)],
-                )
+                self.of_lanes(p, codes([c0, c1, c2, c3], [s0, s1, s2, s3]))
             }
             [U16(c0, s0), U16(c1, s1), U16(c2, s2), U16(c3, s3)]
                 if fit([c0.len(), c1.len(), c2.len(), c3.len()]) =>
             {
-                self.of_lanes(
-                    p,
-                    [Codes(c0, s0), Codes(c1, s1), Codes(c2, s2), Codes(c3, s3)],
-                )
+                self.of_lanes(p, codes([c0, c1, c2, c3], [s0, s1, s2, s3]))
             }
             _ => qs.map(|q| self.between(F32(p), q)),
         }
@@ -244,6 +238,13 @@ impl Distance {
         };
         finite(value)
     }
+}
+
+/// Each lane's codes with its scale.
+fn codes<C>(codes: [&[C]; LANES], scales: [Affine; LANES]) -> [Codes<'_, C>; LANES] {
+    let [c0, c1, c2, c3] = codes;
+    let [s0, s1, s2, s3] = scales;
+    [Codes(c0, s0), Codes(c1, s1), Codes(c2, s2), Codes(c3, s3)]
 }
 
 /// How many stored vectors [`Distance::between_lanes`] compares with the query at once:
@@ -532,7 +533,7 @@ impl<Q: Stored> Partials<LANES> for LaneSums<'_, Q> {
             let done = blocks.len() * BLOCK;
             let lane = f32x4::from([0.0, 1.0, 2.0, 3.0]);
             let real = lane.simd_lt(f32x4::splat(rest.len() as f32));
-            let a = padded(rest);
+            let a = self.p.tail(done);
             if T::QUERY {
                 query = real.select(query + terms.query(a), query);
             }
@@ -577,13 +578,6 @@ fn add_terms<const K: usize>(sums: &mut [f32x4; K], terms: [f32x4; K]) {
     }
 }
 
-/// The bins of `rest` (at most [`BLOCK`]) in the first lanes of a block, zeros after them.
-fn padded(rest: &[f32]) -> f32x4 {
-    f32x4::from(core::array::from_fn(|i| {
-        rest.get(i).copied().unwrap_or(0.0)
-    }))
-}
-
 /// Adds bin `j`'s terms to their partials.
 #[inline(always)]
 fn add_bin<const K: usize>(partials: &mut [[f32; BLOCK]; K], j: usize, terms: [f32; K]) {
@@ -601,8 +595,15 @@ fn combine([s0, s1, s2, s3]: [f32; BLOCK]) -> f32 {
 trait Stored: Copy {
     /// The whole blocks of [`BLOCK`] bins, in order.
     fn blocks(self) -> impl Iterator<Item = f32x4>;
-    /// The bins from `done` on (fewer than [`BLOCK`]) in the first lanes of a block.
-    fn tail(self, done: usize) -> f32x4;
+    /// Bin `i`'s value, `None` past the last.
+    fn value(self, i: usize) -> Option<f32>;
+    /// The bins from `done` on (fewer than [`BLOCK`]) in the first lanes of a block, zeros
+    /// after them.
+    fn tail(self, done: usize) -> f32x4 {
+        f32x4::from(core::array::from_fn(|i| {
+            self.value(done + i).unwrap_or(0.0)
+        }))
+    }
     /// Every bin, in order.
     fn bins(self) -> impl Bins;
 }
@@ -614,8 +615,8 @@ impl Stored for &[f32] {
             .iter()
             .map(|&block| f32x4::from(block))
     }
-    fn tail(self, done: usize) -> f32x4 {
-        padded(self.get(done..).unwrap_or_default())
+    fn value(self, i: usize) -> Option<f32> {
+        self.get(i).copied()
     }
     fn bins(self) -> impl Bins {
         self.iter().copied()
@@ -642,13 +643,8 @@ where
             min + step * f32x4::from(codes)
         })
     }
-    fn tail(self, done: usize) -> f32x4 {
-        let value = |i| {
-            self.0
-                .get(done + i)
-                .map_or(0.0, |&c| self.1.value(f32::from(c)))
-        };
-        f32x4::from(core::array::from_fn(value))
+    fn value(self, i: usize) -> Option<f32> {
+        self.0.get(i).map(|&c| self.1.value(f32::from(c)))
     }
     fn bins(self) -> impl Bins {
         decoded(self.0, self.1)

@@ -163,13 +163,7 @@ pub(crate) fn classify_first<S: Storage + ?Sized>(
     let Some(nearest) = neighbours.first().copied() else {
         return Ok(Answer::unknown());
     };
-    let young = if first == memory.len() {
-        memory.count(nearest.label)
-    } else {
-        (0..first)
-            .filter(|&i| matches!(memory.instance(i), Some((l, _)) if l == nearest.label))
-            .count()
-    };
+    let young = memory.count_before(nearest.label, first);
     let counted = neighbours
         .get(..young.clamp(1, neighbours.len()))
         .unwrap_or_default();

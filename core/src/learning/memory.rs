@@ -69,7 +69,12 @@ pub trait Storage {
     }
     /// Number of stored instances of `label`.
     fn count(&self, label: CategoryId) -> usize {
-        (0..self.len())
+        self.count_before(label, self.len())
+    }
+    /// Number of instances of `label` among the first `end` stored (all of them if `end` is
+    /// past the last).
+    fn count_before(&self, label: CategoryId, end: usize) -> usize {
+        (0..end.min(self.len()))
             .filter(|&i| matches!(self.instance(i), Some((l, _)) if l == label))
             .count()
     }

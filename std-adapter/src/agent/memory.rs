@@ -81,8 +81,8 @@ impl Storage for VecMemory {
     fn lanes(&self, index: usize, stride: usize) -> Option<[(CategoryId, Features<'_>); LANES]> {
         self.store().lanes(index, stride)
     }
-    fn count(&self, label: CategoryId) -> usize {
-        self.store().count(label)
+    fn count_before(&self, label: CategoryId, end: usize) -> usize {
+        self.store().count_before(label, end)
     }
     fn push(&mut self, label: CategoryId, features: &[f32]) -> Result<(), Error> {
         self.store_mut().push(label, features)
@@ -147,8 +147,12 @@ impl<C: Code> Storage for VecStore<C> {
         let codes = self.codes.get(start..start + self.dim)?;
         Some((label, C::features(codes, *self.scales.get(index)?)))
     }
-    fn count(&self, label: CategoryId) -> usize {
-        self.labels.iter().filter(|&&l| l == label).count()
+    fn count_before(&self, label: CategoryId, end: usize) -> usize {
+        self.labels
+            .iter()
+            .take(end)
+            .filter(|&&l| l == label)
+            .count()
     }
     /// The [`LANES`] vectors with one check of the whole range (the last lane's end).
     fn lanes(&self, index: usize, stride: usize) -> Option<[(CategoryId, Features<'_>); LANES]> {
@@ -288,6 +292,17 @@ mod tests {
             }
             assert_eq!((v.count(A), v.count(B)), (4, 7));
             assert_eq!((f.count(A), f.count(B)), (4, 7));
+            for end in 0..14 {
+                let of_instances = |label| {
+                    (0..end)
+                        .filter(|&i| matches!(v.instance(i), Some((l, _)) if l == label))
+                        .count()
+                };
+                for label in [A, B] {
+                    assert_eq!(v.count_before(label, end), of_instances(label), "{end}");
+                    assert_eq!(f.count_before(label, end), of_instances(label), "{end}");
+                }
+            }
         }
     }
 
