@@ -4,7 +4,7 @@
 
 use super::{GRID, SCRATCH_LEN};
 use core::hint::select_unpredictable;
-use wide::i32x4;
+use wide::{bytemuck::cast, i16x8, i32x4};
 
 /// The bit-packed 64³ occupancy grid.
 pub(super) type Grid = [u32; SCRATCH_LEN];
@@ -288,19 +288,23 @@ impl Gathered {
         for k in real..LANES {
             self.lines[k] = self.lines[0];
         }
-        let [mut e1, mut e2, g1, g2] = i32x4::transpose(self.lines.map(|l| l[0]));
+        let [e1, e2, g1, g2] = i32x4::transpose(self.lines.map(|l| l[0]));
         let [m0, m1, m2, mut bit] = i32x4::transpose(self.lines.map(|l| l[1]));
-        let drop = i32x4::splat(-2 * len);
+        // Both errors of the four lines in one i16x8 (|e| ≤ 3·63), so one compare, mask
+        // and pair of adds serve both; each half widens back into a lane mask for the bit.
+        let halves = |a: i32x4, b: i32x4| i16x8::from_i32x8_saturate(cast([a, b]));
+        let (mut error, grow) = (halves(e1, e2), halves(g1, g2));
+        let drop = i16x8::splat((-2 * len) as i16);
         let mut inside = [0u32; LANES];
         for _ in 0..len.max(1) {
             for (n, b) in inside.iter_mut().zip(bit.to_array()) {
                 *n += bit_at(grid, b as u32);
             }
-            let up1 = e1.simd_gt(i32x4::ZERO);
-            let up2 = e2.simd_gt(i32x4::ZERO);
+            let up = error.simd_gt(i16x8::ZERO);
+            let (up1, up2): (i32x4, i32x4) =
+                (cast(up.interleave_low(up)), cast(up.interleave_high(up)));
             bit = bit + m0 + (up1 & m1) + (up2 & m2);
-            e1 = e1 + g1 + (up1 & drop);
-            e2 = e2 + g2 + (up2 & drop);
+            error = error + grow + (up & drop);
         }
         for (&slot, &inside) in self.slot.iter().zip(inside.iter()).take(real) {
             done(slot, inside);
