@@ -528,9 +528,10 @@ fn bin_of(x: f32) -> Option<usize> {
         return if x - 0.5 > -1.0 { Some(0) } else { None };
     }
     let y = x + 0.5;
-    // y ≥ ½ here, so truncation is ⌊y⌋; comparing before the cast also rejects NaN.
+    // y ≥ ½ here, so truncation is ⌊y⌋; comparing before the cast also rejects NaN. (Through
+    // i32: below 64 it is the same number, and one conversion where f32 → usize takes two.)
     if y < BINS as f32 {
-        Some(y as usize)
+        Some(y as i32 as usize)
     } else {
         None
     }
