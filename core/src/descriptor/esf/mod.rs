@@ -66,8 +66,8 @@ pub const FAST_SCRATCH_LEN: usize = SCRATCH_LEN + RECORD * SAMPLES;
 pub const MAX_DRAWS: usize = 50 * SAMPLES;
 
 /// Scratch words [`describe`] needs for a view of any number of points: [`SCRATCH_LEN`],
-/// the minimum. Where memory is not tight, give it [`FAST_SCRATCH_LEN`] (same output,
-/// about 8–10 % faster).
+/// the minimum. Where memory is not tight, give it [`FAST_SCRATCH_LEN`] (same output in
+/// about 25–30 % less time on x86-64, BENCHMARKS.md).
 pub const fn scratch_len(_n_points: usize) -> usize {
     SCRATCH_LEN
 }
@@ -179,45 +179,7 @@ pub fn describe(
     let mut h = Histograms::default();
     let mut max = Maxima::default();
     match rest.get_mut(..RECORD * SAMPLES) {
-        Some(records) => {
-            // One pass draws and records every triangle, its sides queued by length for the
-            // lane walks (traced at once where a vertex voxel is off the grid, and on targets
-            // without SIMD registers, whose flash keeps one walk); once all counts and the
-            // maxima are in, the records are binned.
-            let mut lanes = LaneWalks::default();
-            let mut triangle = 0u32;
-            each_triangle(points, &unit, seed, |t| {
-                max.add(t);
-                let mut r = Record::of(t);
-                let vox = t.voxels();
-                let first = 4 * triangle;
-                let inside = |slot, n| Record::set_inside(records, slot, n);
-                let queued = crate::VECTOR
-                    .then(|| lanes.push_sides(grid, vox, first, inside))
-                    .flatten();
-                match queued {
-                    Some(visited) => {
-                        for (line, v) in r.lines.iter_mut().zip(visited) {
-                            line.visited = v;
-                        }
-                    }
-                    None => {
-                        r.lines = trace_sides(grid, vox);
-                        for (slot, line) in (first..).zip(r.lines) {
-                            Record::set_inside(records, slot, line.inside);
-                        }
-                    }
-                }
-                if let Some(words) = records.get_mut(RECORD * triangle as usize..) {
-                    r.store(words);
-                }
-                triangle += 1;
-            })?;
-            lanes.flush(grid, |slot, n| Record::set_inside(records, slot, n));
-            for r in records.chunks_exact(RECORD) {
-                h.add(&Record::load(r), &max);
-            }
-        }
+        Some(records) => single_pass(points, &unit, seed, grid, records, &mut h, &mut max)?,
         None => {
             // Pass 1: the maxima; pass 2: replay the same triangles against the grid.
             each_triangle(points, &unit, seed, |t| max.add(t))?;
@@ -229,6 +191,57 @@ pub fn describe(
         }
     }
     h.write(out);
+    Ok(())
+}
+
+/// The single-pass path: draws and records every triangle, its sides queued by length for
+/// the lane walks (traced at once where a vertex voxel is off the grid, and on targets without
+/// SIMD registers, whose flash keeps one walk); once all counts and the maxima are in, bins
+/// the records. Never inlined: the queue (≈ 10 KB) then takes stack only on this path, not on
+/// the 32 KiB replay's (the firmware's, whose stack is tight).
+#[inline(never)]
+fn single_pass(
+    points: &[Point],
+    unit: &UnitSphere,
+    seed: u32,
+    grid: &Grid,
+    records: &mut [u32],
+    h: &mut Histograms,
+    max: &mut Maxima,
+) -> Result<(), Error> {
+    let mut lanes = LaneWalks::default();
+    let mut triangle = 0u32;
+    each_triangle(points, unit, seed, |t| {
+        max.add(t);
+        let mut r = Record::of(t);
+        let vox = t.voxels();
+        let first = 4 * triangle;
+        let inside = |slot, n| Record::set_inside(records, slot, n);
+        let queued = crate::VECTOR
+            .then(|| lanes.push_sides(grid, vox, first, inside))
+            .flatten();
+        match queued {
+            Some(visited) => {
+                for (line, v) in r.lines.iter_mut().zip(visited) {
+                    line.visited = v;
+                }
+            }
+            None => {
+                r.lines = trace_sides(grid, vox);
+                for (slot, line) in (first..).zip(r.lines) {
+                    Record::set_inside(records, slot, line.inside);
+                }
+            }
+        }
+        if let Some(words) = records.get_mut(RECORD * triangle as usize..) {
+            r.store(words);
+        }
+        triangle += 1;
+    })?;
+    lanes.flush(grid, |slot, n| Record::set_inside(records, slot, n));
+    for r in records.chunks_exact(RECORD) {
+        h.add(&Record::load(r), max);
+    }
     Ok(())
 }
 
