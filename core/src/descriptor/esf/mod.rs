@@ -700,8 +700,6 @@ fn bump(h: &mut [u32; BINS], bin: Option<usize>, by: u32) {
 }
 
 impl Histograms {
-    /// Traces `t` through the grid and adds what does not depend on the D2/D3 maxima: its
-    /// three angles (A3) and its MIXED lines' occupancy ratios. Returns its classes.
     /// Bins triangle `r` (spec §2.3): its lines' classes and, for MIXED lines, their
     /// occupancy ratios; the triangle's class from the sums over its sides; A3 weighted by
     /// the visited voxels of the side opposite each angle; D2 and D3 scaled by the maxima.
@@ -724,6 +722,8 @@ impl Histograms {
         } else {
             Class::Mixed
         };
+        // Each angle is weighted by the voxel length of its opposite side: th1 (at p1) by
+        // line 2→3, th2 (at p3) by line 1→2, th3 (at p2) by line 1→3.
         let a3 = &mut self.a3[triangle.slot()];
         bump(a3, r.angles[0], r.lines[2].visited);
         bump(a3, r.angles[1], r.lines[0].visited);
@@ -742,6 +742,9 @@ impl Histograms {
         );
     }
 
+    /// Weights, concatenation and normalisation to sum 1 (PCL's order of summation). The
+    /// weights are PCL's (§2.4); for A3 they include the 1/32 of its units. Every product is
+    /// a power-of-two scaling, exact in f32.
     fn write(&self, out: &mut [f32; LEN]) {
         let a3 = 0.5 / 32.0;
         let blocks: [(&[u32; BINS], f32); 10] = [

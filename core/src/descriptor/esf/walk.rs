@@ -169,11 +169,12 @@ const MAX_LEN: usize = (GRID - 1) as usize;
 /// Lines walked side by side in [`LaneWalks`].
 const LANES: usize = 4;
 
-/// Lines gathered by their length L and walked [`LANES`] at a time, one per lane of an
-/// `i32x4` (e₁, e₂ and the bit index; the grid reads stay scalar). Lines of
-/// one length look at the same number of voxels, so the lanes start and end together: no tail
-/// in which one walk's dependency chain sets the pace, and no loop exit per line. A line's
-/// count arrives when its length has gathered [`LANES`] lines, or at [`flush`](Self::flush).
+/// Lines gathered by their length L and walked [`LANES`] at a time: the bit indices in the
+/// lanes of an `i32x4`, both errors e₁, e₂ of all four in one `i16x8`, the grid reads scalar.
+/// Lines of one length look at the same number of voxels, so the lanes start and end
+/// together: no tail in which one walk's dependency chain sets the pace, and no loop exit per
+/// line. A line's count arrives when its length has gathered [`LANES`] lines, or at
+/// [`flush`](Self::flush).
 pub(super) struct LaneWalks {
     by_len: [Gathered; MAX_LEN + 1],
 }
@@ -492,7 +493,8 @@ mod tests {
         (visited + 1, inside + occupancy(grid, v))
     }
 
-    /// A grid with 400 random dilated voxels and a source of coordinates in `lo..=hi`.
+    /// A grid with 400 random dilated voxels, and the generator that drew them (for more
+    /// coordinates).
     fn random_grid() -> (Grid, GlibcRand) {
         let mut grid = [0u32; SCRATCH_LEN];
         let mut rng = GlibcRand::new(11);
