@@ -1,6 +1,7 @@
 //! PCL's A3 angle bin `round(acos(c) / (π/2) · 63)` of a |cos| c ∈ [0, 1] (spec
 //! `../shared/spec/descriptors.md` §2.2) without evaluating `acos`: the bin falls as c grows, so it is fixed
-//! by where c lies among 63 thresholds, found by a branch-free binary search.
+//! by where c lies among 63 thresholds, found from a table of the bins at 2 049 evenly spaced
+//! c and one comparison.
 //!
 //! The thresholds are the exact f32 edges of that step function as this crate evaluates it
 //! (`libm::acosf`, f32 division and product, PCL's rounding); the tests recompute them by
@@ -8,7 +9,7 @@
 //! ignored test, which takes about half a minute in release).
 
 use super::BINS;
-use core::hint::select_unpredictable;
+use wide::f32x4;
 
 /// `EDGES[k]` (k = 1..=63) is the smallest f32 c ∈ [0, 1] whose bin is at most 63 − k, so
 /// the bin of c is 63 minus the number of edges at or below c; `EDGES[0] = 0` is a sentinel
@@ -80,25 +81,65 @@ const EDGES: [f32; BINS] = [
     f32::from_bits(0x3f7ffae9),
 ];
 
-/// The A3 bin of `c` = |cos| of an angle, as PCL computes it from `acos(c)`; `None` outside
-/// [0, 1] or for NaN (where `acos` is NaN or the angle is not folded).
-pub(super) fn bin(c: f32) -> Option<usize> {
-    if !(0.0..=1.0).contains(&c) {
-        return None;
+/// Cells of width 1/`CELLS` that split [0, 1]: no cell holds two edges (the closest, edges 62
+/// and 63, are 6.3·10⁻⁴ apart, 1.3 cells; [`FIRST_BIN`]'s construction checks it).
+const CELLS: usize = 2048;
+
+/// `FIRST_BIN[j]` is the bin of j/`CELLS`, 63 minus the edges at or below it (j = 0..=`CELLS`).
+const FIRST_BIN: [u8; CELLS + 1] = {
+    let mut table = [0u8; CELLS + 1];
+    let mut j = 0;
+    let mut below = 0; // edges 1..=63 at or below j/CELLS
+    while j <= CELLS {
+        let start = j as f32 / CELLS as f32;
+        while below < BINS - 1 && EDGES[below + 1] <= start {
+            below += 1;
+        }
+        // The cell's end lies below the second edge above its start.
+        assert!(below + 2 >= BINS || EDGES[below + 2] > (j + 1) as f32 / CELLS as f32);
+        table[j] = (BINS - 1 - below) as u8;
+        j += 1;
     }
-    // The largest k with EDGES[k] ≤ c, in six halvings of 0..64.
-    let mut k = 0usize;
-    for step in [32, 16, 8, 4, 2, 1] {
-        let above = EDGES.get(k + step).is_some_and(|&e| c >= e);
-        k += select_unpredictable(above, step, 0);
-    }
-    Some(BINS - 1 - k)
+    table
+};
+
+/// The A3 bins of the three |cos| `c` of angles, as PCL computes them from `acos(c)`; `None`
+/// outside [0, 1] or for NaN (where `acos` is NaN or the angle is not folded). Each is the
+/// bin at the start of its cell, one less if `c` is at or past the one edge the cell may hold;
+/// the three cells in one f32x4 (c·2048 is exact, and its truncation the cell, 0..=2048 on
+/// [0, 1]; elsewhere the cell is not used).
+pub(super) fn bins(c: [f32; 3]) -> [Option<usize>; 3] {
+    let lanes = f32x4::from([c[0], c[1], c[2], 0.0]);
+    let cells = (lanes * f32x4::splat(CELLS as f32))
+        .fast_trunc_int()
+        .to_array();
+    let bin = |c: f32, cell: i32| {
+        if !(0.0..=1.0).contains(&c) {
+            return None;
+        }
+        let first = usize::from(*FIRST_BIN.get(cell as usize)?);
+        // The next edge, EDGES[64 − first]; none past edge 63.
+        let past = EDGES.get(BINS - first).is_some_and(|&e| c >= e);
+        Some(first - usize::from(past))
+    };
+    [
+        bin(c[0], cells[0]),
+        bin(c[1], cells[1]),
+        bin(c[2], cells[2]),
+    ]
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::bin_of;
     use super::*;
+
+    /// [`bins`] of one |cos|, in each of the three lanes.
+    fn bin(c: f32) -> Option<usize> {
+        let [a, b, d] = bins([c, c, c]);
+        assert!(a == b && b == d, "{c}");
+        a
+    }
 
     /// The bin straight from PCL's formula, which [`bin`] must equal on [0, 1].
     fn by_acos(c: f32) -> Option<usize> {

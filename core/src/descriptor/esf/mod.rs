@@ -305,7 +305,7 @@ impl Record {
         Record {
             sides: t.sides,
             d3: t.d3,
-            angles: cos.map(angle::bin),
+            angles: angle::bins(cos),
             lines: [Traced::default(); 3],
         }
     }
