@@ -215,7 +215,7 @@ fn single_pass(
         max.add(t);
         let mut r = Record::of(t);
         let vox = t.voxels();
-        let first = 4 * triangle;
+        let first = Record::inside_slot(triangle);
         let inside = |slot, n| Record::set_inside(records, slot, n);
         let queued = crate::VECTOR
             .then(|| lanes.push_sides(grid, vox, first, inside))
@@ -330,10 +330,17 @@ impl Record {
         }
     }
 
-    /// Sets the occupied voxels of side `slot % 4` of the stored record `slot / 4`.
+    /// The slot of the first side's occupied voxels in stored record `triangle`: the byte of
+    /// the records that holds them (the second and third sides' follow), so that
+    /// [`set_inside`](Self::set_inside) computes nothing.
+    fn inside_slot(triangle: u32) -> u32 {
+        4 * (RECORD as u32 * triangle + RECORD as u32 - 1)
+    }
+
+    /// Sets the occupied voxels in slot `slot` ([`inside_slot`](Self::inside_slot)) of the
+    /// stored records.
     fn set_inside(records: &mut [u32], slot: u32, inside: u32) {
-        let byte = 4 * (RECORD * (slot / 4) as usize + RECORD - 1) + (slot % 4) as usize;
-        if let Some(b) = cast_slice_mut::<u32, u8>(records).get_mut(byte) {
+        if let Some(b) = cast_slice_mut::<u32, u8>(records).get_mut(slot as usize) {
             *b = inside as u8;
         }
     }
@@ -909,7 +916,8 @@ mod tests {
                 r.store(&mut words[RECORD * t..]);
             }
             for (t, side) in [(1, 2), (0, 1), (1, 0), (0, 2), (1, 1), (0, 0)] {
-                Record::set_inside(&mut words, 4 * t + side, r.lines[side as usize].inside);
+                let slot = Record::inside_slot(t) + side;
+                Record::set_inside(&mut words, slot, r.lines[side as usize].inside);
             }
             for t in 0..2 {
                 assert_eq!(Record::load(&words[RECORD * t..]), r);
