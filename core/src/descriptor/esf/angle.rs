@@ -6,7 +6,7 @@
 //! The thresholds are the exact f32 edges of that step function as this crate evaluates it
 //! (`libm::acosf`, f32 division and product, PCL's rounding); the tests recompute them by
 //! bisection and compare every f32 in [0, 1] with the direct formula (exhaustively in the
-//! ignored test, which takes about half a minute in release).
+//! ignored test, which takes about 7 s in release).
 
 use super::BINS;
 use wide::f32x4;
