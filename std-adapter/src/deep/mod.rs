@@ -15,6 +15,8 @@
 pub mod cache;
 pub mod config;
 #[cfg(feature = "cnn")]
+mod depthwise;
+#[cfg(feature = "cnn")]
 mod embed;
 #[cfg(feature = "cnn")]
 pub mod model;

@@ -3,7 +3,8 @@
 //! image is resized to the model's input size (bilinear), put in the configured channel order
 //! and layout and normalised as `(pixel − mean) / std`. One optimised plan is kept per (output,
 //! batch size), since tract optimises for concrete shapes; its convolutions run channels-last
-//! (tract's `conv_nhwc` rewrite) whatever the model's layout, which is 2.6–3.3 × faster.
+//! whatever the model's layout (tract's `conv_nhwc` rewrite, lense's own depthwise op in
+//! [`super::depthwise`]), which is several times faster.
 
 use super::config::{Channels, Layout, ModelConfig};
 use super::{DeepError, cache::hex};
@@ -257,17 +258,24 @@ impl Model {
         let mut typed = self
             .shaped(head, n)?
             .into_typed()
-            .and_then(|m| m.into_decluttered())
             .map_err(|e| self.error(e))?;
-        // Channels-last convolutions: with the model's NCHW layout tract moves the axes of
-        // the activations around every depthwise convolution (MoveAxis took 25 % of an
-        // inference, `lense bench-deep --profile`); tract's `conv_nhwc` rewrite runs them
-        // channels-last, the moves between layers cancel, and an inference takes 2.6–3.3 ×
-        // less CPU (BENCHMARKS.md, "Deep representation").
+        // Channels-last convolutions, rewritten before tract declutters the model: with the
+        // model's NCHW layout tract moves the axes of the activations around every depthwise
+        // convolution (MoveAxis took 25 % of an inference, `lense bench-deep --profile`).
+        // Depthwise ones become lense's own op (`super::depthwise`: tract has no vectorised
+        // channels-last kernel on x86-64), the others tract's `conv_nhwc`. Decluttering only
+        // then turns the 1 × 1 convolutions into channels-last matrix products, so the moves
+        // between layers cancel and the biases and residual sums fuse into the products
+        // (decluttered first, each project convolution kept two moves and its bias apart).
+        // Last, each depthwise op takes the ReLU6 that follows it (BENCHMARKS.md, "Deep
+        // representation").
+        super::depthwise::rewrite(&mut typed).map_err(|e| self.error(e))?;
         let nhwc = tract_onnx::tract_core::transform::get_transform("conv_nhwc")
             .map_err(|e| self.error(e))?
             .ok_or_else(|| self.error("tract has no conv_nhwc transform"))?;
         typed.transform(&*nhwc).map_err(|e| self.error(e))?;
+        let mut typed = typed.into_decluttered().map_err(|e| self.error(e))?;
+        super::depthwise::fuse_clamps(&mut typed).map_err(|e| self.error(e))?;
         let plan = typed
             .into_optimized()
             .and_then(|m| m.into_runnable())
