@@ -102,10 +102,9 @@ impl EvalOp for NhwcDepthwise {
     fn eval(&self, _ctx: &EvalContext, inputs: TVec<TValue>) -> TractResult<TVec<TValue>> {
         let (input, bias) = args_2!(inputs);
         let g = &self.geometry;
-        let bias = bias.try_as_plain_ram()?.as_slice::<f32>()?;
-        let bias = match bias {
-            [one] => vec![*one; g.channels],
-            all => all.to_vec(),
+        let bias = match bias.try_as_plain_ram()?.as_slice::<f32>()? {
+            [one] => Cow::Owned(vec![*one; g.channels]),
+            all => Cow::Borrowed(all),
         };
         let output = convolve(
             g,
@@ -292,12 +291,15 @@ fn lower(
     ) else {
         return Ok(None);
     };
-    let (n, c_axis, hw) = match spec.data_format {
-        DataFormat::NCHW => (shape[0], 1, [shape[2], shape[3]]),
-        DataFormat::NHWC => (shape[0], 3, [shape[1], shape[2]]),
+    let &[n, d1, d2, d3] = shape else {
+        return Ok(None);
+    };
+    let (c_axis, hw) = match spec.data_format {
+        DataFormat::NCHW => (1, [d2, d3]),
+        DataFormat::NHWC => (3, [d1, d2]),
         DataFormat::CHW | DataFormat::HWC => return Ok(None),
     };
-    if shape.len() != 4 || shape[c_axis] != channels || kernel.datum_type() != f32::datum_type() {
+    if shape[c_axis] != channels || kernel.datum_type() != f32::datum_type() {
         return Ok(None);
     }
     let padding = spec.computed_padding(&hw);
@@ -370,6 +372,7 @@ fn convolve(
     anyhow::ensure!(
         input.len() == g.n * g.input[0] * g.input[1] * c
             && taps.len() == g.kernel[0] * g.kernel[1] * c
+            && g.kernel[0] * g.kernel[1] <= MAX_TAPS
             && bias.len() == c,
         "NhwcDepthwise: buffers do not match {g:?}"
     );
