@@ -20,11 +20,14 @@
 //! * [`SCRATCH_LEN`] words (32 KiB), the bit-packed grid alone. PCL keeps all 60 000 side
 //!   lengths to scale the D2/D3 histograms by their maxima; this size instead replays the same
 //!   random sequence twice (maxima first, histograms second) and needs no per-sample memory.
-//! * [`FAST_SCRATCH_LEN`] words (≈ 579 KiB), the grid plus a record per triangle (its side
-//!   lengths, √area, angle bins and its sides' voxel counts, [`RECORD`] words): one pass draws
-//!   the triangles and queues their sides by length, walked four at a time in the lanes of
-//!   an `i32x4` (`walk::LaneWalks`), and a second loop over the records bins everything once
-//!   the counts and the maxima are in.
+//! * [`FAST_SCRATCH_LEN`] words (≈ 643 KiB), the grid plus a record per triangle (its side
+//!   lengths, √area, angle bins and its sides' voxel counts, [`RECORD`] words) and 64 KiB for
+//!   a byte per voxel of the cloud's box: one pass draws the triangles and queues their sides
+//!   by length, walked four at a time in the lanes of an `i32x4` (`walk::LaneWalks`), and a
+//!   second loop over the records bins everything once the counts and the maxima are in. The
+//!   walks read the byte box (`walk::ByteBox`) where the box of the cloud's voxels holds at
+//!   most 64 Ki voxels (thin and small objects), the bit grid otherwise; without the last
+//!   64 KiB they always read the bit grid.
 //!
 //! Clouds on which PCL would loop forever or keep only rounding artefacts (fewer than 3
 //! distinct points, all collinear) are refused up front, and any cloud that still yields too
@@ -37,7 +40,7 @@ mod walk;
 use crate::representation::Representation;
 use crate::{Cloud, Error, Point};
 use glibc_rand::{GlibcRand, Modulus};
-use walk::{Class, Grid, LaneWalks, Traced, dilate, trace_sides};
+use walk::{BOX_BYTES, ByteBox, Class, Grid, LaneWalks, Occupancy, Traced, dilate, trace_sides};
 use wide::bytemuck::{cast, cast_slice_mut};
 use wide::{f32x4, i32x4};
 
@@ -57,9 +60,13 @@ pub const SCRATCH_LEN: usize = (GRID * GRID * GRID / 32) as usize;
 /// u32 words per triangle record of the single-pass path: side lengths 1–2, 1–3, 2–3 and √area
 /// (f32 bits), then the A3 bins of its angles and its sides' voxel counts, packed.
 pub const RECORD: usize = 7;
-/// u32 words of scratch with which [`describe`] takes the single-pass path: the grid plus
-/// [`SAMPLES`] records (148 192 words, ≈ 579 KiB).
-pub const FAST_SCRATCH_LEN: usize = SCRATCH_LEN + RECORD * SAMPLES;
+/// u32 words of scratch with which [`describe`] takes the single-pass path at its fastest: the
+/// grid, [`SAMPLES`] records and the byte box (164 576 words, ≈ 643 KiB). From the grid and
+/// the records on (148 192 words) it takes the single pass with the walks on the bit grid.
+pub const FAST_SCRATCH_LEN: usize = SCRATCH_LEN + RECORD * SAMPLES + BOX_WORDS;
+/// u32 words of the byte-per-voxel copy of the cloud's box (`walk::ByteBox`, 64 KiB) after
+/// the records.
+const BOX_WORDS: usize = BOX_BYTES / 4;
 /// Draws (accepted or rejected) after which [`describe`] gives up with
 /// [`Error::DegenerateCloud`]: 50 per sample, far more than any cloud with area needs (a
 /// cloud of 3 points accepts 2 draws in 9).
@@ -173,42 +180,63 @@ pub fn describe(
         return Err(Error::DegenerateCloud);
     }
     grid.fill(0);
+    let (mut lo, mut hi) = ([GRID; 3], [-1; 3]);
     for p in points {
-        dilate(grid, unit.voxel(p));
-    }
-    let mut h = Histograms::default();
-    let mut max = Maxima::default();
-    match rest.get_mut(..RECORD * SAMPLES) {
-        Some(records) => single_pass(points, &unit, seed, grid, records, &mut h, &mut max)?,
-        None => {
-            // Pass 1: the maxima; pass 2: replay the same triangles against the grid.
-            each_triangle(points, &unit, seed, |t| max.add(t))?;
-            each_triangle(points, &unit, seed, |t| {
-                let mut r = Record::of(t);
-                r.lines = trace_sides(grid, t.voxels());
-                h.add(&r, &max);
-            })?;
+        let v = unit.voxel(p);
+        dilate(grid, v);
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
         }
+    }
+    // The box of the points' voxels, cut to the grid: every in-grid vertex voxel is in it.
+    let (lo, hi) = (lo.map(|c| c.max(0)), hi.map(|c| c.min(GRID - 1)));
+    // One histogram set for either path: a second would cost the firmware's tight stack
+    // another 2.5 KiB.
+    let mut h = Histograms::default();
+    let (records, byte_box) = rest.split_at_mut(rest.len().min(RECORD * SAMPLES));
+    if records.len() == RECORD * SAMPLES {
+        // Only where the lanes are vectors: elsewhere the lane walks are never taken.
+        let byte_box = byte_box
+            .get_mut(..BOX_WORDS)
+            .filter(|_| crate::VECTOR)
+            .and_then(|words| cast_slice_mut::<u32, u8>(words).try_into().ok())
+            .and_then(|bytes| ByteBox::of(grid, lo, hi, bytes));
+        match byte_box {
+            Some(b) => single_pass(points, &unit, seed, grid, &b, records, &mut h)?,
+            None => single_pass(points, &unit, seed, grid, &*grid, records, &mut h)?,
+        }
+    } else {
+        // Pass 1: the maxima; pass 2: replay the same triangles against the grid.
+        let mut max = Maxima::default();
+        each_triangle(points, &unit, seed, |t| max.add(t))?;
+        each_triangle(points, &unit, seed, |t| {
+            let mut r = Record::of(t);
+            r.lines = trace_sides(grid, t.voxels());
+            h.add(&r, &max);
+        })?;
     }
     h.write(out);
     Ok(())
 }
 
 /// The single-pass path: draws and records every triangle, its sides queued by length for
-/// the lane walks (traced at once where a vertex voxel is off the grid, and on targets without
-/// SIMD registers, whose flash keeps one walk); once all counts and the maxima are in, bins
-/// the records. Never inlined: the queue (≈ 10 KB) then takes stack only on this path, not on
-/// the 32 KiB replay's (the firmware's, whose stack is tight).
+/// the lane walks, which read `lanes_read` (the sides are traced at once on `grid` where a
+/// vertex voxel is off the grid, and on targets without SIMD registers, whose flash keeps one
+/// walk); once all counts and the maxima are in, bins the records. Never inlined: the queue
+/// (≈ 37 KB) then takes stack only on this path, not on the 32 KiB replay's (the firmware's,
+/// whose stack is tight).
 #[inline(never)]
-fn single_pass(
+fn single_pass<O: Occupancy>(
     points: &[Point],
     unit: &UnitSphere,
     seed: u32,
     grid: &Grid,
+    lanes_read: &O,
     records: &mut [u32],
     h: &mut Histograms,
-    max: &mut Maxima,
 ) -> Result<(), Error> {
+    let mut max = Maxima::default();
     let mut lanes = LaneWalks::default();
     let mut triangle = 0u32;
     each_triangle(points, unit, seed, |t| {
@@ -218,7 +246,7 @@ fn single_pass(
         let first = Record::inside_slot(triangle);
         let inside = |slot, n| Record::set_inside(records, slot, n);
         let queued = crate::VECTOR
-            .then(|| lanes.push_sides(grid, vox, first, inside))
+            .then(|| lanes.push_sides(lanes_read, vox, first, inside))
             .flatten();
         match queued {
             Some(visited) => {
@@ -238,9 +266,9 @@ fn single_pass(
         }
         triangle += 1;
     })?;
-    lanes.flush(grid, |slot, n| Record::set_inside(records, slot, n));
+    lanes.flush(lanes_read, |slot, n| Record::set_inside(records, slot, n));
     for r in records.chunks_exact(RECORD) {
-        h.add(&Record::load(r), max);
+        h.add(&Record::load(r), &max);
     }
     Ok(())
 }
@@ -877,23 +905,46 @@ mod tests {
         })
     }
 
+    /// A needle: 400 points along a thin helix, whose box of voxels (64 × 3 × 3) is small.
+    fn needle_cloud() -> [Point; 400] {
+        core::array::from_fn(|i| {
+            let t = i as f32 * 0.05;
+            Point::xyz(
+                0.3 + t,
+                0.01 * libm::sinf(7.0 * t),
+                2.0 + 0.01 * libm::cosf(7.0 * t),
+            )
+        })
+    }
+
     #[test]
     fn the_single_pass_equals_the_replay() {
-        let (cube, blob) = (cube_cloud(), blob_cloud());
-        let mut compact = [0u32; SCRATCH_LEN];
-        // One word short of the fast size still replays; the fast size and more do not.
-        let mut short = [0u32; FAST_SCRATCH_LEN - 1];
-        let mut fast = [0u32; FAST_SCRATCH_LEN + 7];
-        for (points, seed) in [(&cube[..], 7), (&blob[..], 1), (&blob[..], REFERENCE_SEED)] {
+        let (cube, blob, needle) = (cube_cloud(), blob_cloud(), needle_cloud());
+        let mut compact = std::vec![0u32; SCRATCH_LEN];
+        // Room for the records but not for the byte box: the lane walks read the bit grid.
+        let mut records_only = std::vec![0u32; FAST_SCRATCH_LEN - BOX_WORDS];
+        let mut fast = std::vec![0u32; FAST_SCRATCH_LEN + 7];
+        let box_bytes = SCRATCH_LEN + RECORD * SAMPLES..FAST_SCRATCH_LEN;
+        // The cube's box (37³ voxels) and the needle's fit in the byte box, the blob's not.
+        for (points, seed, boxed) in [
+            (&cube[..], 7, true),
+            (&blob[..], 1, false),
+            (&blob[..], REFERENCE_SEED, false),
+            (&needle[..], 3, true),
+        ] {
             let cloud = Cloud::new(points).unwrap();
             let (mut a, mut b, mut c) = ([0.0f32; LEN], [0.0f32; LEN], [0.0f32; LEN]);
             describe(&cloud, seed, &mut compact, &mut a).unwrap();
-            describe(&cloud, seed, &mut short, &mut b).unwrap();
+            describe(&cloud, seed, &mut records_only, &mut b).unwrap();
+            fast[box_bytes.clone()].fill(0);
             describe(&cloud, seed, &mut fast, &mut c).unwrap();
             assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
             assert_eq!(a.map(f32::to_bits), c.map(f32::to_bits));
             // The records were written: the last triangle's √area is a positive float.
             assert!(f32::from_bits(fast[SCRATCH_LEN + RECORD * (SAMPLES - 1) + 3]) > 0.0);
+            // The box was filled exactly where the walks could read it.
+            let filled = fast[box_bytes.clone()].iter().any(|&w| w != 0);
+            assert_eq!(filled, boxed, "{} points, seed {seed}", points.len());
         }
     }
 

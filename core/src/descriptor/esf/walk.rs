@@ -25,6 +25,104 @@ fn bit_at(grid: &Grid, bit: u32) -> u32 {
     (grid[(bit >> 5) as usize & (SCRATCH_LEN - 1)] >> (bit & 31)) & 1
 }
 
+/// What the lane walks look voxels up in: a voxel `v` is at index v · strides − base, and
+/// `read` gives the occupancy (0 or 1) at four such indices.
+pub(super) trait Occupancy {
+    /// Index moves of a unit step along x, y, z.
+    fn strides(&self) -> [i32; 3];
+    /// What is taken off v · strides.
+    fn base(&self) -> i32;
+    /// The occupancy at the four indices.
+    fn read(&self, index: i32x4) -> [u32; LANES];
+}
+
+impl Occupancy for Grid {
+    fn strides(&self) -> [i32; 3] {
+        STRIDE
+    }
+
+    fn base(&self) -> i32 {
+        0
+    }
+
+    #[inline(always)]
+    fn read(&self, index: i32x4) -> [u32; LANES] {
+        index.to_array().map(|b| bit_at(self, b as u32))
+    }
+}
+
+/// Bytes a [`ByteBox`] holds at most: 64 KiB, so that an index is its lane's low 16 bits.
+pub(super) const BOX_BYTES: usize = 1 << 16;
+
+/// The grid's voxels in the box spanned by the cloud's voxels, a byte each (0 or 1), x
+/// slowest and z fastest. Every side of an in-grid triangle stays in the box of its vertex
+/// voxels, so its walk reads the box only. A read is a 16-bit lane move and a byte load,
+/// where the bit grid takes a lane move, a shift and a mask for the word, a load and a bit
+/// test; the box of a thin object (the cutlery views: 5–8 KiB) stays in L1, where the whole
+/// 64³ bytes (256 KiB) would not.
+pub(super) struct ByteBox<'a> {
+    bytes: &'a [u8; BOX_BYTES],
+    strides: [i32; 3],
+    base: i32,
+}
+
+impl<'a> ByteBox<'a> {
+    /// The voxels of `grid` in the box from `lo` to `hi` (inclusive, in the grid) copied into
+    /// `bytes`, or `None` if the box holds more than [`BOX_BYTES`] voxels or is empty.
+    pub(super) fn of(
+        grid: &Grid,
+        lo: [i32; 3],
+        hi: [i32; 3],
+        bytes: &'a mut [u8; BOX_BYTES],
+    ) -> Option<Self> {
+        if !in_grid(lo) || !in_grid(hi) {
+            return None;
+        }
+        let d = [0, 1, 2].map(|k| hi[k] - lo[k] + 1);
+        if d.iter().any(|&n| n < 1) || (d[0] * d[1] * d[2]) as usize > BOX_BYTES {
+            return None;
+        }
+        let strides = [d[1] * d[2], d[2], 1];
+        let mut rows = bytes.chunks_exact_mut(d[2] as usize);
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                let word = ((x * GRID + y) * 2) as usize;
+                let row = match grid.get(word..word + 2) {
+                    Some(&[low, high]) => u64::from(low) | u64::from(high) << 32,
+                    _ => 0,
+                } >> lo[2];
+                if let Some(out) = rows.next() {
+                    for (z, b) in out.iter_mut().enumerate() {
+                        *b = ((row >> z) & 1) as u8;
+                    }
+                }
+            }
+        }
+        let base = lo[0] * strides[0] + lo[1] * strides[1] + lo[2];
+        Some(ByteBox {
+            bytes,
+            strides,
+            base,
+        })
+    }
+}
+
+impl Occupancy for ByteBox<'_> {
+    fn strides(&self) -> [i32; 3] {
+        self.strides
+    }
+
+    fn base(&self) -> i32 {
+        self.base
+    }
+
+    #[inline(always)]
+    fn read(&self, index: i32x4) -> [u32; LANES] {
+        let low: [u16; 8] = cast(index);
+        [low[0], low[2], low[4], low[6]].map(|i| u32::from(self.bytes[usize::from(i)]))
+    }
+}
+
 /// Marks the voxel `v` and its 26 neighbours (clipped to the grid) in the bit grid.
 /// Bit index = (x·64 + y)·64 + z, so each (x, y) row of 64 z-voxels is two words.
 pub(super) fn dilate(grid: &mut Grid, v: [i32; 3]) {
@@ -169,11 +267,18 @@ const MAX_LEN: usize = (GRID - 1) as usize;
 /// Lines walked side by side in [`LaneWalks`].
 const LANES: usize = 4;
 
+/// Lines of one length queued before they are walked, [`LANES`] at a time: the four walks of
+/// one length then follow each other, so that the branch predictor, having seen the step
+/// loop run `len` times, predicts its exit in the next three (where a walk of four lines
+/// was a mispredicted exit each time). On the knife view this took 3–4 % off ESF's time
+/// (`BENCHMARKS.md`); the queue is ≈ 37 KB of stack.
+const QUEUE: usize = 4 * LANES;
+
 /// Lines gathered by their length L and walked [`LANES`] at a time: the bit indices in the
 /// lanes of an `i32x4`, both errors e₁, e₂ of all four in one `i16x8`, the grid reads scalar.
 /// Lines of one length look at the same number of voxels, so the lanes start and end
 /// together: no tail in which one walk's dependency chain sets the pace, and no loop exit per
-/// line. A line's count arrives when its length has gathered [`LANES`] lines, or at
+/// line. A line's count arrives when its length has gathered [`QUEUE`] lines, or at
 /// [`flush`](Self::flush).
 pub(super) struct LaneWalks {
     by_len: [Gathered; MAX_LEN + 1],
@@ -187,13 +292,13 @@ impl Default for LaneWalks {
     }
 }
 
-/// Up to [`LANES`] lines of one length, each as two vectors `[e₁, e₂, 2·l₁, 2·l₂]` and
+/// Up to [`QUEUE`] lines of one length, each as two vectors `[e₁, e₂, 2·l₁, 2·l₂]` and
 /// `[major move, minor move 1, minor move 2, bit]`, with the slot each count goes to.
 #[derive(Clone, Copy, Default)]
 struct Gathered {
     count: usize,
-    lines: [[i32x4; 2]; LANES],
-    slot: [u32; LANES],
+    lines: [[i32x4; 2]; QUEUE],
+    slot: [u32; QUEUE],
 }
 
 impl LaneWalks {
@@ -204,9 +309,9 @@ impl LaneWalks {
     ///
     /// The three set-ups are [`Line::new`]'s, computed side by side in the lanes of `i32x4`s
     /// (lane k: side k; lane 3 repeats side 0 and is dropped).
-    pub(super) fn push_sides(
+    pub(super) fn push_sides<O: Occupancy>(
         &mut self,
-        grid: &Grid,
+        grid: &O,
         vox: [[i32; 3]; 3],
         first: u32,
         mut done: impl FnMut(u32, u32),
@@ -237,14 +342,15 @@ impl LaneWalks {
             d.simd_lt(i32x4::ZERO)
                 .select(i32x4::splat(-stride), i32x4::splat(stride))
         };
+        let strides = grid.strides();
         let [m0, m1, m2] = walk(
-            moves(dx, STRIDE[0]),
-            moves(dy, STRIDE[1]),
-            moves(dz, STRIDE[2]),
+            moves(dx, strides[0]),
+            moves(dy, strides[1]),
+            moves(dz, strides[2]),
         );
         let (g1, g2) = (l1 + l1, l2 + l2);
-        let stride = |k: usize| i32x4::splat(STRIDE[k]);
-        let bit = sx * stride(0) + sy * stride(1) + sz * stride(2);
+        let stride = |k: usize| i32x4::splat(strides[k]);
+        let bit = sx * stride(0) + sy * stride(1) + sz * stride(2) - i32x4::splat(grid.base());
         let counters = i32x4::transpose([g1 - l0, g2 - l0, g1, g2]);
         let walkers = i32x4::transpose([m0, m1, m2, bit]);
         let len = l0.to_array();
@@ -252,7 +358,7 @@ impl LaneWalks {
             // Always some: an in-grid line is at most MAX_LEN long.
             if let Some(gathered) = self.by_len.get_mut(len[k] as usize) {
                 gathered.push([counters[k], walkers[k]], first + k as u32);
-                if gathered.count == LANES {
+                if gathered.count == QUEUE {
                     gathered.walk(grid, len[k], &mut done);
                     gathered.count = 0;
                 }
@@ -263,7 +369,7 @@ impl LaneWalks {
 
     /// Walks the lines still waiting (their empty lanes repeat the first line) and empties
     /// the queue.
-    pub(super) fn flush(&mut self, grid: &Grid, mut done: impl FnMut(u32, u32)) {
+    pub(super) fn flush<O: Occupancy>(&mut self, grid: &O, mut done: impl FnMut(u32, u32)) {
         for (len, gathered) in (0i32..).zip(self.by_len.iter_mut()) {
             if gathered.count > 0 {
                 gathered.walk(grid, len, &mut done);
@@ -274,43 +380,67 @@ impl LaneWalks {
 }
 
 impl Gathered {
-    /// Puts `line` in the next free lane.
+    /// Puts `line` in the next free place.
     fn push(&mut self, line: [i32x4; 2], slot: u32) {
-        let k = self.count % LANES;
+        let k = self.count % QUEUE;
         self.lines[k] = line;
         self.slot[k] = slot;
         self.count = k + 1;
     }
 
-    /// Walks the first `count` lanes (all of them if full), all of length `len`, and reports
-    /// each to `done`.
-    fn walk(&mut self, grid: &Grid, len: i32, done: &mut impl FnMut(u32, u32)) {
+    /// Walks the first `count` lines (all of them if full), all of length `len`,
+    /// [`LANES`] at a time, and reports each to `done`.
+    fn walk<O: Occupancy>(&mut self, grid: &O, len: i32, done: &mut impl FnMut(u32, u32)) {
         let real = self.count;
-        for k in real..LANES {
-            self.lines[k] = self.lines[0];
-        }
-        let [e1, e2, g1, g2] = i32x4::transpose(self.lines.map(|l| l[0]));
-        let [m0, m1, m2, mut bit] = i32x4::transpose(self.lines.map(|l| l[1]));
-        // Both errors of the four lines in one i16x8 (|e| ≤ 3·63), so one compare, mask
-        // and pair of adds serve both; each half widens back into a lane mask for the bit.
-        let halves = |a: i32x4, b: i32x4| i16x8::from_i32x8_saturate(cast([a, b]));
-        let (mut error, grow) = (halves(e1, e2), halves(g1, g2));
-        let drop = i16x8::splat((-2 * len) as i16);
-        let mut inside = [0u32; LANES];
-        for _ in 0..len.max(1) {
-            for (n, b) in inside.iter_mut().zip(bit.to_array()) {
-                *n += bit_at(grid, b as u32);
+        let first = self.lines[0];
+        for (k, (lines, slots)) in self
+            .lines
+            .chunks_exact(LANES)
+            .zip(self.slot.chunks_exact(LANES))
+            .enumerate()
+        {
+            let start = k * LANES;
+            if start >= real {
+                break;
             }
-            let up = error.simd_gt(i16x8::ZERO);
-            let (up1, up2): (i32x4, i32x4) =
-                (cast(up.interleave_low(up)), cast(up.interleave_high(up)));
-            bit = bit + m0 + (up1 & m1) + (up2 & m2);
-            error = error + grow + (up & drop);
-        }
-        for (&slot, &inside) in self.slot.iter().zip(inside.iter()).take(real) {
-            done(slot, inside);
+            // Lanes past the last line repeat the first.
+            let four: [[i32x4; 2]; LANES] = core::array::from_fn(|j| {
+                if start + j < real {
+                    lines.get(j).copied().unwrap_or(first)
+                } else {
+                    first
+                }
+            });
+            let inside = walk_four(grid, len, four);
+            for (&slot, &inside) in slots.iter().zip(inside.iter()).take(real - start) {
+                done(slot, inside);
+            }
         }
     }
+}
+
+/// The occupied voxels of four lines of length `len` walked side by side.
+#[inline(always)]
+fn walk_four<O: Occupancy>(grid: &O, len: i32, lines: [[i32x4; 2]; LANES]) -> [u32; LANES] {
+    let [e1, e2, g1, g2] = i32x4::transpose(lines.map(|l| l[0]));
+    let [m0, m1, m2, mut bit] = i32x4::transpose(lines.map(|l| l[1]));
+    // Both errors of the four lines in one i16x8 (|e| ≤ 3·63), so one compare, mask and
+    // pair of adds serve both; each half widens back into a lane mask for the bit.
+    let halves = |a: i32x4, b: i32x4| i16x8::from_i32x8_saturate(cast([a, b]));
+    let (mut error, grow) = (halves(e1, e2), halves(g1, g2));
+    let drop = i16x8::splat((-2 * len) as i16);
+    let mut inside = [0u32; LANES];
+    for _ in 0..len.max(1) {
+        for (n, b) in inside.iter_mut().zip(grid.read(bit)) {
+            *n += b;
+        }
+        let up = error.simd_gt(i16x8::ZERO);
+        let (up1, up2): (i32x4, i32x4) =
+            (cast(up.interleave_low(up)), cast(up.interleave_high(up)));
+        bit = bit + m0 + (up1 & m1) + (up2 & m2);
+        error = error + grow + (up & drop);
+    }
+    inside
 }
 
 /// Occupied-voxel counts and major-axis lengths L of the three sides' walks, stepped in
@@ -532,16 +662,14 @@ mod tests {
         }
     }
 
-    #[test]
-    fn lane_walks_equal_plain_lci() {
-        let (grid, mut rng) = random_grid();
+    /// Runs the lane walks over `triangles` reading `occupancy` and checks every side
+    /// against plain `lci` on `grid`; returns how many triangles were queued.
+    fn lane_walks_match(
+        grid: &Grid,
+        occupancy: &impl Occupancy,
+        triangles: &[[[i32; 3]; 3]],
+    ) -> usize {
         let mut lanes = LaneWalks::default();
-        let triangles: [[[i32; 3]; 3]; 3000] = core::array::from_fn(|_| random_triangle(&mut rng));
-        // Short lines too: triangles inside one small box, down to a single voxel.
-        let small: [[[i32; 3]; 3]; 300] = core::array::from_fn(|_| {
-            core::array::from_fn(|_| core::array::from_fn(|_| coord(&mut rng, 30, 32)))
-        });
-        let all = triangles.iter().chain(small.iter());
         // What arrives per slot (4 per triangle): occupied voxels, and how often.
         let mut got = [(0u32, 0u32); 4 * 3300];
         let mut visited = [None; 3300];
@@ -549,13 +677,13 @@ mod tests {
             let cell = &mut got[slot as usize];
             *cell = (inside, cell.1 + 1);
         };
-        for (t, &vox) in all.clone().enumerate() {
-            visited[t] = lanes.push_sides(&grid, vox, 4 * t as u32, &mut record);
+        for (t, &vox) in triangles.iter().enumerate() {
+            visited[t] = lanes.push_sides(occupancy, vox, 4 * t as u32, &mut record);
         }
-        lanes.flush(&grid, &mut record);
+        lanes.flush(occupancy, &mut record);
         let mut queued = 0;
-        for (t, &vox) in all.enumerate() {
-            let want = plain_sides(&grid, vox);
+        for (t, &vox) in triangles.iter().enumerate() {
+            let want = plain_sides(grid, vox);
             match visited[t] {
                 None => {
                     // Refused exactly when a vertex voxel is off the grid; nothing arrives.
@@ -572,9 +700,75 @@ mod tests {
             }
             assert_eq!(got[4 * t + 3].1, 0);
         }
-        // Both kinds were met, and the flush left nothing queued.
+        // The flush left nothing queued.
+        lanes.flush(occupancy, |_, _| panic!("flushed twice"));
+        queued
+    }
+
+    /// Short lines too: triangles inside one small box, down to a single voxel.
+    fn small_triangles(rng: &mut GlibcRand) -> [[[i32; 3]; 3]; 300] {
+        core::array::from_fn(|_| {
+            core::array::from_fn(|_| core::array::from_fn(|_| coord(rng, 30, 32)))
+        })
+    }
+
+    #[test]
+    fn lane_walks_equal_plain_lci() {
+        let (grid, mut rng) = random_grid();
+        let mut all = [[[0; 3]; 3]; 3300];
+        all[..3000].fill_with(|| random_triangle(&mut rng));
+        all[3000..].copy_from_slice(&small_triangles(&mut rng));
+        let queued = lane_walks_match(&grid, &grid, &all);
+        // Both kinds were met.
         assert!(queued > 1000 && queued < 3300);
-        lanes.flush(&grid, |_, _| panic!("flushed twice"));
+    }
+
+    #[test]
+    fn lane_walks_in_a_byte_box_equal_plain_lci() {
+        let (grid, mut rng) = random_grid();
+        // The largest box that fits (38 × 41 × 42 = 65 436 bytes), off every face of the grid.
+        let (lo, hi) = ([3, 10, 20], [40, 50, 61]);
+        let mut bytes = [7u8; BOX_BYTES];
+        let occupancy = ByteBox::of(&grid, lo, hi, &mut bytes).expect("the box fits");
+        let mut all = [[[0; 3]; 3]; 3300];
+        all[..3000].fill_with(|| {
+            core::array::from_fn(|_| core::array::from_fn(|k| coord(&mut rng, lo[k], hi[k])))
+        });
+        all[3000..].copy_from_slice(&small_triangles(&mut rng));
+        // Also the box's corners, so that its first and last bytes are read.
+        all[0] = [lo, hi, [lo[0], hi[1], lo[2]]];
+        all[1] = [hi, lo, [hi[0], lo[1], hi[2]]];
+        assert_eq!(lane_walks_match(&grid, &occupancy, &all), 3300);
+    }
+
+    #[test]
+    fn a_byte_box_copies_the_grid_and_refuses_what_it_cannot_hold() {
+        let (grid, _) = random_grid();
+        let mut bytes = [9u8; BOX_BYTES];
+        let (lo, hi) = ([5, 0, 1], [9, 63, 62]);
+        let b = ByteBox::of(&grid, lo, hi, &mut bytes).expect("5 × 64 × 62 voxels fit");
+        assert_eq!((b.strides, b.base), ([64 * 62, 62, 1], 5 * 64 * 62 + 1));
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                for z in lo[2]..=hi[2] {
+                    let i = x * 64 * 62 + y * 62 + z - b.base;
+                    let at = b.read(i32x4::splat(i))[0];
+                    assert_eq!(at, occupancy(&grid, [x, y, z]), "{x} {y} {z}");
+                }
+            }
+        }
+        // 17 × 64 × 61 = 66 368 voxels are too many; an empty box, one off the grid neither.
+        for (lo, hi) in [
+            ([0, 0, 0], [16, 63, 60]),
+            ([4, 4, 4], [4, 3, 4]),
+            ([-1, 0, 0], [3, 3, 3]),
+            ([0, 0, 0], [3, 64, 3]),
+        ] {
+            assert!(
+                ByteBox::of(&grid, lo, hi, &mut bytes).is_none(),
+                "{lo:?} {hi:?}"
+            );
+        }
     }
 
     #[test]
