@@ -270,8 +270,8 @@ const LANES: usize = 4;
 /// Lines of one length queued before they are walked, [`LANES`] at a time: the four walks of
 /// one length then follow each other, so that the branch predictor, having seen the step
 /// loop run `len` times, predicts its exit in the next three (where a walk of four lines
-/// was a mispredicted exit each time). On the knife view this took 3–4 % off ESF's time
-/// (`BENCHMARKS.md`); the queue is ≈ 37 KB of stack.
+/// was a mispredicted exit each time). This took 1–6 % off ESF's time on the views
+/// measured (`BENCHMARKS.md`); the queue is ≈ 37 KB of stack.
 const QUEUE: usize = 4 * LANES;
 
 /// Lines gathered by their length L and walked [`LANES`] at a time: the bit indices in the
