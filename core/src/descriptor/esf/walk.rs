@@ -58,7 +58,7 @@ pub(super) const BOX_BYTES: usize = 1 << 16;
 /// slowest and z fastest. Every side of an in-grid triangle stays in the box of its vertex
 /// voxels, so its walk reads the box only. A read is a 16-bit lane move and a byte load,
 /// where the bit grid takes a lane move, a shift and a mask for the word, a load and a bit
-/// test; the box of a thin object (the cutlery views: 5–8 KiB) stays in L1, where the whole
+/// test; the box of a thin object (the cutlery views: 3–6 KiB) stays in L1, where the whole
 /// 64³ bytes (256 KiB) would not.
 pub(super) struct ByteBox<'a> {
     bytes: &'a [u8; BOX_BYTES],
